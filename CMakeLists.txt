@@ -1,0 +1,103 @@
+cmake_minimum_required(VERSION 3.22)
+project(motionlab VERSION 0.1.0 LANGUAGES CXX)
+
+set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "" FORCE)
+endif()
+
+# With torch OFF only the torch-free part of the library and its tests are built: that is what the
+# sanitizer preset checks (LibTorch itself is not built with sanitizers).
+option(MOTIONLAB_WITH_TORCH "Build the LibTorch parts (models, losses, training, the CLI)" ON)
+option(MOTIONLAB_BUILD_TESTS "Build the GoogleTest executables" ON)
+option(MOTIONLAB_BUILD_BENCH "Build the Google Benchmark executables" ON)
+option(MOTIONLAB_SANITIZE "AddressSanitizer + UBSan" OFF)
+
+find_program(CCACHE_PROGRAM ccache)
+if(CCACHE_PROGRAM)
+  # pch_defines,time_macros make the precompiled torch header cacheable; base_dir lets a fresh clone in
+  # another folder (CI) hit the cache filled by a developer build.
+  set(CMAKE_CXX_COMPILER_LAUNCHER ${CMAKE_COMMAND} -E env
+      CCACHE_SLOPPINESS=pch_defines,time_macros,include_file_mtime,include_file_ctime
+      CCACHE_BASEDIR=${CMAKE_SOURCE_DIR} ${CCACHE_PROGRAM})
+  message(STATUS "ccache: ${CCACHE_PROGRAM}")
+endif()
+
+if(MOTIONLAB_SANITIZE)
+  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+
+find_package(Threads REQUIRED)
+find_package(yaml-cpp REQUIRED)
+find_package(fmt REQUIRED)
+find_package(spdlog REQUIRED)
+find_package(nlohmann_json REQUIRED)
+find_package(CLI11 REQUIRED)
+if(MOTIONLAB_WITH_TORCH)
+  find_package(Torch REQUIRED)
+endif()
+
+# Git sha and dirty flag, regenerated at every build (only a change rewrites the header).
+set(MOTIONLAB_GENERATED_DIR "${CMAKE_BINARY_DIR}/generated")
+add_custom_target(motionlab_version
+  COMMAND ${CMAKE_COMMAND} -DSOURCE_DIR=${CMAKE_SOURCE_DIR} -DOUT=${MOTIONLAB_GENERATED_DIR}/motionlab_version.h
+          -DVERSION=${PROJECT_VERSION} -P ${CMAKE_SOURCE_DIR}/cmake/gen_version.cmake
+  BYPRODUCTS ${MOTIONLAB_GENERATED_DIR}/motionlab_version.h
+  COMMENT "motionlab version header")
+
+set(MOTIONLAB_WARNINGS -Wall -Wextra -Wno-unused-parameter)
+
+# ---- the library -------------------------------------------------------------------------------
+# motionlab_lib is the library every target links. Its torch-free part (config, npy, logging, hashing, ...)
+# is the static library motionlab_core inside it, so that the core unit tests and the sanitizer build do
+# not load LibTorch (0.5 s per test process) or parse its headers.
+file(GLOB_RECURSE MOTIONLAB_CORE_SOURCES CONFIGURE_DEPENDS src/core/*.cpp)
+list(FILTER MOTIONLAB_CORE_SOURCES EXCLUDE REGEX ".*_torch\\.cpp$")
+add_library(motionlab_core STATIC ${MOTIONLAB_CORE_SOURCES})
+add_dependencies(motionlab_core motionlab_version)
+target_include_directories(motionlab_core PUBLIC ${CMAKE_SOURCE_DIR}/src PRIVATE ${MOTIONLAB_GENERATED_DIR})
+target_compile_options(motionlab_core PRIVATE ${MOTIONLAB_WARNINGS})
+target_compile_definitions(motionlab_core PUBLIC MOTIONLAB_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
+target_link_libraries(motionlab_core PUBLIC yaml-cpp fmt::fmt spdlog::spdlog nlohmann_json::nlohmann_json
+                      Threads::Threads)
+if(MOTIONLAB_WITH_TORCH)
+  # provenance.cpp reads the LibTorch version macro (torch/version.h only, no torch library).
+  target_compile_definitions(motionlab_core PRIVATE MOTIONLAB_WITH_TORCH=1)
+  target_include_directories(motionlab_core SYSTEM PRIVATE ${TORCH_INCLUDE_DIRS})
+
+  file(GLOB_RECURSE MOTIONLAB_TORCH_SOURCES CONFIGURE_DEPENDS
+       src/core/*_torch.cpp src/geometry/*.cpp src/data/*.cpp src/model/*.cpp src/loss/*.cpp
+       src/train/*.cpp src/eval/*.cpp src/sweep/*.cpp src/store/*.cpp src/report/*.cpp)
+  add_library(motionlab_lib STATIC ${MOTIONLAB_TORCH_SOURCES})
+  target_compile_options(motionlab_lib PRIVATE ${MOTIONLAB_WARNINGS})
+  target_link_libraries(motionlab_lib PUBLIC motionlab_core ${TORCH_LIBRARIES})
+  target_compile_definitions(motionlab_lib PUBLIC MOTIONLAB_WITH_TORCH=1)
+  # The torch headers dominate compile time (about 19 s a file): precompile them once and reuse them in
+  # every torch target (loading the 570 MB PCH still costs about 5 s a file).
+  target_precompile_headers(motionlab_lib PRIVATE src/core/torch_pch.hpp)
+else()
+  add_library(motionlab_lib INTERFACE)
+  target_link_libraries(motionlab_lib INTERFACE motionlab_core)
+endif()
+
+# ---- the executable ----------------------------------------------------------------------------
+if(MOTIONLAB_WITH_TORCH)
+  file(GLOB MOTIONLAB_CLI_SOURCES CONFIGURE_DEPENDS src/cli/*.cpp)
+  add_executable(motionlab ${MOTIONLAB_CLI_SOURCES})
+  target_compile_options(motionlab PRIVATE ${MOTIONLAB_WARNINGS})
+  target_link_libraries(motionlab PRIVATE motionlab_lib CLI11::CLI11)
+  target_precompile_headers(motionlab REUSE_FROM motionlab_lib)
+  # Subcommand files that do not touch torch (add to this list when writing one).
+  set(MOTIONLAB_CLI_NO_PCH src/cli/main.cpp src/cli/cli.cpp src/cli/cmd_list.cpp src/cli/cmd_config.cpp)
+  set_source_files_properties(${MOTIONLAB_CLI_NO_PCH} PROPERTIES SKIP_PRECOMPILE_HEADERS ON)
+endif()
+
+# ---- tests and benchmarks ----------------------------------------------------------------------
+if(MOTIONLAB_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()

@@ -1,0 +1,15 @@
+# Seconds per job: tests and smoke runs only (a 64 x 64 grid, quarter-width network, two epochs).
+base: cpu.yaml
+profile: tiny
+data:
+  dataset: results/data/synth-tiny
+  x_range: [-8.0, 8.0]
+  y_range: [-8.0, 8.0]
+  fg_point_cap: 1000
+  seg_point_cap: 2000
+model:
+  width: 0.25
+train:
+  epochs: 2
+  batch_size: 2
+  milestones: [1]

@@ -1,0 +1,17 @@
+#!/usr/bin/env bash
+# The main job, from a fresh Debian 12 machine: installs what is missing, builds the release binary, and
+# runs motionlab. With no arguments it runs the default job; otherwise the arguments are passed on
+# (e.g. scripts/run.sh list).
+set -euo pipefail
+cd "$(dirname "$0")/.."
+
+bash scripts/setup.sh
+cmake --preset release >/dev/null
+cmake --build --preset release -j "$(nproc)" --target motionlab
+
+if [ $# -gt 0 ]; then
+  exec ./build/release/motionlab "$@"
+fi
+# Until `motionlab demo` exists, the most complete job is resolving an experiment config.
+./build/release/motionlab list
+exec ./build/release/motionlab config show experiments/profiles/cpu.yaml

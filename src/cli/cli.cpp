@@ -1,0 +1,67 @@
+#include "cli/cli.hpp"
+
+#include <c10/util/Exception.h>
+
+#include <CLI/CLI.hpp>
+#include <iostream>
+
+#include "core/error.hpp"
+#include "core/log.hpp"
+#include "core/provenance.hpp"
+#include "core/threads.hpp"
+
+namespace motionlab::cli {
+
+int run_cli(const std::vector<std::string>& args) {
+  CLI::App app{
+      "motionlab: weakly and self-supervised class-agnostic motion prediction from LiDAR BEV maps "
+      "(WeakMotion-FB/NG, SelfMotion-NG, RCCD), with sweeps, a results store and paper-style reports.",
+      "motionlab"};
+  app.require_subcommand(1);
+  app.set_version_flag("--version", version_line(), "Print the version (git sha, LibTorch) and exit");
+  bool verbose = false;
+  std::string log_level = "info";
+  app.add_flag("-v,--verbose", verbose, "Debug logging and full error details");
+  app.add_option("--log-level", log_level, "trace, debug, info, warn, error, off")->capture_default_str();
+  int threads = 0;
+  app.add_option("--threads", threads, "Cores to use (0 = $MOTIONLAB_THREADS, else all)")
+      ->check(CLI::Range(0, 4096))
+      ->capture_default_str();
+
+  Action action;
+  add_list_command(app, action);
+  add_config_command(app, action);
+
+  try {
+    std::vector<std::string> rev(args.rbegin(), args.rend() - 1);
+    app.parse(rev);
+  } catch (const CLI::CallForHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::CallForAllHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::CallForVersion& e) {
+    return app.exit(e);
+  } catch (const CLI::ParseError& e) {
+    std::cerr << "error: " << e.what() << " (see motionlab --help)\n";
+    return int(ExitCode::kBadInput);
+  }
+
+  try {
+    init_logging(verbose ? "debug" : log_level);
+    forward_torch_warnings();
+    // LibTorch defaults to one thread here; every command starts from the explicit budget.
+    ThreadBudget::resolve(threads).apply_to_torch();
+    return action ? action() : int(ExitCode::kBadInput);
+  } catch (const Error& e) {
+    std::cerr << "error: " << e.what() << "\n";
+    return int(e.code());
+  } catch (const c10::Error& e) {
+    std::cerr << "error: libtorch: " << (verbose ? e.what() : e.what_without_backtrace()) << "\n";
+    return int(ExitCode::kRuntime);
+  } catch (const std::exception& e) {
+    std::cerr << "error: " << e.what() << "\n";
+    return int(ExitCode::kRuntime);
+  }
+}
+
+}  // namespace motionlab::cli

@@ -1,0 +1,22 @@
+// The command-line front end: run_cli parses arguments with CLI11 and dispatches to one subcommand file.
+#pragma once
+
+#include <functional>
+#include <string>
+#include <vector>
+
+namespace CLI {
+class App;
+}
+
+namespace motionlab::cli {
+
+// Returns the process exit code: 0 ok, 1 runtime failure, 2 bad usage or bad input.
+int run_cli(const std::vector<std::string>& args);
+
+// Each subcommand file adds its parser to the app and sets `action` when selected.
+using Action = std::function<int()>;
+void add_list_command(CLI::App& app, Action& action);
+void add_config_command(CLI::App& app, Action& action);
+
+}  // namespace motionlab::cli

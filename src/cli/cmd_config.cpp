@@ -1,0 +1,59 @@
+// `motionlab config show|keys`: the resolved canonical config and its run id / group id; the key reference.
+#include <CLI/CLI.hpp>
+#include <iostream>
+
+#include "cli/cli.hpp"
+#include "core/config/experiment.hpp"
+
+namespace motionlab::cli {
+
+struct ConfigShowOptions {
+  std::string file;
+  std::vector<std::string> overrides;
+  bool json = false;
+};
+
+int run_config_show(const ConfigShowOptions& opt) {
+  const auto r = config::resolve_experiment(opt.file, opt.overrides);
+  if (opt.json) {
+    nlohmann::json out = r.full;
+    std::cout << out.dump(2) << "\n";
+  } else {
+    nlohmann::json hashed = r.canonical;
+    std::cout << "# resolved config of " << opt.file << " (sorted keys, defaults filled in)\n";
+    std::cout << config::to_yaml(hashed);
+    nlohmann::json runtime = nlohmann::json::object();
+    runtime["runtime"] = r.full["runtime"];
+    std::cout << "# runtime-only, not part of the run id:\n" << config::to_yaml(runtime);
+  }
+  std::cout << "run_id: " << r.run_id << "\n";
+  std::cout << "group_id: " << r.group_id << "\n";
+  return 0;
+}
+
+int run_config_keys() {
+  for (const auto& k : config::list_keys<config::ExperimentConfig>()) {
+    std::cout << k.key << " = " << k.default_json << "  (" << k.type << (k.runtime ? ", runtime-only" : "") << ")";
+    if (!k.help.empty()) std::cout << "  " << k.help;
+    std::cout << "\n";
+  }
+  return 0;
+}
+
+void add_config_command(CLI::App& app, Action& action) {
+  auto* cfg = app.add_subcommand("config", "Inspect experiment configs");
+  cfg->require_subcommand(1);
+
+  auto opt = std::make_shared<ConfigShowOptions>();
+  auto* show = cfg->add_subcommand(
+      "show", "Print the resolved config (base: chain merged, overrides applied, defaults filled) and its ids");
+  show->add_option("config", opt->file, "Experiment YAML file")->required();
+  show->add_option("overrides", opt->overrides, "dotted.key=value overrides, applied in order");
+  show->add_flag("--json", opt->json, "Print JSON (all keys, runtime included) instead of YAML");
+  show->callback([&action, opt] { action = [opt] { return run_config_show(*opt); }; });
+
+  auto* keys = cfg->add_subcommand("keys", "List every config key with its type, default and meaning");
+  keys->callback([&action] { action = [] { return run_config_keys(); }; });
+}
+
+}  // namespace motionlab::cli

@@ -1,0 +1,56 @@
+#include "core/config/experiment.hpp"
+
+#include <sstream>
+
+#include "core/sha256.hpp"
+
+namespace motionlab::config {
+
+ResolvedExperiment identify(const ExperimentConfig& config) {
+  ResolvedExperiment r;
+  r.config = config;
+  r.canonical = to_json(config, true);
+  r.full = to_json(config, false);
+  r.run_id = sha256_hex(r.canonical.dump());
+  nlohmann::json group = r.canonical;
+  group.erase("seed");
+  r.group_id = sha256_hex(group.dump());
+  return r;
+}
+
+ResolvedExperiment resolve_experiment(const std::filesystem::path& file, const std::vector<std::string>& overrides) {
+  Node tree = load_config_tree(file);
+  for (const auto& o : overrides) apply_override(tree, o, file.string());
+  return identify(bind<ExperimentConfig>(tree));
+}
+
+namespace {
+
+void emit(std::ostringstream& out, const nlohmann::json& j, int indent) {
+  const std::string pad(std::size_t(indent), ' ');
+  for (auto it = j.begin(); it != j.end(); ++it) {
+    const auto& v = it.value();
+    out << pad << it.key() << ":";
+    if (v.is_object()) {
+      if (v.empty()) {
+        out << " {}\n";
+      } else {
+        out << "\n";
+        emit(out, v, indent + 2);
+      }
+    } else {
+      // Scalars and lists of scalars in JSON flow syntax, which YAML reads identically.
+      out << " " << v.dump() << "\n";
+    }
+  }
+}
+
+}  // namespace
+
+std::string to_yaml(const nlohmann::json& j) {
+  std::ostringstream out;
+  emit(out, j, 0);
+  return out.str();
+}
+
+}  // namespace motionlab::config

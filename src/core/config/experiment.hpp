@@ -1,0 +1,158 @@
+// The experiment config: every setting of one training + evaluation job, as typed structs. Its canonical
+// form (sorted keys, defaults filled, runtime-only keys dropped) hashes to the run id.
+#pragma once
+
+#include <array>
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include "core/config/schema.hpp"
+#include "core/profiles.hpp"
+
+namespace motionlab::config {
+
+// BEV grid and frames (spec sections 1-2; defaults = the paper's nuScenes settings).
+struct DataConfig {
+  std::string dataset = "results/data/synth-cpu";  // nuScenes-format dataroot
+  std::string version = "v1.0-synth";
+  std::array<double, 2> x_range{-32.0, 32.0};
+  std::array<double, 2> y_range{-32.0, 32.0};
+  std::array<double, 2> z_range{-3.0, 2.0};
+  std::array<double, 3> voxel_size{0.25, 0.25, 0.4};
+  int num_frames = 5;       // input sweeps, oldest first
+  int frame_stride = 4;     // sweeps between input frames (0.2 s at 20 Hz)
+  int future_sweeps = 20;   // GT horizon (1 s)
+  double annotation_ratio = 0.01;
+  std::string annotation_mode = "per_frame";
+  int fg_point_cap = 12000;
+  int seg_point_cap = 30000;
+  bool legacy_close_removal = false;
+
+  template <class V>
+  void visit(V& v) {
+    v("dataset", dataset, Rule().doc("nuScenes-format dataroot (real or synthetic)"));
+    v("version", version, Rule().doc("table folder name, e.g. v1.0-trainval, v1.0-mini, v1.0-synth"));
+    v("x_range", x_range, Rule().strictly_increasing().doc("BEV crop along x, metres (strict bounds)"));
+    v("y_range", y_range, Rule().strictly_increasing().doc("BEV crop along y, metres (strict bounds)"));
+    v("z_range", z_range, Rule().strictly_increasing().doc("height crop, metres (strict bounds)"));
+    v("voxel_size", voxel_size, Rule().greater_than(0).at_most(10).doc("voxel edge lengths x, y, z in metres"));
+    v("num_frames", num_frames, Rule().between(1, 20).doc("input sweeps per sample"));
+    v("frame_stride", frame_stride, Rule().between(1, 20).doc("sweeps between input frames"));
+    v("future_sweeps", future_sweeps, Rule().between(1, 40).doc("future sweeps of GT motion"));
+    v("annotation_ratio", annotation_ratio,
+      Rule().greater_than(0).at_most(1).doc("fraction of points with FG/BG labels (1 = full masks)"));
+    v("annotation_mode", annotation_mode,
+      Rule().one_of({"per_frame", "one_frame_per_sequence"})
+          .doc("per_frame: every keyframe partially labelled; one_frame_per_sequence: one frame in 10"));
+    v("fg_point_cap", fg_point_cap, Rule().between(1, 1000000).doc("max FG/NG points per frame in the losses"));
+    v("seg_point_cap", seg_point_cap, Rule().between(1, 1000000).doc("max points in the FG/BG loss"));
+    v("legacy_close_removal", legacy_close_removal,
+      Rule().doc("remove close points of the +-0.5 s frames in the current frame, as the CVPR code"));
+  }
+};
+
+struct ModelConfig {
+  std::string name = "weakmotionnet";
+  double width = 1.0;
+
+  template <class V>
+  void visit(V& v) {
+    v("name", name, Rule().one_of({"presegnet", "weakmotionnet", "selfmotionnet"}).doc("network"));
+    v("width", width, Rule().greater_than(0).at_most(4).doc("channel width multiplier (1 = the paper's model)"));
+  }
+};
+
+struct LossConfig {
+  std::string preset = "rccd_smooth";
+  double phi = 0.005;
+  int conf_warmup_epochs = 10;
+
+  template <class V>
+  void visit(V& v) {
+    v("preset", preset, Rule().doc("named loss configuration (motionlab list shows them)"));
+    v("phi", phi, Rule().at_least(0).doc("weight of the static loss on background / ground points"));
+    v("conf_warmup_epochs", conf_warmup_epochs,
+      Rule().at_least(0).doc("epochs before confidence reweighting starts"));
+  }
+};
+
+struct TrainConfig {
+  int epochs = 80;
+  int batch_size = 16;
+  double lr = 5e-4;
+  std::vector<int> milestones{10, 20, 30, 40};
+  double gamma = 0.5;
+  double beta1 = 1.0;
+  double beta2 = 5.0;
+
+  template <class V>
+  void visit(V& v) {
+    v("epochs", epochs, Rule().between(1, 10000).doc("training epochs"));
+    v("batch_size", batch_size, Rule().between(1, 4096).doc("samples per batch"));
+    v("lr", lr, Rule().greater_than(0).at_most(1).doc("Adam learning rate"));
+    v("milestones", milestones, Rule().at_least(1).strictly_increasing().doc("epochs after which the LR decays"));
+    v("gamma", gamma, Rule().greater_than(0).at_most(1).doc("LR decay factor at each milestone"));
+    v("beta1", beta1, Rule().at_least(0).doc("weight of the FG/BG classification loss"));
+    v("beta2", beta2, Rule().at_least(0).doc("weight of the motion loss"));
+  }
+};
+
+// Settings that change how a job runs, never what it computes: not hashed.
+struct RuntimeConfig {
+  int threads = 0;
+  std::string runs_dir = "results/runs";
+  std::string log_level = "info";
+
+  template <class V>
+  void visit(V& v) {
+    v("threads", threads, Rule().between(0, 1024).doc("intra-op threads (0 = all cores)"));
+    v("runs_dir", runs_dir, Rule().doc("where run folders are created"));
+    v("log_level", log_level, Rule().one_of({"trace", "debug", "info", "warn", "error"}).doc("log verbosity"));
+  }
+};
+
+struct ExperimentConfig {
+  std::string method = "weakmotion_fb";
+  std::string profile = "paper";
+  std::int64_t seed = 0;
+  DataConfig data;
+  ModelConfig model;
+  LossConfig loss;
+  TrainConfig train;
+  RuntimeConfig runtime;
+
+  template <class V>
+  void visit(V& v) {
+    v("method", method,
+      Rule()
+          .one_of({"weakmotion_fb", "weakmotion_ng", "selfmotion_ng", "raw_points", "weakmotion_cvpr"})
+          .doc("training method"));
+    v("profile", profile, Rule().one_of(profiles().names()).doc("size profile the config was written for"));
+    v("seed", seed, Rule().at_least(0).doc("global seed (the run id changes with it, the group id does not)"));
+    v("data", data);
+    v("model", model);
+    v("loss", loss);
+    v("train", train);
+    v("runtime", runtime, Rule().runtime_only());
+  }
+};
+
+// A config read from a file with overrides applied, plus its identity.
+struct ResolvedExperiment {
+  ExperimentConfig config;
+  nlohmann::json canonical;  // hashed form
+  nlohmann::json full;       // including runtime-only keys
+  std::string run_id;        // sha256 of the canonical JSON
+  std::string group_id;      // sha256 of the canonical JSON without the seed
+};
+
+ResolvedExperiment resolve_experiment(const std::filesystem::path& file, const std::vector<std::string>& overrides);
+
+// Identity of an already-bound config (used after programmatic changes, e.g. by sweeps).
+ResolvedExperiment identify(const ExperimentConfig& config);
+
+// Renders JSON as block YAML with sorted keys (valid YAML that reads back to the same config).
+std::string to_yaml(const nlohmann::json& j);
+
+}  // namespace motionlab::config

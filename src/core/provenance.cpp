@@ -1,0 +1,45 @@
+#include "core/provenance.hpp"
+
+#include <unistd.h>
+
+#include "motionlab_version.h"
+#ifdef MOTIONLAB_WITH_TORCH
+#include <torch/version.h>
+#endif
+
+namespace motionlab {
+
+nlohmann::json Provenance::to_json() const {
+  return {{"version", version}, {"git_sha", git_sha}, {"git_dirty", git_dirty}, {"libtorch", libtorch},
+          {"compiler", compiler}, {"host", host}};
+}
+
+Provenance provenance() {
+  Provenance p;
+  p.version = MOTIONLAB_VERSION;
+  p.git_sha = MOTIONLAB_GIT_SHA;
+  p.git_dirty = MOTIONLAB_GIT_DIRTY != 0;
+#ifdef MOTIONLAB_WITH_TORCH
+  p.libtorch = TORCH_VERSION;
+#else
+  p.libtorch = "none";
+#endif
+#if defined(__clang__)
+  p.compiler = "clang " __clang_version__;
+#elif defined(__GNUC__)
+  p.compiler = "gcc " __VERSION__;
+#else
+  p.compiler = "unknown";
+#endif
+  char host[256] = {0};
+  if (::gethostname(host, sizeof host - 1) == 0) p.host = host;
+  return p;
+}
+
+std::string version_line() {
+  const Provenance p = provenance();
+  std::string sha = p.git_sha.size() > 12 ? p.git_sha.substr(0, 12) : p.git_sha;
+  return "motionlab " + p.version + " (git " + sha + (p.git_dirty ? ", dirty" : "") + ") LibTorch " + p.libtorch;
+}
+
+}  // namespace motionlab

@@ -1,0 +1,25 @@
+// Small string helpers shared by the config system and the CLI: edit distance, UTF-8 checks, joins.
+#pragma once
+
+#include <cstddef>
+#include <optional>
+#include <string>
+#include <string_view>
+#include <vector>
+
+namespace motionlab {
+
+// Levenshtein distance (insert, delete, substitute all cost 1).
+std::size_t edit_distance(std::string_view a, std::string_view b);
+
+// The candidate closest to `word`, if it is close enough to be a plausible typo.
+std::optional<std::string> closest_match(std::string_view word, const std::vector<std::string>& candidates);
+
+// Byte offset of the first invalid UTF-8 sequence, or nullopt when the text is valid UTF-8.
+std::optional<std::size_t> find_invalid_utf8(std::string_view text);
+
+std::string join(const std::vector<std::string>& parts, std::string_view sep);
+std::vector<std::string> split(std::string_view text, char sep);
+std::string trim(std::string_view text);
+
+}  // namespace motionlab

@@ -1,0 +1,3 @@
+// Precompiled header: the LibTorch headers dominate compile time, so every torch target reuses this.
+#pragma once
+#include <torch/torch.h>

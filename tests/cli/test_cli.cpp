@@ -1,0 +1,144 @@
+// The motionlab executable as a user runs it: help, version, list, config show, and bad input.
+#include <gtest/gtest.h>
+
+#include <fstream>
+
+#include "core/strings.hpp"
+#include "support/testing.hpp"
+
+using namespace motionlab::test;
+
+namespace {
+std::string chain(const std::string& name) { return (test_data_dir() / "config/chain" / name).string(); }
+}  // namespace
+
+TEST(Cli, HelpListsTheSubcommands) {
+  const auto r = run_motionlab({"--help"});
+  EXPECT_EQ(r.exit_code, 0);
+  for (const char* sub : {"list", "config"}) EXPECT_NE(r.out.find(sub), std::string::npos) << sub;
+}
+
+TEST(Cli, VersionNamesGitAndLibTorch) {
+  const auto r = run_motionlab({"--version"});
+  EXPECT_EQ(r.exit_code, 0);
+  EXPECT_NE(r.out.find("motionlab 0.1.0 (git "), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("LibTorch 1.13"), std::string::npos) << r.out;
+}
+
+TEST(Cli, ListPrintsRegistries) {
+  const auto r = run_motionlab({"list"});
+  EXPECT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.out.find("profile:\n  cpu"), std::string::npos) << r.out;
+  const auto bad = run_motionlab({"list", "nonsense"});
+  EXPECT_EQ(bad.exit_code, 2);
+  EXPECT_EQ(bad.err_lines().size(), 1u);
+}
+
+TEST(Cli, NoSubcommandIsUsageError) {
+  const auto r = run_motionlab({});
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_EQ(r.err_lines().size(), 1u) << r.err;
+  const auto u = run_motionlab({"frobnicate"});
+  EXPECT_EQ(u.exit_code, 2);
+  EXPECT_EQ(u.err_lines().size(), 1u) << u.err;
+}
+
+TEST(Cli, ConfigShowMergesChainAndOverridesWithStableIds) {
+  const auto a = run_motionlab({"config", "show", chain("exp.yaml"), "train.epochs=5", "model.width=0.25"});
+  ASSERT_EQ(a.exit_code, 0) << a.err;
+  EXPECT_NE(a.out.find("method: \"selfmotion_ng\""), std::string::npos) << a.out;  // two bases down
+  EXPECT_NE(a.out.find("  epochs: 5\n"), std::string::npos);                      // override
+  EXPECT_NE(a.out.find("  width: 0.25\n"), std::string::npos);                    // override
+  EXPECT_NE(a.out.find("  batch_size: 8\n"), std::string::npos);                  // from common.yaml
+  EXPECT_NE(a.out.find("  x_range: [-16.0,16.0]\n"), std::string::npos);          // from extra/more.yaml
+  EXPECT_NE(a.out.find("  num_frames: 5\n"), std::string::npos);                  // default
+  const auto lines = motionlab::split(motionlab::trim(a.out), '\n');
+  ASSERT_GE(lines.size(), 2u);
+  const std::string run_line = lines[lines.size() - 2], group_line = lines.back();
+  ASSERT_EQ(run_line.rfind("run_id: ", 0), 0u) << run_line;
+  ASSERT_EQ(group_line.rfind("group_id: ", 0), 0u) << group_line;
+  EXPECT_EQ(run_line.size(), 8u + 64u);
+  EXPECT_EQ(group_line.size(), 10u + 64u);
+
+  const auto b = run_motionlab({"config", "show", chain("exp.yaml"), "train.epochs=5", "model.width=0.25"});
+  EXPECT_EQ(a.out, b.out);
+
+  const auto s = run_motionlab({"config", "show", chain("exp.yaml"), "train.epochs=5", "model.width=0.25", "seed=11"});
+  ASSERT_EQ(s.exit_code, 0);
+  const auto sl = motionlab::split(motionlab::trim(s.out), '\n');
+  EXPECT_NE(sl[sl.size() - 2], run_line);
+  EXPECT_EQ(sl.back(), group_line);
+}
+
+// Each malformed config gives exit code 2, one stderr line naming the file and the key, and writes nothing.
+struct BadCase {
+  std::string name;
+  std::vector<std::pair<std::string, std::string>> files;  // written into the temp folder
+  std::string config;                                       // the file passed on the command line
+  std::vector<std::string> overrides;
+  std::vector<std::string> expect;  // substrings of the one error line ("$D" = the folder)
+};
+
+void PrintTo(const BadCase& c, std::ostream* os) { *os << c.name; }
+
+class CliBadConfig : public ::testing::TestWithParam<BadCase> {};
+
+TEST_P(CliBadConfig, OneLineExitTwoNothingWritten) {
+  const BadCase& c = GetParam();
+  TempDir d, cwd;
+  for (const auto& [name, text] : c.files) {
+    if (text == "<dir>") std::filesystem::create_directories(d / name);
+    else d.write(name, text);
+  }
+  const auto before = d.listing();
+  std::vector<std::string> args = {"config", "show", (d / c.config).string()};
+  args.insert(args.end(), c.overrides.begin(), c.overrides.end());
+  const auto r = run_motionlab(args, cwd.path());
+  EXPECT_EQ(r.exit_code, 2) << r.err;
+  const auto lines = r.err_lines();
+  ASSERT_EQ(lines.size(), 1u) << r.err;
+  EXPECT_TRUE(r.out.empty()) << r.out;
+  for (std::string e : c.expect) {
+    const auto pos = e.find("$D");
+    if (pos != std::string::npos) e.replace(pos, 2, d.path().string());
+    EXPECT_NE(lines[0].find(e), std::string::npos) << "missing '" << e << "' in: " << lines[0];
+  }
+  EXPECT_EQ(d.listing(), before);
+  EXPECT_TRUE(cwd.listing().empty());
+}
+
+INSTANTIATE_TEST_SUITE_P(
+    Malformed, CliBadConfig,
+    ::testing::Values(
+        BadCase{"unknown_key", {{"c.yaml", "train:\n  epoch: 3\n"}}, "c.yaml", {},
+                {"$D/c.yaml:2: train.epoch: unknown key (did you mean 'train.epochs'?)"}},
+        BadCase{"wrong_type", {{"c.yaml", "train:\n  epochs: many\n"}}, "c.yaml", {},
+                {"$D/c.yaml:2: train.epochs: expected an integer"}},
+        BadCase{"out_of_range", {{"c.yaml", "train:\n  lr: -0.1\n"}}, "c.yaml", {},
+                {"$D/c.yaml:2: train.lr: expected a number in (0, 1], got '-0.1'"}},
+        BadCase{"missing_base", {{"c.yaml", "base: nowhere.yaml\n"}}, "c.yaml", {},
+                {"$D/c.yaml:1: base: no such file 'nowhere.yaml'"}},
+        BadCase{"base_cycle", {{"c.yaml", "base: d.yaml\n"}, {"d.yaml", "base: c.yaml\n"}}, "c.yaml", {},
+                {"$D/d.yaml:1: base: inheritance cycle c.yaml -> d.yaml -> c.yaml"}},
+        BadCase{"bad_override_syntax", {{"c.yaml", "seed: 1\n"}}, "c.yaml", {"train.epochs"},
+                {"$D/c.yaml: override 'train.epochs': bad override syntax"}},
+        BadCase{"override_unknown_key", {{"c.yaml", "seed: 1\n"}}, "c.yaml", {"train.epoch=4"},
+                {"$D/c.yaml: override 'train.epoch=4': train.epoch: unknown key (did you mean 'train.epochs'?)"}},
+        BadCase{"override_wrong_type", {{"c.yaml", "seed: 1\n"}}, "c.yaml", {"data.num_frames=five"},
+                {"$D/c.yaml: override 'data.num_frames=five': data.num_frames: expected an integer"}},
+        BadCase{"non_mapping", {{"c.yaml", "- 1\n- 2\n"}}, "c.yaml", {},
+                {"$D/c.yaml", "expected a mapping of keys at the top level, got a list"}},
+        BadCase{"empty_file", {{"c.yaml", ""}}, "c.yaml", {}, {"$D/c.yaml: empty config file"}},
+        BadCase{"duplicate_key", {{"c.yaml", "seed: 1\ntrain:\n  epochs: 2\n  epochs: 3\n"}}, "c.yaml", {},
+                {"$D/c.yaml:4: train.epochs: duplicate key (first defined at line 3)"}},
+        BadCase{"invalid_utf8", {{"c.yaml", "seed: 1\nmethod: \"ab\xC3\x28\"\n"}}, "c.yaml", {},
+                {"$D/c.yaml:2: invalid UTF-8"}},
+        BadCase{"directory", {{"c.yaml", "<dir>"}}, "c.yaml", {}, {"$D/c.yaml: is a directory"}},
+        BadCase{"missing_file", {}, "c.yaml", {}, {"$D/c.yaml: no such file"}},
+        BadCase{"unknown_choice", {{"c.yaml", "method: selfmotion\n"}}, "c.yaml", {},
+                {"$D/c.yaml:1: method: expected one of", "(did you mean 'selfmotion_ng'?)"}},
+        BadCase{"syntax_error", {{"c.yaml", "train: {epochs: 3\n"}}, "c.yaml", {},
+                {"$D/c.yaml:", "YAML syntax error"}},
+        BadCase{"error_in_base", {{"c.yaml", "base: b.yaml\n"}, {"b.yaml", "seed: 1\ntrain:\n  gamma: 2\n"}}, "c.yaml",
+                {}, {"$D/b.yaml:3: train.gamma: expected a number in (0, 1]"}}),
+    [](const ::testing::TestParamInfo<BadCase>& i) { return i.param.name; });

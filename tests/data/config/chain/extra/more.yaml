@@ -1,0 +1,5 @@
+data:
+  x_range: [-16, 16]
+  y_range: [-16, 16]
+loss: !replace
+  preset: rccd

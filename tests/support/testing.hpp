@@ -1,0 +1,39 @@
+// Test helpers: running the motionlab binary as a user would, temporary folders, fixture paths.
+#pragma once
+
+#include <filesystem>
+#include <string>
+#include <vector>
+
+namespace motionlab::test {
+
+struct ProcessResult {
+  int exit_code = -1;
+  std::string out, err;
+  std::vector<std::string> err_lines() const;
+};
+
+// Runs `argv` (argv[0] is the program) with no stdin; captures stdout and stderr.
+ProcessResult run_process(const std::vector<std::string>& argv, const std::filesystem::path& cwd = {});
+// Runs the motionlab executable built next to the tests.
+ProcessResult run_motionlab(const std::vector<std::string>& args, const std::filesystem::path& cwd = {});
+
+// A fresh directory removed at scope exit.
+class TempDir {
+ public:
+  TempDir();
+  ~TempDir();
+  const std::filesystem::path& path() const { return path_; }
+  std::filesystem::path operator/(const std::string& name) const { return path_ / name; }
+  void write(const std::string& name, const std::string& content) const;
+  // Every file below the folder, relative, sorted (to assert that nothing was written).
+  std::vector<std::string> listing() const;
+
+ private:
+  std::filesystem::path path_;
+};
+
+std::filesystem::path shared_dir();
+std::filesystem::path test_data_dir();
+
+}  // namespace motionlab::test

@@ -1,0 +1,198 @@
+// Config system: base chains, merge, overrides, strict typing, canonical form and run ids.
+#include <gtest/gtest.h>
+
+#include "core/config/experiment.hpp"
+#include "support/testing.hpp"
+
+using namespace motionlab;
+using namespace motionlab::config;
+using motionlab::test::TempDir;
+
+namespace {
+
+std::filesystem::path chain(const std::string& name) { return test::test_data_dir() / "config/chain" / name; }
+
+std::string error_of(const std::filesystem::path& file, const std::vector<std::string>& overrides = {}) {
+  try {
+    resolve_experiment(file, overrides);
+  } catch (const ConfigError& e) {
+    return e.what();
+  }
+  return "<no error>";
+}
+
+}  // namespace
+
+TEST(ConfigChain, MergesBasesInOrderThenTheFile) {
+  const auto r = resolve_experiment(chain("exp.yaml"), {});
+  const auto& c = r.config;
+  EXPECT_EQ(c.method, "selfmotion_ng");  // from common.yaml, two levels down
+  EXPECT_EQ(c.profile, "cpu");           // cpu.yaml
+  EXPECT_EQ(c.train.epochs, 12);         // cpu.yaml overrides common.yaml
+  EXPECT_EQ(c.train.batch_size, 8);      // common.yaml survives the merge
+  EXPECT_DOUBLE_EQ(c.train.lr, 0.001);   // exp.yaml
+  EXPECT_EQ(c.seed, 3);
+  EXPECT_DOUBLE_EQ(c.model.width, 0.5);
+  EXPECT_EQ(c.data.x_range[0], -16.0);
+  EXPECT_DOUBLE_EQ(c.data.annotation_ratio, 0.01);
+  // loss: !replace drops common.yaml's phi: it returns to the default.
+  EXPECT_EQ(c.loss.preset, "rccd");
+  EXPECT_DOUBLE_EQ(c.loss.phi, LossConfig{}.phi);
+  // Defaults fill whatever no file sets.
+  EXPECT_EQ(c.data.num_frames, 5);
+  EXPECT_EQ(c.train.milestones, (std::vector<int>{10, 20, 30, 40}));
+}
+
+TEST(ConfigChain, OverridesParseToTheFieldType) {
+  const auto r = resolve_experiment(chain("exp.yaml"),
+                                    {"train.epochs=7", "train.milestones=[2, 4]", "data.legacy_close_removal=true",
+                                     "model.name=presegnet", "runtime.threads=2"});
+  EXPECT_EQ(r.config.train.epochs, 7);
+  EXPECT_EQ(r.config.train.milestones, (std::vector<int>{2, 4}));
+  EXPECT_TRUE(r.config.data.legacy_close_removal);
+  EXPECT_EQ(r.config.model.name, "presegnet");
+  EXPECT_EQ(r.config.runtime.threads, 2);
+}
+
+TEST(ConfigIds, StableAndSensitiveToTheRightKeys) {
+  const auto a = resolve_experiment(chain("exp.yaml"), {"train.epochs=5"});
+  const auto b = resolve_experiment(chain("exp.yaml"), {"train.epochs=5"});
+  EXPECT_EQ(a.run_id, b.run_id);
+  EXPECT_EQ(a.run_id.size(), 64u);
+  EXPECT_EQ(a.group_id.size(), 64u);
+
+  const auto seed = resolve_experiment(chain("exp.yaml"), {"train.epochs=5", "seed=4"});
+  EXPECT_NE(seed.run_id, a.run_id);
+  EXPECT_EQ(seed.group_id, a.group_id);
+
+  const auto runtime = resolve_experiment(chain("exp.yaml"), {"train.epochs=5", "runtime.threads=1"});
+  EXPECT_EQ(runtime.run_id, a.run_id);
+  EXPECT_EQ(runtime.group_id, a.group_id);
+  EXPECT_FALSE(runtime.canonical.contains("runtime"));
+
+  const auto lr = resolve_experiment(chain("exp.yaml"), {"train.epochs=5", "train.lr=0.002"});
+  EXPECT_NE(lr.run_id, a.run_id);
+  EXPECT_NE(lr.group_id, a.group_id);
+}
+
+TEST(ConfigIds, IndependentOfSpellingAndKeyOrder) {
+  TempDir d;
+  d.write("a.yaml", "seed: 1\ntrain:\n  lr: 0.001\n  epochs: 3\nmethod: raw_points\n");
+  d.write("b.yaml", "method: raw_points\ntrain: {epochs: 3, lr: 1e-3}\nseed: 1\nmodel: {width: 1}\n");
+  EXPECT_EQ(resolve_experiment(d / "a.yaml", {}).run_id, resolve_experiment(d / "b.yaml", {}).run_id);
+}
+
+TEST(ConfigIds, CanonicalYamlReadsBackToTheSameId) {
+  const auto a = resolve_experiment(chain("exp.yaml"), {"seed=9"});
+  TempDir d;
+  d.write("canon.yaml", to_yaml(a.full));
+  const auto b = resolve_experiment(d / "canon.yaml", {});
+  EXPECT_EQ(a.run_id, b.run_id);
+  EXPECT_EQ(a.full, b.full);
+}
+
+TEST(ConfigErrors, NameFileLineAndKey) {
+  TempDir d;
+  d.write("x.yaml", "method: raw_points\ntrain:\n  epochs: 3\n  epoch: 4\n");
+  const std::string e = error_of(d / "x.yaml");
+  EXPECT_NE(e.find((d / "x.yaml").string() + ":4: train.epoch: unknown key (did you mean 'train.epochs'?)"),
+            std::string::npos)
+      << e;
+}
+
+TEST(ConfigErrors, TypesAndRanges) {
+  TempDir d;
+  d.write("int.yaml", "train:\n  epochs: 3.5\n");
+  EXPECT_NE(error_of(d / "int.yaml").find("train.epochs: expected an integer in [1, 10000], got '3.5'"),
+            std::string::npos)
+      << error_of(d / "int.yaml");
+  d.write("str.yaml", "train:\n  lr: \"0.1\"\n");
+  EXPECT_NE(error_of(d / "str.yaml").find("train.lr: expected"), std::string::npos);
+  d.write("bool.yaml", "data:\n  legacy_close_removal: 1\n");
+  EXPECT_NE(error_of(d / "bool.yaml").find("data.legacy_close_removal: expected true or false"), std::string::npos);
+  d.write("len.yaml", "data:\n  voxel_size: [0.25, 0.25]\n");
+  EXPECT_NE(error_of(d / "len.yaml").find("data.voxel_size: expected a list of 3 values"), std::string::npos);
+  d.write("elem.yaml", "data:\n  voxel_size: [0.25, 0, 0.4]\n");
+  EXPECT_NE(error_of(d / "elem.yaml").find("data.voxel_size[1]: expected a number in (0, 10]"), std::string::npos)
+      << error_of(d / "elem.yaml");
+  d.write("inc.yaml", "data:\n  x_range: [5, -5]\n");
+  EXPECT_NE(error_of(d / "inc.yaml").find("data.x_range: expected strictly increasing"), std::string::npos);
+  d.write("choice.yaml", "method: weakmotion_fbb\n");
+  EXPECT_NE(error_of(d / "choice.yaml").find("did you mean 'weakmotion_fb'?"), std::string::npos);
+  d.write("section.yaml", "train: 5\n");
+  EXPECT_NE(error_of(d / "section.yaml").find("train: expected a mapping"), std::string::npos);
+  d.write("null.yaml", "seed:\n");
+  EXPECT_NE(error_of(d / "null.yaml").find("seed: expected"), std::string::npos);
+  d.write("big.yaml", "seed: 99999999999999999999999\n");
+  EXPECT_NE(error_of(d / "big.yaml").find("seed: expected"), std::string::npos);
+  d.write("nan.yaml", "train:\n  lr: .nan\n");
+  EXPECT_NE(error_of(d / "nan.yaml").find("train.lr: expected"), std::string::npos);
+}
+
+TEST(ConfigErrors, OverrideProblemsNameTheOverride) {
+  const auto f = chain("exp.yaml");
+  EXPECT_NE(error_of(f, {"train.epochs"}).find("override 'train.epochs': bad override syntax"), std::string::npos);
+  EXPECT_NE(error_of(f, {"train..epochs=3"}).find("bad override syntax"), std::string::npos);
+  EXPECT_NE(error_of(f, {"=3"}).find("bad override syntax"), std::string::npos);
+  EXPECT_NE(error_of(f, {"train.epoch=3"}).find("train.epoch: unknown key (did you mean 'train.epochs'?)"),
+            std::string::npos);
+  EXPECT_NE(error_of(f, {"train.epochs.x=3"}).find("'train.epochs' is a scalar"), std::string::npos);
+  EXPECT_NE(error_of(f, {"train.epochs=[1, 2"}).find("YAML syntax error"), std::string::npos);
+  EXPECT_NE(error_of(f, {"base=other.yaml"}).find("cannot be overridden"), std::string::npos);
+  EXPECT_NE(error_of(f, {"train.epochs=abc"}).find(f.string() + ": override 'train.epochs=abc': train.epochs:"),
+            std::string::npos)
+      << error_of(f, {"train.epochs=abc"});
+}
+
+TEST(ConfigErrors, BaseChainProblems) {
+  TempDir d;
+  d.write("a.yaml", "base: b.yaml\nseed: 1\n");
+  d.write("b.yaml", "base: c.yaml\n");
+  d.write("c.yaml", "base: a.yaml\n");
+  const std::string cyc = error_of(d / "a.yaml");
+  EXPECT_NE(cyc.find((d / "c.yaml").string() + ":1: base: inheritance cycle a.yaml -> b.yaml -> c.yaml -> a.yaml"),
+            std::string::npos)
+      << cyc;
+  d.write("m.yaml", "base: [missing.yaml]\n");
+  EXPECT_NE(error_of(d / "m.yaml").find("m.yaml:1: base: no such file 'missing.yaml'"), std::string::npos);
+  d.write("t.yaml", "base: {a: 1}\n");
+  EXPECT_NE(error_of(d / "t.yaml").find("base: expected a file path"), std::string::npos);
+  // A diamond (one base reached twice) is not a cycle.
+  d.write("top.yaml", "base: [l.yaml, r.yaml]\n");
+  d.write("l.yaml", "base: root.yaml\ntrain: {epochs: 2}\n");
+  d.write("r.yaml", "base: root.yaml\n");
+  d.write("root.yaml", "seed: 5\n");
+  EXPECT_EQ(resolve_experiment(d / "top.yaml", {}).config.seed, 5);
+}
+
+TEST(ConfigErrors, FileLevelProblems) {
+  TempDir d;
+  d.write("empty.yaml", "\n  \n");
+  EXPECT_NE(error_of(d / "empty.yaml").find("empty config file"), std::string::npos);
+  d.write("list.yaml", "- a\n- b\n");
+  EXPECT_NE(error_of(d / "list.yaml").find("expected a mapping of keys at the top level"), std::string::npos);
+  d.write("dup.yaml", "train:\n  epochs: 3\n  epochs: 4\n");
+  EXPECT_NE(error_of(d / "dup.yaml").find("dup.yaml:3: train.epochs: duplicate key (first defined at line 2)"),
+            std::string::npos)
+      << error_of(d / "dup.yaml");
+  d.write("utf.yaml", "seed: 1\nmethod: \"\xff\"\n");
+  EXPECT_NE(error_of(d / "utf.yaml").find("utf.yaml:2: invalid UTF-8"), std::string::npos) << error_of(d / "utf.yaml");
+  d.write("syn.yaml", "train: [1, 2\n");
+  EXPECT_NE(error_of(d / "syn.yaml").find("YAML syntax error"), std::string::npos);
+  d.write("tag.yaml", "train: !merge {epochs: 2}\n");
+  EXPECT_NE(error_of(d / "tag.yaml").find("unknown tag '!merge'"), std::string::npos);
+  std::filesystem::create_directories(d / "dir.yaml");
+  EXPECT_NE(error_of(d / "dir.yaml").find("is a directory"), std::string::npos);
+  EXPECT_NE(error_of(d / "none.yaml").find("no such file"), std::string::npos);
+}
+
+TEST(ConfigKeys, ListsEveryLeafWithRuntimeFlag) {
+  const auto keys = list_keys<ExperimentConfig>();
+  bool saw_threads = false, saw_epochs = false;
+  for (const auto& k : keys) {
+    if (k.key == "runtime.threads") saw_threads = k.runtime;
+    if (k.key == "train.epochs") saw_epochs = !k.runtime && k.default_json == "80";
+  }
+  EXPECT_TRUE(saw_threads);
+  EXPECT_TRUE(saw_epochs);
+}

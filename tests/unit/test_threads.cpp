@@ -1,0 +1,41 @@
+#include <gtest/gtest.h>
+
+#include <atomic>
+#include <cstdlib>
+#include <stdexcept>
+
+#include "core/error.hpp"
+#include "core/threads.hpp"
+
+using namespace motionlab;
+
+TEST(ThreadBudget, ResolvesExplicitEnvAndDefault) {
+  EXPECT_EQ(ThreadBudget::resolve(3).total, 3);
+  ::setenv("MOTIONLAB_THREADS", "5", 1);
+  EXPECT_EQ(ThreadBudget::resolve(0).total, 5);
+  ::setenv("MOTIONLAB_THREADS", "zero", 1);
+  EXPECT_THROW(ThreadBudget::resolve(0), InputError);
+  ::unsetenv("MOTIONLAB_THREADS");
+  EXPECT_EQ(ThreadBudget::resolve(0).total, hardware_cores());
+  EXPECT_THROW(ThreadBudget::resolve(-1), InputError);
+}
+
+TEST(ParallelFor, VisitsEveryIndexOnceAndRethrows) {
+  std::vector<std::atomic<int>> hits(1000);
+  parallel_for(hits.size(), 4, [&](std::size_t i) { hits[i]++; });
+  for (auto& h : hits) EXPECT_EQ(h.load(), 1);
+  EXPECT_THROW(parallel_for(100, 3,
+                            [](std::size_t i) {
+                              if (i == 42) throw std::runtime_error("boom");
+                            }),
+               std::runtime_error);
+}
+
+TEST(ThreadPool, RunsTasks) {
+  ThreadPool pool(2);
+  std::atomic<int> sum{0};
+  std::vector<std::future<void>> f;
+  for (int i = 1; i <= 100; ++i) f.push_back(pool.submit([&sum, i] { sum += i; }));
+  for (auto& x : f) x.get();
+  EXPECT_EQ(sum.load(), 5050);
+}
