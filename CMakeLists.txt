@@ -39,6 +39,9 @@ find_package(nlohmann_json REQUIRED)
 find_package(CLI11 REQUIRED)
 if(MOTIONLAB_WITH_TORCH)
   find_package(Torch REQUIRED)
+  # at::parallel_for is an inline template around `#pragma omp parallel`: code that calls it must be built
+  # with OpenMP, or it silently runs on one thread.
+  find_package(OpenMP REQUIRED)
 endif()
 
 # Git sha and dirty flag, regenerated at every build (only a change rewrites the header).
@@ -74,7 +77,7 @@ if(MOTIONLAB_WITH_TORCH)
        src/train/*.cpp src/eval/*.cpp src/sweep/*.cpp src/store/*.cpp src/report/*.cpp)
   add_library(motionlab_lib STATIC ${MOTIONLAB_TORCH_SOURCES})
   target_compile_options(motionlab_lib PRIVATE ${MOTIONLAB_WARNINGS})
-  target_link_libraries(motionlab_lib PUBLIC motionlab_core ${TORCH_LIBRARIES})
+  target_link_libraries(motionlab_lib PUBLIC motionlab_core ${TORCH_LIBRARIES} OpenMP::OpenMP_CXX)
   target_compile_definitions(motionlab_lib PUBLIC MOTIONLAB_WITH_TORCH=1)
   # The torch headers dominate compile time (about 19 s a file): precompile them once and reuse them in
   # every torch target (loading the 570 MB PCH still costs about 5 s a file).

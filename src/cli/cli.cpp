@@ -7,12 +7,14 @@
 
 #include "core/error.hpp"
 #include "core/log.hpp"
+#include "core/process.hpp"
 #include "core/provenance.hpp"
 #include "core/threads.hpp"
 
 namespace motionlab::cli {
 
 int run_cli(const std::vector<std::string>& args) {
+  tune_allocator();
   CLI::App app{
       "motionlab: weakly and self-supervised class-agnostic motion prediction from LiDAR BEV maps "
       "(WeakMotion-FB/NG, SelfMotion-NG, RCCD), with sweeps, a results store and paper-style reports.",
@@ -31,6 +33,7 @@ int run_cli(const std::vector<std::string>& args) {
   Action action;
   add_list_command(app, action);
   add_config_command(app, action);
+  add_loss_command(app, action);
 
   try {
     std::vector<std::string> rev(args.rbegin(), args.rend() - 1);

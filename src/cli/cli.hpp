@@ -18,5 +18,6 @@ int run_cli(const std::vector<std::string>& args);
 using Action = std::function<int()>;
 void add_list_command(CLI::App& app, Action& action);
 void add_config_command(CLI::App& app, Action& action);
+void add_loss_command(CLI::App& app, Action& action);
 
 }  // namespace motionlab::cli

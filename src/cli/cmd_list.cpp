@@ -5,6 +5,7 @@
 #include "cli/cli.hpp"
 #include "core/profiles.hpp"
 #include "core/registry.hpp"
+#include "loss/registries.hpp"
 
 namespace motionlab::cli {
 
@@ -13,7 +14,9 @@ struct ListOptions {
 };
 
 int run_list(const ListOptions& opt) {
-  profiles();  // make sure the built-in registries are registered
+  // Make sure the built-in registries are registered.
+  profiles();
+  loss::ensure_registries();
   bool any = false;
   for (const auto& l : all_listings()) {
     if (!opt.kind.empty() && l.kind != opt.kind) continue;
@@ -34,7 +37,7 @@ int run_list(const ListOptions& opt) {
 
 void add_list_command(CLI::App& app, Action& action) {
   auto opt = std::make_shared<ListOptions>();
-  auto* sub = app.add_subcommand("list", "Print the registered names (profiles, and later models, losses, ...)");
+  auto* sub = app.add_subcommand("list", "Print the registered names (profiles, penalties, losses, ...)");
   sub->add_option("kind", opt->kind, "Only this registry");
   sub->callback([&action, opt] { action = [opt] { return run_list(*opt); }; });
 }

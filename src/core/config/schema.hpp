@@ -257,6 +257,12 @@ T bind(const Node& root) {
   return value;
 }
 
+// Reads a tree onto an existing struct: keys the tree lacks keep their current values (e.g. a preset's).
+template <class T>
+void bind_into(const Node& root, T& value) {
+  read_value(root, "", value, Rule());
+}
+
 template <class T>
 nlohmann::json to_json(const T& value, bool canonical) {
   nlohmann::json j = nlohmann::json::object();

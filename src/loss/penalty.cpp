@@ -1,0 +1,75 @@
+#include "loss/penalty.hpp"
+
+#include <torch/torch.h>
+
+#include <cmath>
+
+namespace motionlab::loss {
+
+namespace {
+
+// Squared norm of the residual in units of the scale: s = ||eps||^2 / c^2.
+torch::Tensor scaled_sq(const torch::Tensor& r, double c) { return r.pow(2).sum(1) / (c * c); }
+
+// [P] eq. CD: ||eps||_2^2.
+torch::Tensor l2(const torch::Tensor& r, const PenaltyOptions& o) { return scaled_sq(r, o.scale); }
+
+// ||eps||_1 (of eps / c).
+torch::Tensor l1(const torch::Tensor& r, const PenaltyOptions& o) { return r.abs().sum(1) / o.scale; }
+
+// 1 - exp(-eps^2 / 2).
+torch::Tensor welsch_leclerc(const torch::Tensor& r, const PenaltyOptions& o) {
+  return 1.0 - torch::exp(-0.5 * scaled_sq(r, o.scale));
+}
+
+// eps^2 / (eps^2 + 1).
+torch::Tensor geman_mcclure(const torch::Tensor& r, const PenaltyOptions& o) {
+  const torch::Tensor s = scaled_sq(r, o.scale);
+  return s / (s + 1.0);
+}
+
+// Barron, "A General and Adaptive Robust Loss Function" (CVPR 2019), on x = ||eps||_2:
+//   rho(x, a, c) = |a - 2| / a * (((x / c)^2 / |a - 2| + 1)^(a / 2) - 1), with its limits at a = 2, 0, -inf.
+// Special cases: a = 2: 0.5 (x/c)^2 (L2); a = 1: sqrt((x/c)^2 + 1) - 1 (Charbonnier); a = 0: log(0.5 (x/c)^2 + 1)
+// (Cauchy); a = -2: 2 (x/c)^2 / ((x/c)^2 + 4) (Geman-McClure); a -> -inf: 1 - exp(-0.5 (x/c)^2) (Welsch).
+torch::Tensor barron(const torch::Tensor& r, const PenaltyOptions& o) {
+  const double a = o.alpha;
+  const torch::Tensor s = scaled_sq(r, o.scale);
+  if (std::abs(a - 2.0) < 1e-9) return 0.5 * s;
+  if (std::abs(a) < 1e-9) return torch::log1p(0.5 * s);
+  if (a <= -1e6) return 1.0 - torch::exp(-0.5 * s);
+  const double b = std::abs(a - 2.0);
+  return (b / a) * (torch::pow(s / b + 1.0, a / 2.0) - 1.0);
+}
+
+}  // namespace
+
+const Registry<Penalty>& penalties() {
+  static const Registry<Penalty>* reg = [] {
+    auto* r = new Registry<Penalty>("penalty");
+    r->add("l2", "||e||^2 (plain Chamfer; Table 6 row a)", {l2});
+    r->add("l1", "||e||_1 (the CVPR CCD; row b)", {l1});
+    r->add("welsch_leclerc", "1 - exp(-||e||^2 / 2) (row c)", {welsch_leclerc});
+    r->add("geman_mcclure", "||e||^2 / (||e||^2 + 1), the RCCD default (rows d-i)", {geman_mcclure});
+    r->add("barron", "Barron's general robust penalty, shape alpha and scale c", {barron});
+    register_listing("penalty", [r] { return r->listing(); });
+    return r;
+  }();
+  return *reg;
+}
+
+torch::Tensor apply_penalty(const torch::Tensor& residual, const PenaltyOptions& options) {
+  return penalties().get(options.name).fn(residual, options);
+}
+
+}  // namespace motionlab::loss
+
+#include "loss/motion_loss.hpp"
+#include "loss/registries.hpp"
+
+namespace motionlab::loss {
+void ensure_registries() {
+  penalties();
+  loss_presets();
+}
+}  // namespace motionlab::loss

@@ -1,0 +1,56 @@
+// RCCD + smoothness, forward + backward, on the paper's 256 x 256 grid with N FG points per frame.
+// Run: build/release/tests/bench_loss --benchmark_filter=BM_RCCDSmooth
+#include <benchmark/benchmark.h>
+#include <torch/torch.h>
+
+#include "core/process.hpp"
+#include "loss/motion_loss.hpp"
+
+using namespace motionlab;
+
+namespace {
+
+// FG points on 40 box-shaped objects spread over the grid; each frame moves the objects by up to 1 m.
+torch::Tensor objects(int n, double shift, std::uint64_t seed) {
+  torch::manual_seed(seed);
+  const int k = 40;
+  torch::Tensor centres = torch::rand({k, 3}) * 50 - 25;
+  centres.select(1, 2).fill_(-1.0);
+  torch::Tensor vel = torch::randn({k, 3}) * 0.5;
+  vel.select(1, 2).zero_();
+  torch::manual_seed(seed + 1000 + std::uint64_t(shift * 10 + 10));
+  const torch::Tensor which = torch::randint(0, k, {n}, torch::kInt64);
+  const torch::Tensor local = (torch::rand({n, 3}) - 0.5) * torch::tensor({4.0f, 2.0f, 1.5f});
+  return centres.index_select(0, which) + shift * vel.index_select(0, which) + local;
+}
+
+void BM_RCCDSmooth(benchmark::State& state) {
+  const int n = int(state.range(0));
+  at::set_num_threads(2);
+  loss::MotionLossSample s;
+  s.past = objects(n, -1.0, 1);
+  s.current = objects(n, 0.0, 1);
+  s.future = objects(n, 1.0, 1);
+  const loss::MotionLossOptions o = loss::loss_presets().get("rccd_smooth").options;
+  const data::BevGrid grid;
+  torch::Tensor disp = (0.2 * torch::randn({1, 2, 256, 256})).requires_grad_(true);
+  for (auto _ : state) {
+    disp.mutable_grad() = torch::Tensor();
+    auto r = loss::motion_loss(disp, {s}, o, grid, 20, 2);
+    r.total.backward();
+    benchmark::DoNotOptimize(disp.grad().data_ptr());
+  }
+  state.SetItemsProcessed(state.iterations() * n);
+}
+BENCHMARK(BM_RCCDSmooth)->Arg(6000)->Arg(12000)->Unit(benchmark::kMillisecond)->UseRealTime();
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  motionlab::tune_allocator();
+  benchmark::Initialize(&argc, argv);
+  if (benchmark::ReportUnrecognizedArguments(argc, argv)) return 1;
+  benchmark::RunSpecifiedBenchmarks();
+  benchmark::Shutdown();
+  return 0;
+}

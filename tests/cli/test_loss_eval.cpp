@@ -1,0 +1,75 @@
+// `motionlab loss eval` on the golden inputs, as a user runs it; bad input.
+#include <gtest/gtest.h>
+
+#include <nlohmann/json.hpp>
+
+#include "core/fs.hpp"
+#include "core/npy.hpp"
+#include "support/testing.hpp"
+
+using namespace motionlab;
+using namespace motionlab::test;
+
+namespace {
+std::string golden_dir() { return (shared_dir() / "golden/reference-seed0").string(); }
+nlohmann::json expected() {
+  return nlohmann::json::parse(read_file(shared_dir() / "golden/reference-seed0/expected.json"));
+}
+}  // namespace
+
+TEST(CliLossEval, CcdCvprReproducesTheGoldenValuesAndWritesTheGradient) {
+  TempDir d;
+  for (const auto& [name, epoch] : {std::pair<std::string, int>{"ccd_no_reweight", 1}, {"ccd_reweight", 20}}) {
+    const auto out = d / (name + "/result.json");
+    const auto r = run_motionlab({"loss", "eval", "--loss", "ccd_cvpr", "--inputs", golden_dir(), "--out", out.string(),
+                                  "epoch=" + std::to_string(epoch)});
+    ASSERT_EQ(r.exit_code, 0) << r.err;
+    const auto j = nlohmann::json::parse(read_file(out));
+    const auto want = expected()[name + "_exact_nn"];
+    EXPECT_NEAR(j["loss"].get<double>(), want["loss"].get<double>(), 1e-5 * want["loss"].get<double>());
+    EXPECT_NEAR(j["grad_abs_sum"].get<double>(), want["grad_abs_sum"].get<double>(), 1e-5);
+    EXPECT_EQ(j["skipped_samples"].get<int>(), 0);
+    EXPECT_TRUE(j["terms"].contains("chamfer_future"));
+    const NpyArray grad = read_npy(d / (name + "/grad.npy"));
+    EXPECT_EQ(grad.shape, (std::vector<std::int64_t>{2, 256, 256}));
+  }
+}
+
+TEST(CliLossEval, SegLossAndOptions) {
+  TempDir d;
+  const auto r = run_motionlab(
+      {"loss", "eval", "--loss", "fgbg_seg", "--inputs", golden_dir(), "--out", (d / "seg.json").string()});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const auto j = nlohmann::json::parse(read_file(d / "seg.json"));
+  const double want = expected()["fgbg_seg_loss"]["loss"].get<double>();
+  EXPECT_NEAR(j["loss"].get<double>(), want, 1e-5 * want);
+  // Options change the value: the paper's RCCD with a barron penalty.
+  const auto b = run_motionlab({"loss", "eval", "--loss", "rccd_smooth", "--inputs", golden_dir(), "--out",
+                                (d / "b.json").string(), "penalty.name=barron", "penalty.alpha=0", "epoch=20"});
+  ASSERT_EQ(b.exit_code, 0) << b.err;
+  const auto jb = nlohmann::json::parse(read_file(d / "b.json"));
+  EXPECT_GT(jb["loss"].get<double>(), 0.0);
+  EXPECT_EQ(jb["options"]["penalty"]["name"], "barron");
+}
+
+TEST(CliLossEval, BadInputIsOneLineExitTwoNothingWritten) {
+  TempDir d;
+  d.write("partial/pc_current.npy", "not npy");
+  const std::vector<std::pair<std::vector<std::string>, std::string>> cases = {
+      {{"--loss", "rccd_smoth", "--inputs", golden_dir()}, "unknown loss 'rccd_smoth' (did you mean 'rccd_smooth'?)"},
+      {{"--loss", "rccd", "--inputs", golden_dir(), "epoch=0"}, "epoch: expected an integer in [1, 100000]"},
+      {{"--loss", "rccd", "--inputs", golden_dir(), "penalty.nme=l1"}, "did you mean 'penalty.name'?"},
+      {{"--loss", "rccd", "--inputs", golden_dir(), "penalty.name=l3"}, "unknown penalty 'l3'"},
+      {{"--loss", "rccd", "--inputs", (d / "nowhere").string()}, "--inputs must be a folder"},
+      {{"--loss", "rccd", "--inputs", (d / "partial").string()}, "pc_current.npy: not a supported .npy file"},
+  };
+  for (const auto& [args, message] : cases) {
+    std::vector<std::string> argv = {"loss", "eval", "--out", (d / "out/r.json").string()};
+    argv.insert(argv.end(), args.begin(), args.end());
+    const auto r = run_motionlab(argv);
+    EXPECT_EQ(r.exit_code, 2) << message << ": " << r.err;
+    ASSERT_EQ(r.err_lines().size(), 1u) << r.err;
+    EXPECT_NE(r.err.find(message), std::string::npos) << r.err;
+    EXPECT_FALSE(std::filesystem::exists(d / "out")) << message;
+  }
+}
