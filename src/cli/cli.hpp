@@ -19,5 +19,6 @@ using Action = std::function<int()>;
 void add_list_command(CLI::App& app, Action& action);
 void add_config_command(CLI::App& app, Action& action);
 void add_loss_command(CLI::App& app, Action& action);
+void add_model_command(CLI::App& app, Action& action);
 
 }  // namespace motionlab::cli

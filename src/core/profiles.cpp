@@ -5,9 +5,9 @@ namespace motionlab {
 const Registry<Profile>& profiles() {
   static const Registry<Profile>* reg = [] {
     auto* r = new Registry<Profile>("profile");
-    r->add("paper", "nuScenes settings of the paper: 256x256x13 grid, 5 frames, full epochs (GPU)", {"paper"});
-    r->add("cpu", "synthetic default sized for 2 CPU cores: one job in <= 10 min", {"cpu"});
-    r->add("tiny", "seconds per job: tests and smoke runs", {"tiny"});
+    r->add("paper", "nuScenes settings of the paper: 256x256x13 grid, 5 frames, full epochs (GPU)", {"paper", 256, 13, 1.0});
+    r->add("cpu", "synthetic default sized for 2 CPU cores: one job in <= 10 min", {"cpu", 128, 13, 0.5});
+    r->add("tiny", "seconds per job: tests and smoke runs", {"tiny", 64, 13, 0.25});
     register_listing("profile", [r] { return r->listing(); });
     return r;
   }();

@@ -10,6 +10,9 @@ namespace motionlab {
 
 struct Profile {
   std::string name;
+  int grid = 256;        // BEV cells per side (the x and y ranges are +-grid * 0.125 m at 0.25 m cells)
+  int height_bins = 13;  // z bins over (-3, 2) at 0.4 m
+  double width = 1.0;    // network width multiplier
 };
 
 const Registry<Profile>& profiles();

@@ -66,10 +66,12 @@ torch::Tensor apply_penalty(const torch::Tensor& residual, const PenaltyOptions&
 
 #include "loss/motion_loss.hpp"
 #include "loss/registries.hpp"
+#include "model/networks.hpp"
 
 namespace motionlab::loss {
 void ensure_registries() {
   penalties();
   loss_presets();
+  model::models();
 }
 }  // namespace motionlab::loss

@@ -1,7 +1,11 @@
 // Config system: base chains, merge, overrides, strict typing, canonical form and run ids.
 #include <gtest/gtest.h>
 
+#include <cmath>
+
 #include "core/config/experiment.hpp"
+#include "core/profiles.hpp"
+#include "data/bev_grid.hpp"
 #include "support/testing.hpp"
 
 using namespace motionlab;
@@ -195,4 +199,24 @@ TEST(ConfigKeys, ListsEveryLeafWithRuntimeFlag) {
   }
   EXPECT_TRUE(saw_threads);
   EXPECT_TRUE(saw_epochs);
+}
+
+TEST(Profiles, RegistryAgreesWithTheProfileConfigs) {
+  for (const std::string name : {"paper", "cpu", "tiny"}) {
+    const auto r = resolve_experiment(std::filesystem::path(MOTIONLAB_SOURCE_DIR) / "experiments/profiles" /
+                                          (name + ".yaml"),
+                                      {});
+    const Profile& p = profiles().get(name);
+    const auto& d = r.config.data;
+    EXPECT_EQ(r.config.profile, name);
+    data::BevGrid g;
+    g.x_range = d.x_range;
+    g.y_range = d.y_range;
+    g.z_range = d.z_range;
+    g.voxel = d.voxel_size;
+    EXPECT_EQ(g.size_x(), p.grid) << name;
+    EXPECT_EQ(g.size_y(), p.grid) << name;
+    EXPECT_EQ(g.size_z(), p.height_bins) << name;
+    EXPECT_DOUBLE_EQ(r.config.model.width, p.width) << name;
+  }
 }

@@ -1,0 +1,205 @@
+#include "model/networks.hpp"
+
+#include <cmath>
+
+#include "core/error.hpp"
+
+namespace motionlab::model {
+
+namespace F = torch::nn::functional;
+using torch::nn::BatchNorm2d;
+using torch::nn::Conv2d;
+using torch::nn::Conv2dOptions;
+
+int scaled(int channels, double width) { return std::max(1, int(std::lround(channels * width))); }
+
+namespace {
+
+Conv2d conv3x3(int in, int out, int stride = 1) { return Conv2d(Conv2dOptions(in, out, 3).stride(stride).padding(1)); }
+
+// conv -> BN -> ReLU; the ReLU works in place on the BN output (it owns it), saving a copy per layer.
+torch::Tensor cbr(Conv2d& c, BatchNorm2d& bn, const torch::Tensor& x) {
+  torch::Tensor y = bn->forward(c->forward(x));
+  return y.relu_();
+}
+
+torch::Tensor up2(const torch::Tensor& x) {
+  return F::interpolate(x, F::InterpolateFuncOptions().scale_factor(std::vector<double>{2.0, 2.0}).mode(torch::kNearest)
+                               .recompute_scale_factor(false));
+}
+
+// Max over the temporal axis of a (B*T, C, H, W) batch.
+torch::Tensor max_t(const torch::Tensor& x, std::int64_t batch) {
+  const std::int64_t t = x.size(0) / batch;
+  if (t == 1) return x;
+  return std::get<0>(x.view({batch, t, x.size(1), x.size(2), x.size(3)}).max(1));
+}
+
+}  // namespace
+
+Conv3DBlockImpl::Conv3DBlockImpl(int in, int out) {
+  conv3d = register_module("conv3d", torch::nn::Conv3d(torch::nn::Conv3dOptions(in, out, {3, 1, 1})));
+  bn3d = register_module("bn3d", torch::nn::BatchNorm3d(out));
+}
+
+torch::Tensor Conv3DBlockImpl::forward(const torch::Tensor& x, std::int64_t batch) {
+  const std::int64_t t = x.size(0) / batch;
+  torch::Tensor y = x.view({batch, t, x.size(1), x.size(2), x.size(3)}).permute({0, 2, 1, 3, 4});
+  y = bn3d->forward(conv3d->forward(y)).relu_();  // (B, C', T-2, H, W)
+  y = y.permute({0, 2, 1, 3, 4}).contiguous();
+  return y.view({-1, y.size(2), y.size(3), y.size(4)});
+}
+
+STPNImpl::STPNImpl(int in_channels, double w, bool temporal) : temporal_(temporal) {
+  const int c32 = scaled(32, w), c64 = scaled(64, w), c128 = scaled(128, w), c256 = scaled(256, w),
+            c512 = scaled(512, w);
+  // Registration order of the reference: convs, BNs, the temporal blocks, then the pyramid.
+  conv_pre_1 = register_module("conv_pre_1", conv3x3(in_channels, c32));
+  conv_pre_2 = register_module("conv_pre_2", conv3x3(c32, c32));
+  bn_pre_1 = register_module("bn_pre_1", BatchNorm2d(c32));
+  bn_pre_2 = register_module("bn_pre_2", BatchNorm2d(c32));
+  if (temporal) {
+    conv3d_1 = register_module("conv3d_1", Conv3DBlock(c64, c64));
+    conv3d_2 = register_module("conv3d_2", Conv3DBlock(c128, c128));
+  }
+  conv1_1 = register_module("conv1_1", conv3x3(c32, c64, 2));
+  conv1_2 = register_module("conv1_2", conv3x3(c64, c64));
+  conv2_1 = register_module("conv2_1", conv3x3(c64, c128, 2));
+  conv2_2 = register_module("conv2_2", conv3x3(c128, c128));
+  conv3_1 = register_module("conv3_1", conv3x3(c128, c256, 2));
+  conv3_2 = register_module("conv3_2", conv3x3(c256, c256));
+  conv4_1 = register_module("conv4_1", conv3x3(c256, c512, 2));
+  conv4_2 = register_module("conv4_2", conv3x3(c512, c512));
+  conv5_1 = register_module("conv5_1", conv3x3(c512 + c256, c256));
+  conv5_2 = register_module("conv5_2", conv3x3(c256, c256));
+  conv6_1 = register_module("conv6_1", conv3x3(c256 + c128, c128));
+  conv6_2 = register_module("conv6_2", conv3x3(c128, c128));
+  conv7_1 = register_module("conv7_1", conv3x3(c128 + c64, c64));
+  conv7_2 = register_module("conv7_2", conv3x3(c64, c64));
+  conv8_1 = register_module("conv8_1", conv3x3(c64 + c32, c32));
+  conv8_2 = register_module("conv8_2", conv3x3(c32, c32));
+  bn1_1 = register_module("bn1_1", BatchNorm2d(c64));
+  bn1_2 = register_module("bn1_2", BatchNorm2d(c64));
+  bn2_1 = register_module("bn2_1", BatchNorm2d(c128));
+  bn2_2 = register_module("bn2_2", BatchNorm2d(c128));
+  bn3_1 = register_module("bn3_1", BatchNorm2d(c256));
+  bn3_2 = register_module("bn3_2", BatchNorm2d(c256));
+  bn4_1 = register_module("bn4_1", BatchNorm2d(c512));
+  bn4_2 = register_module("bn4_2", BatchNorm2d(c512));
+  bn5_1 = register_module("bn5_1", BatchNorm2d(c256));
+  bn5_2 = register_module("bn5_2", BatchNorm2d(c256));
+  bn6_1 = register_module("bn6_1", BatchNorm2d(c128));
+  bn6_2 = register_module("bn6_2", BatchNorm2d(c128));
+  bn7_1 = register_module("bn7_1", BatchNorm2d(c64));
+  bn7_2 = register_module("bn7_2", BatchNorm2d(c64));
+  bn8_1 = register_module("bn8_1", BatchNorm2d(c32));
+  bn8_2 = register_module("bn8_2", BatchNorm2d(c32));
+}
+
+torch::Tensor STPNImpl::forward(const torch::Tensor& input) {
+  const std::int64_t batch = input.size(0), t = input.size(1);
+  // Per-frame layers run on a (B*T) batch, frame-major inside each sample, as the reference.
+  torch::Tensor x = input.reshape({batch * t, input.size(2), input.size(3), input.size(4)});
+  x = cbr(conv_pre_1, bn_pre_1, x);
+  x = cbr(conv_pre_2, bn_pre_2, x);  // skip x
+  torch::Tensor x1 = cbr(conv1_1, bn1_1, x);
+  x1 = cbr(conv1_2, bn1_2, x1);
+  if (temporal_) x1 = conv3d_1->forward(x1, batch);  // T 5 -> 3, skip x_1
+  torch::Tensor x2 = cbr(conv2_1, bn2_1, x1);
+  x2 = cbr(conv2_2, bn2_2, x2);
+  if (temporal_) x2 = conv3d_2->forward(x2, batch);  // T 3 -> 1, skip x_2
+  torch::Tensor x3 = cbr(conv3_1, bn3_1, x2);
+  x3 = cbr(conv3_2, bn3_2, x3);
+  torch::Tensor x4 = cbr(conv4_1, bn4_1, x3);
+  x4 = cbr(conv4_2, bn4_2, x4);
+  // Decoder: every concatenation is [upsampled, skip].
+  torch::Tensor x5 = cbr(conv5_1, bn5_1, torch::cat({up2(x4), x3}, 1));
+  x5 = cbr(conv5_2, bn5_2, x5);
+  torch::Tensor x6 = cbr(conv6_1, bn6_1, torch::cat({up2(x5), max_t(x2, batch)}, 1));
+  x6 = cbr(conv6_2, bn6_2, x6);
+  torch::Tensor x7 = cbr(conv7_1, bn7_1, torch::cat({up2(x6), max_t(x1, batch)}, 1));
+  x7 = cbr(conv7_2, bn7_2, x7);
+  torch::Tensor x8 = cbr(conv8_1, bn8_1, torch::cat({up2(x7), max_t(x, batch)}, 1));
+  return cbr(conv8_2, bn8_2, x8);
+}
+
+HeadImpl::HeadImpl(int channels, int k) {
+  conv1 = register_module("conv1", conv3x3(channels, channels));
+  conv2 = register_module("conv2", Conv2d(Conv2dOptions(channels, k, 1)));
+  bn1 = register_module("bn1", BatchNorm2d(channels));
+}
+
+torch::Tensor HeadImpl::forward(const torch::Tensor& x) { return conv2->forward(cbr(conv1, bn1, x)); }
+
+torch::Tensor NetworkImpl::to_stpn_input(const torch::Tensor& bev) const {
+  if (bev.dim() != 5)
+    throw InputError(name_ + ": input must be (B, T, H, W, C), got " + c10::str(bev.sizes()));
+  if (bev.size(1) != options_.frames || bev.size(4) != options_.height_channels)
+    throw InputError(name_ + ": expected " + std::to_string(options_.frames) + " frames of " +
+                     std::to_string(options_.height_channels) + " height channels, got input " + c10::str(bev.sizes()));
+  if (bev.size(2) % 16 || bev.size(3) % 16)
+    throw InputError(name_ + ": grid " + std::to_string(bev.size(2)) + "x" + std::to_string(bev.size(3)) +
+                     " is not a multiple of 16 (four stride-2 stages)");
+  return bev.to(torch::kFloat32).permute({0, 1, 4, 2, 3});
+}
+
+PreSegNetImpl::PreSegNetImpl(ModelOptions o) : NetworkImpl("presegnet", o) {
+  FGBG_classify = register_module("FGBG_classify", Head(scaled(32, o.width), 2));
+  stpn = register_module("stpn", STPN(o.height_channels, o.width, false));
+}
+
+NetOutput PreSegNetImpl::forward(const torch::Tensor& bev) {
+  return {torch::Tensor(), FGBG_classify->forward(stpn->forward(to_stpn_input(bev)))};
+}
+
+WeakMotionNetImpl::WeakMotionNetImpl(ModelOptions o) : NetworkImpl("weakmotionnet", o) {
+  motion_pred = register_module("motion_pred", Head(scaled(32, o.width), 2));
+  FGBG_classify = register_module("FGBG_classify", Head(scaled(32, o.width), 2));
+  stpn = register_module("stpn", STPN(o.height_channels, o.width, true));
+}
+
+NetOutput WeakMotionNetImpl::forward(const torch::Tensor& bev) {
+  const torch::Tensor f = stpn->forward(to_stpn_input(bev));
+  return {motion_pred->forward(f), FGBG_classify->forward(f)};
+}
+
+SelfMotionNetImpl::SelfMotionNetImpl(ModelOptions o) : NetworkImpl("selfmotionnet", o) {
+  motion_pred = register_module("motion_pred", Head(scaled(32, o.width), 2));
+  stpn = register_module("stpn", STPN(o.height_channels, o.width, true));
+}
+
+NetOutput SelfMotionNetImpl::forward(const torch::Tensor& bev) {
+  return {motion_pred->forward(stpn->forward(to_stpn_input(bev))), torch::Tensor()};
+}
+
+const Registry<ModelEntry>& models() {
+  static const Registry<ModelEntry>* reg = [] {
+    auto* r = new Registry<ModelEntry>("model");
+    r->add("presegnet", "STPN_Seg + FG/BG head, single frame (stage 1 of WeakMotion-FB)",
+           {[](const ModelOptions& o) -> Network { return std::make_shared<PreSegNetImpl>(o); }, false});
+    r->add("weakmotionnet", "STPN + motion head + FG/BG head (WeakMotion-FB, WeakMotion-NG)",
+           {[](const ModelOptions& o) -> Network { return std::make_shared<WeakMotionNetImpl>(o); }, true});
+    r->add("selfmotionnet", "STPN + motion head (SelfMotion-NG)",
+           {[](const ModelOptions& o) -> Network { return std::make_shared<SelfMotionNetImpl>(o); }, true});
+    register_listing("model", [r] { return r->listing(); });
+    return r;
+  }();
+  return *reg;
+}
+
+Network make_network(const std::string& name, ModelOptions options) {
+  const ModelEntry& e = models().get(name);
+  if (!e.temporal) options.frames = 1;
+  if (e.temporal && options.frames != 5)
+    throw InputError(name + ": the STPN's two temporal convolutions need 5 input frames, got " +
+                     std::to_string(options.frames));
+  return e.make(options);
+}
+
+std::int64_t parameter_count(const torch::nn::Module& m) {
+  std::int64_t n = 0;
+  for (const auto& p : m.parameters()) n += p.numel();
+  return n;
+}
+
+}  // namespace motionlab::model

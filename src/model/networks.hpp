@@ -1,0 +1,122 @@
+// The networks of the paper on MotionNet's spatio-temporal pyramid (STPN) backbone: PreSegNet,
+// WeakMotionNet, SelfMotionNet. Module names equal the reference state_dict keys, so a reference
+// checkpoint maps by dropping `module.`.
+#pragma once
+
+#include <torch/torch.h>
+
+#include <memory>
+#include <string>
+
+#include "core/registry.hpp"
+
+namespace motionlab::model {
+
+struct ModelOptions {
+  int frames = 5;            // input BEV frames (PreSegNet: 1)
+  int height_channels = 13;  // height bins = conv input channels
+  double width = 1.0;        // channel multiplier (1 = the reference model)
+  int grid_h = 256, grid_w = 256;  // for summaries and input checks; the network itself is fully convolutional
+};
+
+int scaled(int channels, double width);  // max(1, round(channels * width))
+
+// conv + BN + ReLU with the reference's names for the temporal (3, 1, 1) convolution.
+class Conv3DBlockImpl : public torch::nn::Module {
+ public:
+  Conv3DBlockImpl(int in, int out);
+  torch::Tensor forward(const torch::Tensor& x, std::int64_t batch);  // (B*T, C, H, W) -> (B*(T-2), C', H, W)
+  torch::nn::Conv3d conv3d{nullptr};
+  torch::nn::BatchNorm3d bn3d{nullptr};
+};
+TORCH_MODULE(Conv3DBlock);
+
+class STPNImpl : public torch::nn::Module {
+ public:
+  // temporal = false: STPN_Seg (no conv3d blocks, single frame) of PreSegNet.
+  STPNImpl(int in_channels, double width, bool temporal);
+  torch::Tensor forward(const torch::Tensor& x);  // (B, T, C, H, W) -> (B, 32w, H, W)
+  bool temporal() const { return temporal_; }
+
+  torch::nn::Conv2d conv_pre_1{nullptr}, conv_pre_2{nullptr};
+  torch::nn::BatchNorm2d bn_pre_1{nullptr}, bn_pre_2{nullptr};
+  Conv3DBlock conv3d_1{nullptr}, conv3d_2{nullptr};
+  torch::nn::Conv2d conv1_1{nullptr}, conv1_2{nullptr}, conv2_1{nullptr}, conv2_2{nullptr}, conv3_1{nullptr},
+      conv3_2{nullptr}, conv4_1{nullptr}, conv4_2{nullptr}, conv5_1{nullptr}, conv5_2{nullptr}, conv6_1{nullptr},
+      conv6_2{nullptr}, conv7_1{nullptr}, conv7_2{nullptr}, conv8_1{nullptr}, conv8_2{nullptr};
+  torch::nn::BatchNorm2d bn1_1{nullptr}, bn1_2{nullptr}, bn2_1{nullptr}, bn2_2{nullptr}, bn3_1{nullptr},
+      bn3_2{nullptr}, bn4_1{nullptr}, bn4_2{nullptr}, bn5_1{nullptr}, bn5_2{nullptr}, bn6_1{nullptr},
+      bn6_2{nullptr}, bn7_1{nullptr}, bn7_2{nullptr}, bn8_1{nullptr}, bn8_2{nullptr};
+
+ private:
+  bool temporal_;
+};
+TORCH_MODULE(STPN);
+
+// conv1 3x3 + bn1 + ReLU, conv2 1x1 to K channels.
+class HeadImpl : public torch::nn::Module {
+ public:
+  HeadImpl(int channels, int k);
+  torch::Tensor forward(const torch::Tensor& x);
+  torch::nn::Conv2d conv1{nullptr}, conv2{nullptr};
+  torch::nn::BatchNorm2d bn1{nullptr};
+};
+TORCH_MODULE(Head);
+
+struct NetOutput {
+  torch::Tensor disp;  // (B, 2, H, W): dx, dy for the next 0.5 s; undefined for PreSegNet
+  torch::Tensor fgbg;  // (B, 2, H, W) logits, channel 0 = BG; undefined for SelfMotionNet
+};
+
+// Base of every network: input (B, T, H, W, C) occupancy, oldest frame first.
+class NetworkImpl : public torch::nn::Module {
+ public:
+  NetworkImpl(std::string name, ModelOptions options) : name_(std::move(name)), options_(options) {}
+  virtual NetOutput forward(const torch::Tensor& bev) = 0;
+  const std::string& name() const { return name_; }
+  const ModelOptions& options() const { return options_; }
+  bool has_motion_head() const { return motion_pred.get() != nullptr; }
+  bool has_fgbg_head() const { return FGBG_classify.get() != nullptr; }
+
+  Head motion_pred{nullptr};
+  Head FGBG_classify{nullptr};  // NOLINT: the reference key name
+  STPN stpn{nullptr};
+
+ protected:
+  torch::Tensor to_stpn_input(const torch::Tensor& bev) const;  // checks, permutes to (B, T, C, H, W)
+
+ private:
+  std::string name_;
+  ModelOptions options_;
+};
+using Network = std::shared_ptr<NetworkImpl>;
+
+class PreSegNetImpl : public NetworkImpl {
+ public:
+  explicit PreSegNetImpl(ModelOptions o);
+  NetOutput forward(const torch::Tensor& bev) override;
+};
+
+class WeakMotionNetImpl : public NetworkImpl {
+ public:
+  explicit WeakMotionNetImpl(ModelOptions o);
+  NetOutput forward(const torch::Tensor& bev) override;
+};
+
+class SelfMotionNetImpl : public NetworkImpl {
+ public:
+  explicit SelfMotionNetImpl(ModelOptions o);
+  NetOutput forward(const torch::Tensor& bev) override;
+};
+
+struct ModelEntry {
+  std::function<Network(const ModelOptions&)> make;
+  bool temporal;  // takes a sequence (false: a single frame)
+};
+const Registry<ModelEntry>& models();
+Network make_network(const std::string& name, ModelOptions options);  // fixes frames = 1 for PreSegNet
+
+// Trainable parameter count (BN running statistics excluded).
+std::int64_t parameter_count(const torch::nn::Module& m);
+
+}  // namespace motionlab::model

@@ -1,0 +1,223 @@
+// The networks: reference key names and shapes, parameter counts, shapes per profile, gradients, seeding,
+// BatchNorm modes, checkpoint round trips, and the golden reference checkpoint.
+#include <gtest/gtest.h>
+#include <torch/torch.h>
+
+#include <fstream>
+#include <sstream>
+
+#include "core/error.hpp"
+#include "core/npy_torch.hpp"
+#include "model/checkpoint.hpp"
+#include "support/testing.hpp"
+
+using namespace motionlab;
+using namespace motionlab::model;
+
+namespace {
+
+ModelOptions tiny() {
+  ModelOptions o;
+  o.width = 0.25;
+  o.grid_h = o.grid_w = 32;
+  return o;
+}
+
+torch::Tensor input(const ModelOptions& o, int frames, std::int64_t batch = 1, std::uint64_t seed = 3) {
+  torch::manual_seed(seed);
+  return (torch::rand({batch, frames, o.grid_h, o.grid_w, o.height_channels}) < 0.1).to(torch::kFloat32);
+}
+
+std::vector<std::pair<std::string, std::vector<std::int64_t>>> spec_keys(const std::string& model) {
+  std::ifstream in(test::shared_dir() / ("spec/state_dict_" + model + ".txt"));
+  std::vector<std::pair<std::string, std::vector<std::int64_t>>> out;
+  std::string line;
+  while (std::getline(in, line)) {
+    if (line.empty() || line[0] == '#') continue;
+    std::istringstream ls(line);
+    std::string key, shape;
+    ls >> key >> shape;
+    std::vector<std::int64_t> dims;
+    if (shape != "float32" && shape != "int64") {
+      std::istringstream ss(shape);
+      std::string d;
+      while (std::getline(ss, d, 'x')) dims.push_back(std::stoll(d));
+    }
+    out.emplace_back(key.substr(7), dims);  // drop "module."
+  }
+  return out;
+}
+
+}  // namespace
+
+TEST(Networks, KeyNamesAndShapesEqualTheReferenceStateDicts) {
+  for (const std::string name : {"weakmotionnet", "presegnet"}) {
+    const auto want = spec_keys(name);
+    ASSERT_FALSE(want.empty()) << name;
+    Network net = make_network(name, ModelOptions{});
+    std::map<std::string, std::vector<std::int64_t>> have;
+    for (const auto& [k, t] : state_dict(*net)) have[k] = t.sizes().vec();
+    EXPECT_EQ(have.size(), want.size()) << name;
+    for (const auto& [k, dims] : want) {
+      ASSERT_TRUE(have.count(k)) << name << " lacks " << k;
+      EXPECT_EQ(have[k], dims) << name << " " << k;
+    }
+  }
+  EXPECT_EQ(state_dict(*make_network("selfmotionnet", ModelOptions{})).size(), 149u);
+}
+
+TEST(Networks, ParameterCountsOfThePaperModels) {
+  EXPECT_EQ(parameter_count(*make_network("weakmotionnet", ModelOptions{})), 7936164);
+  EXPECT_EQ(parameter_count(*make_network("presegnet", ModelOptions{})), 7864770);
+  // SelfMotionNet is WeakMotionNet without its FG/BG head (9,378 parameters).
+  EXPECT_EQ(parameter_count(*make_network("selfmotionnet", ModelOptions{})), 7936164 - 9378);
+}
+
+TEST(Networks, OutputShapesForEachProfileWidth) {
+  for (double width : {1.0, 0.5, 0.25}) {
+    ModelOptions o;
+    o.width = width;
+    o.grid_h = o.grid_w = 64;
+    torch::NoGradGuard ng;
+    auto wm = make_network("weakmotionnet", o);
+    wm->eval();
+    const auto out = wm->forward(input(o, 5, 2));
+    EXPECT_EQ(out.disp.sizes(), torch::IntArrayRef({2, 2, 64, 64}));
+    EXPECT_EQ(out.fgbg.sizes(), torch::IntArrayRef({2, 2, 64, 64}));
+    auto ps = make_network("presegnet", o);
+    ps->eval();
+    const auto seg = ps->forward(input(o, 1, 3));
+    EXPECT_FALSE(seg.disp.defined());
+    EXPECT_EQ(seg.fgbg.sizes(), torch::IntArrayRef({3, 2, 64, 64}));
+    auto sm = make_network("selfmotionnet", o);
+    sm->eval();
+    const auto self = sm->forward(input(o, 5));
+    EXPECT_FALSE(self.fgbg.defined());
+    EXPECT_EQ(self.disp.sizes(), torch::IntArrayRef({1, 2, 64, 64}));
+  }
+}
+
+TEST(Networks, AGradientReachesEveryParameter) {
+  for (const std::string name : {"weakmotionnet", "presegnet", "selfmotionnet"}) {
+    auto net = make_network(name, tiny());
+    net->train();
+    const auto out = net->forward(input(tiny(), name == "presegnet" ? 1 : 5, 2));
+    torch::Tensor loss = torch::zeros({});
+    if (out.disp.defined()) loss = loss + out.disp.pow(2).mean();
+    if (out.fgbg.defined()) loss = loss + out.fgbg.pow(2).mean();
+    loss.backward();
+    for (const auto& p : net->named_parameters()) {
+      ASSERT_TRUE(p.value().grad().defined()) << name << " " << p.key();
+      EXPECT_GT(p.value().grad().abs().sum().item<double>(), 0.0) << name << " " << p.key();
+    }
+  }
+}
+
+TEST(Networks, SameSeedSameInit) {
+  torch::manual_seed(42);
+  auto a = make_network("weakmotionnet", tiny());
+  torch::manual_seed(42);
+  auto b = make_network("weakmotionnet", tiny());
+  torch::manual_seed(43);
+  auto c = make_network("weakmotionnet", tiny());
+  const auto sa = state_dict(*a), sb = state_dict(*b), sc = state_dict(*c);
+  bool any_diff = false;
+  for (std::size_t i = 0; i < sa.size(); ++i) {
+    EXPECT_TRUE(torch::equal(sa[i].second, sb[i].second)) << sa[i].first;
+    any_diff |= !torch::equal(sa[i].second, sc[i].second);
+  }
+  EXPECT_TRUE(any_diff);
+}
+
+TEST(Networks, BatchNormTrainAndEvalModes) {
+  auto net = make_network("weakmotionnet", tiny());
+  const torch::Tensor x = input(tiny(), 5, 3);
+  torch::NoGradGuard ng;
+  net->eval();
+  const auto e1 = net->forward(x);
+  // Eval mode: a sample's output does not depend on the rest of the batch.
+  const auto e_single = net->forward(x.narrow(0, 1, 1));
+  EXPECT_LT((e1.disp[1] - e_single.disp[0]).abs().max().item<double>(), 1e-5);
+  // Train mode uses batch statistics (and updates the running ones): other outputs, other stats.
+  const torch::Tensor rm_before = net->stpn->bn_pre_1->running_mean.clone();
+  net->train();
+  const auto t1 = net->forward(x);
+  EXPECT_GT((t1.disp - e1.disp).abs().max().item<double>(), 1e-4);
+  EXPECT_FALSE(torch::equal(rm_before, net->stpn->bn_pre_1->running_mean));
+}
+
+TEST(Checkpoint, RoundTripIncludingOptimizerState) {
+  test::TempDir d;
+  torch::manual_seed(0);
+  auto a = make_network("weakmotionnet", tiny());
+  torch::optim::Adam opt_a(a->parameters(), torch::optim::AdamOptions(1e-3));
+  const torch::Tensor x = input(tiny(), 5, 2);
+  auto step = [&](NetworkImpl& net, torch::optim::Optimizer& opt) {
+    net.train();
+    opt.zero_grad();
+    const auto out = net.forward(x);
+    (out.disp.pow(2).mean() + out.fgbg.abs().mean()).backward();
+    opt.step();
+  };
+  step(*a, opt_a);
+  save_checkpoint(d / "a.ckpt", *a, {{"epoch", 1}}, &opt_a);
+  auto loaded = load_checkpoint(d / "a.ckpt", "weakmotionnet");
+  EXPECT_EQ(loaded.meta["epoch"], 1);
+  EXPECT_EQ(loaded.net->options().width, 0.25);
+  torch::optim::Adam opt_b(loaded.net->parameters(), torch::optim::AdamOptions(1e-3));
+  ASSERT_TRUE(load_optimizer_state(d / "a.ckpt", opt_b));
+  const auto sa = state_dict(*a), sb = state_dict(*loaded.net);
+  for (std::size_t i = 0; i < sa.size(); ++i) EXPECT_TRUE(torch::equal(sa[i].second, sb[i].second)) << sa[i].first;
+  // The next step is identical only if Adam's moments came back too.
+  step(*a, opt_a);
+  step(*loaded.net, opt_b);
+  const auto ta = state_dict(*a), tb = state_dict(*loaded.net);
+  for (std::size_t i = 0; i < ta.size(); ++i)
+    EXPECT_TRUE(torch::allclose(ta[i].second.to(torch::kFloat64), tb[i].second.to(torch::kFloat64), 0, 1e-7))
+        << ta[i].first;
+  EXPECT_THROW(load_checkpoint(d / "a.ckpt", "presegnet"), InputError);
+  EXPECT_THROW(load_checkpoint(d / "missing.ckpt"), InputError);
+  d.write("junk.ckpt", "definitely not an archive");
+  EXPECT_THROW(load_checkpoint(d / "junk.ckpt"), InputError);
+}
+
+TEST(Checkpoint, ImportsTheReferenceCheckpointAndReproducesItsOutputs) {
+  const auto dir = test::shared_dir() / "golden/reference-ckpt-seed1";
+  auto net = make_network("weakmotionnet", ModelOptions{});
+  import_reference_state(dir / "weakmotionnet.pth", *net);
+  net->eval();
+  torch::NoGradGuard ng;
+  const torch::Tensor bev = read_npy_tensor(dir / "bev.npy").to(torch::kFloat32).unsqueeze(0);
+  const auto out = net->forward(bev);
+  EXPECT_LT((out.disp[0] - read_npy_tensor(dir / "disp.npy")).abs().max().item<double>(), 1e-4);
+  EXPECT_LT((out.fgbg[0] - read_npy_tensor(dir / "fgbg.npy")).abs().max().item<double>(), 1e-4);
+}
+
+TEST(Checkpoint, ImportChecksKeysAndShapesStrictly) {
+  const auto ref = test::shared_dir() / "golden/reference-ckpt-seed1/weakmotionnet.pth";
+  auto expect_error = [&](NetworkImpl& net, const std::string& what) {
+    try {
+      import_reference_state(ref, net);
+      FAIL() << "no error for " << what;
+    } catch (const InputError& e) {
+      EXPECT_NE(std::string(e.what()).find(what), std::string::npos) << e.what();
+    }
+  };
+  auto pre = make_network("presegnet", ModelOptions{});
+  expect_error(*pre, "unexpected keys for presegnet: motion_pred.bn1.bias");
+  auto self = make_network("selfmotionnet", ModelOptions{});
+  expect_error(*self, "unexpected keys for selfmotionnet: FGBG_classify");
+  ModelOptions half;
+  half.width = 0.5;
+  auto narrow = make_network("weakmotionnet", half);
+  expect_error(*narrow, "has shape (32, 32, 3, 3), weakmotionnet expects [16, 16, 3, 3]");
+}
+
+TEST(Networks, BadInputIsAClearError) {
+  auto net = make_network("weakmotionnet", tiny());
+  EXPECT_THROW(net->forward(torch::zeros({1, 4, 32, 32, 13})), InputError);   // frames
+  EXPECT_THROW(net->forward(torch::zeros({1, 5, 32, 32, 12})), InputError);   // height channels
+  EXPECT_THROW(net->forward(torch::zeros({1, 5, 30, 32, 13})), InputError);   // not a multiple of 16
+  EXPECT_THROW(net->forward(torch::zeros({5, 32, 32, 13})), InputError);      // no batch axis
+  EXPECT_THROW(make_network("weakmotionnett", tiny()), InputError);
+}
