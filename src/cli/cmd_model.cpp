@@ -1,4 +1,6 @@
 // `motionlab model summary|import|run`: layer tables, import of reference checkpoints, inference on npy.
+#include <ATen/autocast_mode.h>
+
 #include <CLI/CLI.hpp>
 #include <filesystem>
 #include <iomanip>
@@ -98,6 +100,7 @@ int run_model_import(const ModelImportOptions& opt) {
 
 struct ModelRunOptions {
   std::string model, weights, input, out;
+  bool fold_bn = false, bf16 = false;
 };
 
 int run_model_run(const ModelRunOptions& opt) {
@@ -111,8 +114,21 @@ int run_model_run(const ModelRunOptions& opt) {
                      std::to_string(o.height_channels) + ") for " + opt.model + ", got " + shape_string(a.shape));
   const torch::Tensor bev = to_tensor(a).to(torch::kFloat32).unsqueeze(0);
   loaded.net->eval();
-  torch::NoGradGuard ng;
-  const auto out = loaded.net->forward(bev);
+  model::FastPath fast;
+  fast.fold_bn = opt.fold_bn;
+  loaded.net->set_fast_path(fast);
+  c10::InferenceMode guard;
+  if (opt.bf16) {
+    at::autocast::set_autocast_cpu_dtype(at::kBFloat16);
+    at::autocast::set_cpu_enabled(true);
+  }
+  model::NetOutput out = loaded.net->forward(bev);
+  if (opt.bf16) {
+    at::autocast::set_cpu_enabled(false);
+    at::autocast::clear_cache();
+    if (out.disp.defined()) out.disp = out.disp.to(torch::kFloat32);
+    if (out.fgbg.defined()) out.fgbg = out.fgbg.to(torch::kFloat32);
+  }
   fs::create_directories(opt.out);
   if (out.disp.defined()) write_npy_tensor(fs::path(opt.out) / "disp.npy", out.disp.squeeze(0));
   if (out.fgbg.defined()) write_npy_tensor(fs::path(opt.out) / "fgbg.npy", out.fgbg.squeeze(0));
@@ -145,6 +161,8 @@ void add_model_command(CLI::App& app, Action& action) {
   run->add_option("--weights", ro->weights, "motionlab checkpoint")->required();
   run->add_option("--input", ro->input, "BEV occupancy .npy, uint8 or float32, oldest frame first")->required();
   run->add_option("--out", ro->out, "Folder for disp.npy and fgbg.npy")->required();
+  run->add_flag("--fold-bn", ro->fold_bn, "Fold BatchNorm into the convolutions (same outputs to ~1e-7, ~4% faster)");
+  run->add_flag("--bf16", ro->bf16, "bf16 autocast of the convolutions (~1.4x faster; outputs change by ~1e-3)");
   run->callback([&action, ro] { action = [ro] { return run_model_run(*ro); }; });
 }
 

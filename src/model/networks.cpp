@@ -18,7 +18,17 @@ namespace {
 Conv2d conv3x3(int in, int out, int stride = 1) { return Conv2d(Conv2dOptions(in, out, 3).stride(stride).padding(1)); }
 
 // conv -> BN -> ReLU; the ReLU works in place on the BN output (it owns it), saving a copy per layer.
-torch::Tensor cbr(Conv2d& c, BatchNorm2d& bn, const torch::Tensor& x) {
+// With folded weights the BN disappears into the convolution.
+torch::Tensor cbr(Conv2d& c, BatchNorm2d& bn, const torch::Tensor& x, const FoldedConvs* folded) {
+  if (folded) {
+    auto it = folded->by_conv.find(c.get());
+    if (it != folded->by_conv.end()) {
+      const auto& o = c->options;
+      return F::conv2d(x, it->second.first,
+                       F::Conv2dFuncOptions().bias(it->second.second).stride(o.stride()).padding(1))
+          .relu_();
+    }
+  }
   torch::Tensor y = bn->forward(c->forward(x));
   return y.relu_();
 }
@@ -42,8 +52,28 @@ Conv3DBlockImpl::Conv3DBlockImpl(int in, int out) {
   bn3d = register_module("bn3d", torch::nn::BatchNorm3d(out));
 }
 
-torch::Tensor Conv3DBlockImpl::forward(const torch::Tensor& x, std::int64_t batch) {
+torch::Tensor Conv3DBlockImpl::forward(const torch::Tensor& x, std::int64_t batch, bool as_2d) {
   const std::int64_t t = x.size(0) / batch;
+  if (as_2d) {
+    // out[t'] = sum_k W[:, :, k] in[t' + k]: a 1x1 convolution over the three frames stacked on channels,
+    // followed by the same BatchNorm over (B, T', H, W).
+    const std::int64_t t_out = t - 2, c = x.size(1);
+    const torch::Tensor x5 = x.view({batch, t, c, x.size(2), x.size(3)});
+    const torch::Tensor stacked = torch::cat({x5.narrow(1, 0, t_out), x5.narrow(1, 1, t_out), x5.narrow(1, 2, t_out)}, 2)
+                                      .reshape({batch * t_out, 3 * c, x.size(2), x.size(3)});
+    const torch::Tensor& w = conv3d->weight;  // (C', C, 3, 1, 1)
+    const torch::Tensor w2 = w.permute({0, 2, 1, 3, 4}).reshape({w.size(0), 3 * c, 1, 1});
+    torch::Tensor y = F::conv2d(stacked, w2, F::Conv2dFuncOptions().bias(conv3d->bias));
+    if (is_training()) bn3d->num_batches_tracked += 1;
+    y = F::batch_norm(y, bn3d->running_mean, bn3d->running_var,
+                      F::BatchNormFuncOptions()
+                          .weight(bn3d->weight)
+                          .bias(bn3d->bias)
+                          .training(is_training())
+                          .momentum(bn3d->options.momentum().value())
+                          .eps(bn3d->options.eps()));
+    return y.relu_();
+  }
   torch::Tensor y = x.view({batch, t, x.size(1), x.size(2), x.size(3)}).permute({0, 2, 1, 3, 4});
   y = bn3d->forward(conv3d->forward(y)).relu_();  // (B, C', T-2, H, W)
   y = y.permute({0, 2, 1, 3, 4}).contiguous();
@@ -96,18 +126,21 @@ STPNImpl::STPNImpl(int in_channels, double w, bool temporal) : temporal_(tempora
   bn8_2 = register_module("bn8_2", BatchNorm2d(c32));
 }
 
-torch::Tensor STPNImpl::forward(const torch::Tensor& input) {
-  const std::int64_t batch = input.size(0), t = input.size(1);
+torch::Tensor STPNImpl::forward(const torch::Tensor& input, std::int64_t batch) {
   // Per-frame layers run on a (B*T) batch, frame-major inside each sample, as the reference.
-  torch::Tensor x = input.reshape({batch * t, input.size(2), input.size(3), input.size(4)});
+  torch::Tensor x = input;
+  const bool as_2d = fast.temporal_2d || fast.channels_last;
+  auto cbr = [this](Conv2d& c, BatchNorm2d& bn, const torch::Tensor& in) {
+    return model::cbr(c, bn, in, folded);
+  };
   x = cbr(conv_pre_1, bn_pre_1, x);
   x = cbr(conv_pre_2, bn_pre_2, x);  // skip x
   torch::Tensor x1 = cbr(conv1_1, bn1_1, x);
   x1 = cbr(conv1_2, bn1_2, x1);
-  if (temporal_) x1 = conv3d_1->forward(x1, batch);  // T 5 -> 3, skip x_1
+  if (temporal_) x1 = conv3d_1->forward(x1, batch, as_2d);  // T 5 -> 3, skip x_1
   torch::Tensor x2 = cbr(conv2_1, bn2_1, x1);
   x2 = cbr(conv2_2, bn2_2, x2);
-  if (temporal_) x2 = conv3d_2->forward(x2, batch);  // T 3 -> 1, skip x_2
+  if (temporal_) x2 = conv3d_2->forward(x2, batch, as_2d);  // T 3 -> 1, skip x_2
   torch::Tensor x3 = cbr(conv3_1, bn3_1, x2);
   x3 = cbr(conv3_2, bn3_2, x3);
   torch::Tensor x4 = cbr(conv4_1, bn4_1, x3);
@@ -129,7 +162,7 @@ HeadImpl::HeadImpl(int channels, int k) {
   bn1 = register_module("bn1", BatchNorm2d(channels));
 }
 
-torch::Tensor HeadImpl::forward(const torch::Tensor& x) { return conv2->forward(cbr(conv1, bn1, x)); }
+torch::Tensor HeadImpl::forward(const torch::Tensor& x) { return conv2->forward(cbr(conv1, bn1, x, folded)); }
 
 torch::Tensor NetworkImpl::to_stpn_input(const torch::Tensor& bev) const {
   if (bev.dim() != 5)
@@ -140,7 +173,52 @@ torch::Tensor NetworkImpl::to_stpn_input(const torch::Tensor& bev) const {
   if (bev.size(2) % 16 || bev.size(3) % 16)
     throw InputError(name_ + ": grid " + std::to_string(bev.size(2)) + "x" + std::to_string(bev.size(3)) +
                      " is not a multiple of 16 (four stride-2 stages)");
-  return bev.to(torch::kFloat32).permute({0, 1, 4, 2, 3});
+  const std::int64_t b = bev.size(0), t = bev.size(1);
+  // (B, T, H, W, C) viewed as (B*T, C, H, W): with channels-last this is a free view of the input.
+  const torch::Tensor x = bev.to(torch::kFloat32).contiguous().view({b * t, bev.size(2), bev.size(3), bev.size(4)})
+                              .permute({0, 3, 1, 2});
+  return fast_.channels_last ? x : x.contiguous();
+}
+
+torch::Tensor NetworkImpl::features(const torch::Tensor& bev) {
+  if (fast_.fold_bn && is_training())
+    throw RuntimeFailure(name_ + ": BatchNorm folding is for inference only; call set_fast_path without fold_bn "
+                                 "before training");
+  return stpn->forward(to_stpn_input(bev), bev.size(0));
+}
+
+void NetworkImpl::set_fast_path(const FastPath& fast) {
+  fast_ = fast;
+  stpn->fast = fast;
+  folded_.by_conv.clear();
+  if (fast.channels_last) {
+    torch::NoGradGuard ng;
+    for (auto& p : parameters())
+      if (p.dim() == 4) p.set_data(p.contiguous(at::MemoryFormat::ChannelsLast));
+  }
+  const FoldedConvs* f = nullptr;
+  if (fast.fold_bn) {
+    torch::NoGradGuard ng;
+    auto fold = [&](Conv2d& c, BatchNorm2d& bn) {
+      const torch::Tensor scale = bn->weight / torch::sqrt(bn->running_var + bn->options.eps());
+      torch::Tensor w = c->weight * scale.view({-1, 1, 1, 1});
+      if (fast.channels_last) w = w.contiguous(at::MemoryFormat::ChannelsLast);
+      const torch::Tensor b = (c->bias - bn->running_mean) * scale + bn->bias;
+      folded_.by_conv[c.get()] = {w, b};
+    };
+    STPNImpl& s = *stpn;
+    fold(s.conv_pre_1, s.bn_pre_1); fold(s.conv_pre_2, s.bn_pre_2);
+    fold(s.conv1_1, s.bn1_1); fold(s.conv1_2, s.bn1_2); fold(s.conv2_1, s.bn2_1); fold(s.conv2_2, s.bn2_2);
+    fold(s.conv3_1, s.bn3_1); fold(s.conv3_2, s.bn3_2); fold(s.conv4_1, s.bn4_1); fold(s.conv4_2, s.bn4_2);
+    fold(s.conv5_1, s.bn5_1); fold(s.conv5_2, s.bn5_2); fold(s.conv6_1, s.bn6_1); fold(s.conv6_2, s.bn6_2);
+    fold(s.conv7_1, s.bn7_1); fold(s.conv7_2, s.bn7_2); fold(s.conv8_1, s.bn8_1); fold(s.conv8_2, s.bn8_2);
+    if (motion_pred) fold(motion_pred->conv1, motion_pred->bn1);
+    if (FGBG_classify) fold(FGBG_classify->conv1, FGBG_classify->bn1);
+    f = &folded_;
+  }
+  stpn->folded = f;
+  if (motion_pred) motion_pred->folded = f;
+  if (FGBG_classify) FGBG_classify->folded = f;
 }
 
 PreSegNetImpl::PreSegNetImpl(ModelOptions o) : NetworkImpl("presegnet", o) {
@@ -149,7 +227,7 @@ PreSegNetImpl::PreSegNetImpl(ModelOptions o) : NetworkImpl("presegnet", o) {
 }
 
 NetOutput PreSegNetImpl::forward(const torch::Tensor& bev) {
-  return {torch::Tensor(), FGBG_classify->forward(stpn->forward(to_stpn_input(bev)))};
+  return {torch::Tensor(), FGBG_classify->forward(features(bev))};
 }
 
 WeakMotionNetImpl::WeakMotionNetImpl(ModelOptions o) : NetworkImpl("weakmotionnet", o) {
@@ -159,7 +237,7 @@ WeakMotionNetImpl::WeakMotionNetImpl(ModelOptions o) : NetworkImpl("weakmotionne
 }
 
 NetOutput WeakMotionNetImpl::forward(const torch::Tensor& bev) {
-  const torch::Tensor f = stpn->forward(to_stpn_input(bev));
+  const torch::Tensor f = features(bev);
   return {motion_pred->forward(f), FGBG_classify->forward(f)};
 }
 
@@ -169,7 +247,7 @@ SelfMotionNetImpl::SelfMotionNetImpl(ModelOptions o) : NetworkImpl("selfmotionne
 }
 
 NetOutput SelfMotionNetImpl::forward(const torch::Tensor& bev) {
-  return {motion_pred->forward(stpn->forward(to_stpn_input(bev))), torch::Tensor()};
+  return {motion_pred->forward(features(bev)), torch::Tensor()};
 }
 
 const Registry<ModelEntry>& models() {
@@ -193,7 +271,9 @@ Network make_network(const std::string& name, ModelOptions options) {
   if (e.temporal && options.frames != 5)
     throw InputError(name + ": the STPN's two temporal convolutions need 5 input frames, got " +
                      std::to_string(options.frames));
-  return e.make(options);
+  Network net = e.make(options);
+  net->set_fast_path(FastPath{});
+  return net;
 }
 
 std::int64_t parameter_count(const torch::nn::Module& m) {

@@ -5,6 +5,7 @@
 
 #include <torch/torch.h>
 
+#include <map>
 #include <memory>
 #include <string>
 
@@ -21,11 +22,30 @@ struct ModelOptions {
 
 int scaled(int channels, double width);  // max(1, round(channels * width))
 
+// Equivalent, faster ways to run the same network (all off = the reference computation):
+//  temporal_2d:   each (3, 1, 1) Conv3d as a 1x1 Conv2d over three stacked frames (no 5-D permutes); exact
+//                 up to float summation order, in training and inference. On by default (it saves
+//                 the 5-D permute copies; measured 4% faster per training step, same speed at inference).
+//  channels_last: NHWC activations and weights (the BEV input already is NHWC); implies temporal_2d.
+//  fold_bn:       inference only: BatchNorm folded into the preceding convolution (snapshot of the current
+//                 weights and running statistics; forward in training mode refuses).
+struct FastPath {
+  bool temporal_2d = true;
+  bool channels_last = false;
+  bool fold_bn = false;
+};
+
+// Folded (weight, bias) per convolution, filled by NetworkImpl::set_fast_path.
+struct FoldedConvs {
+  std::map<const torch::nn::Conv2dImpl*, std::pair<torch::Tensor, torch::Tensor>> by_conv;
+};
+
 // conv + BN + ReLU with the reference's names for the temporal (3, 1, 1) convolution.
 class Conv3DBlockImpl : public torch::nn::Module {
  public:
   Conv3DBlockImpl(int in, int out);
-  torch::Tensor forward(const torch::Tensor& x, std::int64_t batch);  // (B*T, C, H, W) -> (B*(T-2), C', H, W)
+  // (B*T, C, H, W) -> (B*(T-2), C', H, W)
+  torch::Tensor forward(const torch::Tensor& x, std::int64_t batch, bool as_2d = false);
   torch::nn::Conv3d conv3d{nullptr};
   torch::nn::BatchNorm3d bn3d{nullptr};
 };
@@ -35,8 +55,11 @@ class STPNImpl : public torch::nn::Module {
  public:
   // temporal = false: STPN_Seg (no conv3d blocks, single frame) of PreSegNet.
   STPNImpl(int in_channels, double width, bool temporal);
-  torch::Tensor forward(const torch::Tensor& x);  // (B, T, C, H, W) -> (B, 32w, H, W)
+  // (B*T, C, H, W), frames of a sample consecutive -> (B, 32w, H, W)
+  torch::Tensor forward(const torch::Tensor& x, std::int64_t batch);
   bool temporal() const { return temporal_; }
+  FastPath fast;
+  const FoldedConvs* folded = nullptr;
 
   torch::nn::Conv2d conv_pre_1{nullptr}, conv_pre_2{nullptr};
   torch::nn::BatchNorm2d bn_pre_1{nullptr}, bn_pre_2{nullptr};
@@ -58,6 +81,7 @@ class HeadImpl : public torch::nn::Module {
  public:
   HeadImpl(int channels, int k);
   torch::Tensor forward(const torch::Tensor& x);
+  const FoldedConvs* folded = nullptr;
   torch::nn::Conv2d conv1{nullptr}, conv2{nullptr};
   torch::nn::BatchNorm2d bn1{nullptr};
 };
@@ -77,17 +101,22 @@ class NetworkImpl : public torch::nn::Module {
   const ModelOptions& options() const { return options_; }
   bool has_motion_head() const { return motion_pred.get() != nullptr; }
   bool has_fgbg_head() const { return FGBG_classify.get() != nullptr; }
+  void set_fast_path(const FastPath& fast);
+  const FastPath& fast_path() const { return fast_; }
 
   Head motion_pred{nullptr};
   Head FGBG_classify{nullptr};  // NOLINT: the reference key name
   STPN stpn{nullptr};
 
  protected:
-  torch::Tensor to_stpn_input(const torch::Tensor& bev) const;  // checks, permutes to (B, T, C, H, W)
+  torch::Tensor to_stpn_input(const torch::Tensor& bev) const;  // checks, -> (B*T, C, H, W)
+  torch::Tensor features(const torch::Tensor& bev);              // STPN output (B, 32w, H, W)
 
  private:
   std::string name_;
   ModelOptions options_;
+  FastPath fast_;
+  FoldedConvs folded_;
 };
 using Network = std::shared_ptr<NetworkImpl>;
 

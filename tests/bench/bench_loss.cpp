@@ -42,7 +42,7 @@ void BM_RCCDSmooth(benchmark::State& state) {
   }
   state.SetItemsProcessed(state.iterations() * n);
 }
-BENCHMARK(BM_RCCDSmooth)->Arg(6000)->Arg(12000)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_RCCDSmooth)->Arg(6000)->Arg(12000)->Arg(48000)->Unit(benchmark::kMillisecond)->UseRealTime();
 
 }  // namespace
 

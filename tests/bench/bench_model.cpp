@@ -24,11 +24,16 @@ torch::Tensor paper_input() {
   return (torch::rand({1, 5, 256, 256, 13}) < 0.05).to(torch::kFloat32);
 }
 
-void train_step(benchmark::State& state) {
+void train_step(benchmark::State& state, model::FastPath fast = {}) {
   auto net = paper_net();
+  net->set_fast_path(fast);
   net->train();
   torch::optim::Adam opt(net->parameters(), torch::optim::AdamOptions(5e-4));
   const torch::Tensor x = paper_input();
+  {  // warm-up: oneDNN builds its kernels on the first call
+    const auto out = net->forward(x);
+    (out.disp.abs().mean() + out.fgbg.pow(2).mean()).backward();
+  }
   for (auto _ : state) {
     opt.zero_grad();
     const auto out = net->forward(x);
@@ -39,14 +44,21 @@ void train_step(benchmark::State& state) {
   }
 }
 
-enum class Variant { kFp32, kBf16, kChannelsLast };
+enum class Variant { kFp32, kBf16, kFast };
 
-void inference(benchmark::State& state, Variant v) {
+void inference(benchmark::State& state, Variant v, model::FastPath fast = {}) {
   auto net = paper_net();
+  net->set_fast_path({false, false, false});  // the reference computation first
   net->eval();
   torch::Tensor x = paper_input();
-  if (v == Variant::kChannelsLast) net->to(torch::kFloat32);
+  // Non-trivial BatchNorm statistics, so that folding has something to fold.
+  for (auto& b : net->named_buffers())
+    if (b.key().find("running_var") != std::string::npos) b.value().uniform_(0.5, 2.0);
   c10::InferenceMode guard;
+  torch::Tensor base_disp;
+  if (v != Variant::kFp32) base_disp = net->forward(x).disp.clone();
+  net->set_fast_path(fast);
+  net->forward(x);  // warm-up
   torch::Tensor ref;
   for (auto _ : state) {
     if (v == Variant::kBf16) {
@@ -61,11 +73,9 @@ void inference(benchmark::State& state, Variant v) {
     benchmark::DoNotOptimize(out.disp.data_ptr());
     ref = out.disp;
   }
-  // Change in the outputs against fp32 (reported once per variant).
-  if (v != Variant::kFp32) {
-    const auto base = net->forward(x);
-    state.counters["max_abs_diff_disp"] = (ref.to(torch::kFloat32) - base.disp).abs().max().item<double>();
-  }
+  // Change in the outputs against the reference fp32 computation.
+  if (v != Variant::kFp32)
+    state.counters["max_abs_diff_disp"] = (ref.to(torch::kFloat32) - base_disp).abs().max().item<double>();
 }
 
 }  // namespace
@@ -73,11 +83,32 @@ void inference(benchmark::State& state, Variant v) {
 int main(int argc, char** argv) {
   tune_allocator();
   at::set_num_threads(2);
-  benchmark::RegisterBenchmark("BM_TrainStep/paper", train_step)->Unit(benchmark::kMillisecond)->Iterations(4);
-  benchmark::RegisterBenchmark("BM_Inference/paper", [](benchmark::State& s) { inference(s, Variant::kFp32); })
+  benchmark::RegisterBenchmark("BM_TrainStep/paper_reference", [](benchmark::State& s) {
+    train_step(s, {false, false, false});
+  })->Unit(benchmark::kMillisecond)->Iterations(4);
+  benchmark::RegisterBenchmark("BM_TrainStep/paper", [](benchmark::State& s) { train_step(s); })->Unit(benchmark::kMillisecond)->Iterations(4);
+  benchmark::RegisterBenchmark("BM_Inference/paper_reference",
+                               [](benchmark::State& s) { inference(s, Variant::kFp32, {false, false, false}); })
+      ->Unit(benchmark::kMillisecond)->Iterations(6);
+  benchmark::RegisterBenchmark("BM_Inference/paper", [](benchmark::State& s) { inference(s, Variant::kFast); })
       ->Unit(benchmark::kMillisecond)->Iterations(6);
   benchmark::RegisterBenchmark("BM_Inference/paper_bf16", [](benchmark::State& s) { inference(s, Variant::kBf16); })
       ->Unit(benchmark::kMillisecond)->Iterations(6);
+  const std::vector<std::pair<std::string, model::FastPath>> fast = {
+      {"channels_last", {false, true, false}},
+      {"fold_bn", {false, false, true}},
+      {"all", {true, true, true}}};
+  for (const auto& [name, fp] : fast) {
+    benchmark::RegisterBenchmark(("BM_Inference/paper_" + name).c_str(),
+                                 [fp = fp](benchmark::State& s) { inference(s, Variant::kFast, fp); })
+        ->Unit(benchmark::kMillisecond)->Iterations(6);
+  }
+  benchmark::RegisterBenchmark("BM_Inference/paper_all_bf16", [](benchmark::State& s) {
+    inference(s, Variant::kBf16, {true, true, true});
+  })->Unit(benchmark::kMillisecond)->Iterations(6);
+  benchmark::RegisterBenchmark("BM_TrainStep/paper_channels_last", [](benchmark::State& s) {
+    train_step(s, {false, true, false});
+  })->Unit(benchmark::kMillisecond)->Iterations(4);
   benchmark::Initialize(&argc, argv);
   if (benchmark::ReportUnrecognizedArguments(argc, argv)) return 1;
   benchmark::RunSpecifiedBenchmarks();

@@ -221,3 +221,49 @@ TEST(Networks, BadInputIsAClearError) {
   EXPECT_THROW(net->forward(torch::zeros({5, 32, 32, 13})), InputError);      // no batch axis
   EXPECT_THROW(make_network("weakmotionnett", tiny()), InputError);
 }
+
+TEST(FastPath, EveryVariantComputesTheSameNetwork) {
+  const auto dir = test::shared_dir() / "golden/reference-ckpt-seed1";
+  const torch::Tensor bev = read_npy_tensor(dir / "bev.npy").to(torch::kFloat32).unsqueeze(0);
+  const torch::Tensor want = read_npy_tensor(dir / "disp.npy"), want_fg = read_npy_tensor(dir / "fgbg.npy");
+  for (const FastPath fp : {FastPath{false, false, false}, FastPath{true, false, false}, FastPath{false, true, false}, FastPath{false, false, true},
+                            FastPath{true, true, true}}) {
+    auto net = make_network("weakmotionnet", ModelOptions{});
+    import_reference_state(dir / "weakmotionnet.pth", *net);
+    net->eval();
+    net->set_fast_path(fp);
+    c10::InferenceMode im;
+    const auto out = net->forward(bev);
+    const std::string what = "temporal_2d " + std::to_string(fp.temporal_2d) + " channels_last " +
+                             std::to_string(fp.channels_last) + " fold_bn " + std::to_string(fp.fold_bn);
+    EXPECT_LT((out.disp[0] - want).abs().max().item<double>(), 1e-4) << what;
+    EXPECT_LT((out.fgbg[0] - want_fg).abs().max().item<double>(), 1e-4) << what;
+  }
+}
+
+TEST(FastPath, Temporal2dTrainsLikeTheConv3d) {
+  // Same init, same batch: gradients and updated BatchNorm statistics agree.
+  const torch::Tensor x = input(tiny(), 5, 2);
+  torch::manual_seed(5);
+  auto a = make_network("weakmotionnet", tiny());
+  a->set_fast_path(FastPath{false, false, false});  // the reference Conv3d
+  torch::manual_seed(5);
+  auto b = make_network("weakmotionnet", tiny());
+  b->set_fast_path(FastPath{true, false, false});
+  for (auto* n : {a.get(), b.get()}) {
+    n->train();
+    const auto out = n->forward(x);
+    (out.disp.pow(2).mean() + out.fgbg.pow(2).mean()).backward();
+  }
+  const auto pa = a->named_parameters(), pb = b->named_parameters();
+  for (const auto& p : pa)
+    EXPECT_LT((p.value().grad() - pb[p.key()].grad()).abs().max().item<double>(), 1e-5) << p.key();
+  const auto ba = a->named_buffers(), bb = b->named_buffers();
+  for (const auto& q : ba)
+    EXPECT_LT((q.value().to(torch::kFloat64) - bb[q.key()].to(torch::kFloat64)).abs().max().item<double>(), 1e-5)
+        << q.key();
+  auto c = make_network("weakmotionnet", tiny());
+  c->set_fast_path(FastPath{false, false, true});
+  c->train();
+  EXPECT_THROW(c->forward(x), RuntimeFailure);
+}
