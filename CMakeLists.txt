@@ -55,10 +55,12 @@ add_custom_target(motionlab_version
 set(MOTIONLAB_WARNINGS -Wall -Wextra -Wno-unused-parameter)
 
 # ---- the library -------------------------------------------------------------------------------
-# motionlab_lib is the library every target links. Its torch-free part (config, npy, logging, hashing, ...)
-# is the static library motionlab_core inside it, so that the core unit tests and the sanitizer build do
-# not load LibTorch (0.5 s per test process) or parse its headers.
-file(GLOB_RECURSE MOTIONLAB_CORE_SOURCES CONFIGURE_DEPENDS src/core/*.cpp)
+# motionlab_lib is the library every target links. Its torch-free part (config, npy, logging, hashing,
+# point files, voxels, RANSAC, ...) is the static library motionlab_core inside it, so that the core unit
+# tests and the sanitizer build do not load LibTorch (0.5 s per test process) or parse its headers.
+# Rule: src/core, src/geometry and src/data are torch-free except files named *_torch.cpp; every other
+# module uses torch.
+file(GLOB_RECURSE MOTIONLAB_CORE_SOURCES CONFIGURE_DEPENDS src/core/*.cpp src/geometry/*.cpp src/data/*.cpp)
 list(FILTER MOTIONLAB_CORE_SOURCES EXCLUDE REGEX ".*_torch\\.cpp$")
 add_library(motionlab_core STATIC ${MOTIONLAB_CORE_SOURCES})
 add_dependencies(motionlab_core motionlab_version)
@@ -73,7 +75,7 @@ if(MOTIONLAB_WITH_TORCH)
   target_include_directories(motionlab_core SYSTEM PRIVATE ${TORCH_INCLUDE_DIRS})
 
   file(GLOB_RECURSE MOTIONLAB_TORCH_SOURCES CONFIGURE_DEPENDS
-       src/core/*_torch.cpp src/geometry/*.cpp src/data/*.cpp src/model/*.cpp src/loss/*.cpp
+       src/core/*_torch.cpp src/geometry/*_torch.cpp src/data/*_torch.cpp src/model/*.cpp src/loss/*.cpp
        src/train/*.cpp src/eval/*.cpp src/sweep/*.cpp src/store/*.cpp src/report/*.cpp)
   add_library(motionlab_lib STATIC ${MOTIONLAB_TORCH_SOURCES})
   target_compile_options(motionlab_lib PRIVATE ${MOTIONLAB_WARNINGS})
@@ -95,7 +97,8 @@ if(MOTIONLAB_WITH_TORCH)
   target_link_libraries(motionlab PRIVATE motionlab_lib CLI11::CLI11)
   target_precompile_headers(motionlab REUSE_FROM motionlab_lib)
   # Subcommand files that do not touch torch (add to this list when writing one).
-  set(MOTIONLAB_CLI_NO_PCH src/cli/main.cpp src/cli/cli.cpp src/cli/cmd_list.cpp src/cli/cmd_config.cpp)
+  set(MOTIONLAB_CLI_NO_PCH src/cli/main.cpp src/cli/cli.cpp src/cli/cmd_list.cpp src/cli/cmd_config.cpp
+      src/cli/cmd_data.cpp)
   set_source_files_properties(${MOTIONLAB_CLI_NO_PCH} PROPERTIES SKIP_PRECOMPILE_HEADERS ON)
 endif()
 

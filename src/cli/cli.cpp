@@ -35,6 +35,7 @@ int run_cli(const std::vector<std::string>& args) {
   add_config_command(app, action);
   add_loss_command(app, action);
   add_model_command(app, action);
+  add_data_command(app, action);
 
   try {
     std::vector<std::string> rev(args.rbegin(), args.rend() - 1);

@@ -3,6 +3,7 @@
 
 #include <fstream>
 
+#include "core/fs.hpp"
 #include "core/strings.hpp"
 #include "support/testing.hpp"
 
@@ -142,3 +143,23 @@ INSTANTIATE_TEST_SUITE_P(
         BadCase{"error_in_base", {{"c.yaml", "base: b.yaml\n"}, {"b.yaml", "seed: 1\ntrain:\n  gamma: 2\n"}}, "c.yaml",
                 {}, {"$D/b.yaml:3: train.gamma: expected a number in (0, 1]"}}),
     [](const ::testing::TestParamInfo<BadCase>& i) { return i.param.name; });
+
+TEST(CliData, GroundOnTheRealSweepWritesOneBytePerPoint) {
+  TempDir d;
+  const std::string sweep = (shared_dir() / "fixtures/real/mmdet3d-nuscenes-demo/"
+                                            "n015-2018-07-24-11-22-45+0800__LIDAR_TOP__1532402927647951.pcd.bin")
+                                .string();
+  const auto r = run_motionlab({"data", "ground", "--points", sweep, "--out", (d / "mask.npy").string()});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.out.find("34688 points"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("plane: "), std::string::npos) << r.out;
+  const std::string bytes = motionlab::read_file(d / "mask.npy");
+  EXPECT_EQ(bytes.size() % 64, 34688u % 64);  // 64-byte aligned header + one byte per point
+  d.write("odd.pcd.bin", std::string(39, '\0'));
+  const auto bad = run_motionlab({"data", "ground", "--points", (d / "odd.pcd.bin").string(), "--out",
+                                  (d / "m2.npy").string()});
+  EXPECT_EQ(bad.exit_code, 2);
+  ASSERT_EQ(bad.err_lines().size(), 1u);
+  EXPECT_NE(bad.err.find("odd.pcd.bin: 39 bytes is not a whole number of 20-byte points"), std::string::npos);
+  EXPECT_FALSE(std::filesystem::exists(d / "m2.npy"));
+}

@@ -1,0 +1,105 @@
+#include "geometry/ransac.hpp"
+
+#include <cmath>
+#include <random>
+
+#include "core/threads.hpp"
+
+namespace motionlab::geometry {
+
+namespace {
+
+struct Plane {
+  double a, b, c, d;
+  bool valid;
+};
+
+// Plane through three points: the normal is the (normalised) cross product, which is the least-singular
+// direction of the centred 3-point set; d = -n . centroid.
+Plane plane_through(const double* p, const double* q, const double* r, double cos_max) {
+  const double u[3] = {q[0] - p[0], q[1] - p[1], q[2] - p[2]};
+  const double v[3] = {r[0] - p[0], r[1] - p[1], r[2] - p[2]};
+  double n[3] = {u[1] * v[2] - u[2] * v[1], u[2] * v[0] - u[0] * v[2], u[0] * v[1] - u[1] * v[0]};
+  const double len = std::sqrt(n[0] * n[0] + n[1] * n[1] + n[2] * n[2]);
+  if (len < 1e-9) return {0, 0, 0, 0, false};  // collinear sample
+  for (double& x : n) x /= len;
+  if (n[2] < 0)
+    for (double& x : n) x = -x;
+  if (n[2] < cos_max) return {0, 0, 0, 0, false};  // not near-horizontal
+  const double cx = (p[0] + q[0] + r[0]) / 3, cy = (p[1] + q[1] + r[1]) / 3, cz = (p[2] + q[2] + r[2]) / 3;
+  return {n[0], n[1], n[2], -(n[0] * cx + n[1] * cy + n[2] * cz), true};
+}
+
+// Inliers among the candidates (structure of arrays, float64 as the reference); vectorises.
+std::int64_t count_inliers(const Plane& pl, const std::vector<double>& x, const std::vector<double>& y,
+                           const std::vector<double>& z, double t) {
+  std::int64_t count = 0;
+  const std::size_t m = x.size();
+  for (std::size_t i = 0; i < m; ++i) count += std::abs(pl.a * x[i] + pl.b * y[i] + pl.c * z[i] + pl.d) < t;
+  return count;
+}
+
+}  // namespace
+
+GroundResult segment_ground(const float* xyz, std::size_t n, const GroundOptions& o, int threads) {
+  GroundResult res;
+  res.mask.assign(n, 0);
+  std::vector<std::size_t> keep;  // points that survive the preprocessing
+  std::vector<double> cx, cy, cz;
+  for (std::size_t i = 0; i < n; ++i) {
+    const double x = xyz[3 * i], y = xyz[3 * i + 1], z = xyz[3 * i + 2];
+    if (std::abs(x) < o.close && std::abs(y) < o.close) continue;
+    if (!(x > o.x_range[0] && x < o.x_range[1] && y > o.y_range[0] && y < o.y_range[1] && z > o.z_range[0] &&
+          z < o.z_range[1]))
+      continue;
+    keep.push_back(i);
+    if (z < o.candidate_max_z) {
+      cx.push_back(x);
+      cy.push_back(y);
+      cz.push_back(z);
+    }
+  }
+  res.candidates = std::int64_t(cx.size());
+  if (cx.size() < 3 || o.iterations <= 0) return res;
+
+  // All samples come from one seeded sequence, drawn up front, so that the result does not depend on the
+  // thread count; planes are then scored in parallel.
+  std::mt19937_64 rng(o.seed);
+  std::uniform_int_distribution<std::size_t> pick(0, cx.size() - 1);
+  const double cos_max = std::cos(o.max_angle_deg * M_PI / 180.0);
+  std::vector<Plane> planes(std::size_t(o.iterations));
+  for (auto& pl : planes) {
+    std::size_t s[3];
+    s[0] = pick(rng);
+    do s[1] = pick(rng); while (s[1] == s[0]);
+    do s[2] = pick(rng); while (s[2] == s[0] || s[2] == s[1]);
+    double p[3][3];
+    for (int k = 0; k < 3; ++k) p[k][0] = cx[s[k]], p[k][1] = cy[s[k]], p[k][2] = cz[s[k]];
+    pl = plane_through(p[0], p[1], p[2], cos_max);
+  }
+  std::vector<std::int64_t> score(planes.size(), -1);
+  parallel_for(planes.size(), threads, [&](std::size_t i) {
+    if (planes[i].valid) score[i] = count_inliers(planes[i], cx, cy, cz, o.distance);
+  });
+  // The first plane with the most inliers wins (a later one must have strictly more).
+  std::int64_t best = -1;
+  std::size_t best_i = 0;
+  for (std::size_t i = 0; i < planes.size(); ++i)
+    if (score[i] > best) best = score[i], best_i = i;
+  if (best < 0) return res;  // no valid plane: every point is non-ground (and the static term is dropped)
+
+  const Plane& pl = planes[best_i];
+  res.found = true;
+  res.plane = {pl.a, pl.b, pl.c, pl.d};
+  res.inliers = best;
+  for (std::size_t i : keep) {
+    const double x = xyz[3 * i], y = xyz[3 * i + 1], z = xyz[3 * i + 2];
+    if (std::abs(pl.a * x + pl.b * y + pl.c * z + pl.d) < o.distance) {
+      res.mask[i] = 1;
+      ++res.ground;
+    }
+  }
+  return res;
+}
+
+}  // namespace motionlab::geometry
