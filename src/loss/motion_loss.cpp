@@ -115,18 +115,21 @@ torch::Tensor point_motion(const torch::Tensor& disp_sample, const torch::Tensor
   return torch::cat({d2, torch::zeros({d2.size(0), 1}, d2.options())}, 1);
 }
 
-LossResult motion_loss(const torch::Tensor& disp, const std::vector<MotionLossSample>& batch,
-                       const MotionLossOptions& o, const data::BevGrid& grid, int epoch, int threads) {
-  if (disp.dim() != 4 || disp.size(1) != 2)
-    throw InputError("motion loss: disp must be (B, 2, H, W), got " + c10::str(disp.sizes()));
-  if (disp.size(0) != std::int64_t(batch.size()))
-    throw InputError("motion loss: " + std::to_string(batch.size()) + " samples for a batch of " +
-                     std::to_string(disp.size(0)));
-  if (disp.size(2) != grid.size_x() || disp.size(3) != grid.size_y())
-    throw InputError("motion loss: disp grid " + std::to_string(disp.size(2)) + "x" + std::to_string(disp.size(3)) +
+void check_bev_prediction(const torch::Tensor& t, std::size_t batch, const data::BevGrid& grid,
+                          const std::string& what) {
+  if (t.dim() != 4 || t.size(1) != 2) throw InputError(what + " must be (B, 2, H, W), got " + c10::str(t.sizes()));
+  if (t.size(0) != std::int64_t(batch))
+    throw InputError(what + ": " + std::to_string(batch) + " samples for a batch of " + std::to_string(t.size(0)));
+  if (t.size(2) != grid.size_x() || t.size(3) != grid.size_y())
+    throw InputError(what + ": grid " + std::to_string(t.size(2)) + "x" + std::to_string(t.size(3)) +
                      " does not match the configured grid " + std::to_string(grid.size_x()) + "x" +
                      std::to_string(grid.size_y()));
-  if (!torch::isfinite(disp.detach()).all().item<bool>()) throw InputError("motion loss: disp holds non-finite values");
+  if (!torch::isfinite(t.detach()).all().item<bool>()) throw InputError(what + " holds non-finite values");
+}
+
+LossResult motion_loss(const torch::Tensor& disp, const std::vector<MotionLossSample>& batch,
+                       const MotionLossOptions& o, const data::BevGrid& grid, int epoch, int threads) {
+  check_bev_prediction(disp, batch.size(), grid, "motion loss: disp");
   penalties().get(o.penalty.name);  // unknown penalty -> clear error before any work
 
   const bool cvpr = o.combination == "cvpr_ccd";

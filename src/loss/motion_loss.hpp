@@ -68,6 +68,9 @@ LossResult motion_loss(const torch::Tensor& disp, const std::vector<MotionLossSa
 // Per-point motion (N, 3) from the BEV field of one sample (2, H, W): the 2-D motion of each point's cell,
 // vertical motion zero ([P] eq. BEV_to_point).
 torch::Tensor point_motion(const torch::Tensor& disp_sample, const torch::Tensor& points, const data::BevGrid& grid);
+// Checks a (B, 2, H, W) prediction against the batch size and the grid, and that it is finite;
+// InputError "<what>: ..." otherwise.
+void check_bev_prediction(const torch::Tensor& t, std::size_t batch, const data::BevGrid& grid, const std::string& what);
 // Flat cell index i * W + j of each point (int64, N).
 torch::Tensor cell_index(const torch::Tensor& points, const data::BevGrid& grid);
 

@@ -9,14 +9,7 @@ namespace motionlab::loss {
 
 torch::Tensor fgbg_seg_loss(const torch::Tensor& logits, const std::vector<SegLossSample>& batch, double alpha_bg,
                             const data::BevGrid& grid) {
-  if (logits.dim() != 4 || logits.size(1) != 2)
-    throw InputError("seg loss: logits must be (B, 2, H, W), got " + c10::str(logits.sizes()));
-  if (logits.size(0) != std::int64_t(batch.size()))
-    throw InputError("seg loss: " + std::to_string(batch.size()) + " samples for a batch of " +
-                     std::to_string(logits.size(0)));
-  if (logits.size(2) != grid.size_x() || logits.size(3) != grid.size_y())
-    throw InputError("seg loss: logits grid does not match the configured grid");
-  if (!torch::isfinite(logits.detach()).all().item<bool>()) throw InputError("seg loss: logits hold non-finite values");
+  check_bev_prediction(logits, batch.size(), grid, "seg loss: logits");
   const std::int64_t hw = logits.size(2) * logits.size(3);
   torch::Tensor total = (logits * 0).sum();
   for (std::size_t b = 0; b < batch.size(); ++b) {

@@ -11,6 +11,7 @@
 #include <random>
 #include <stdexcept>
 
+#include "core/error.hpp"
 #include "core/strings.hpp"
 
 extern char** environ;
@@ -105,6 +106,15 @@ std::vector<std::string> TempDir::listing() const {
   for (auto& e : fs::recursive_directory_iterator(path_)) out.push_back(fs::relative(e.path(), path_).string());
   std::sort(out.begin(), out.end());
   return out;
+}
+
+std::string input_error_of(const std::function<void()>& f) {
+  try {
+    f();
+  } catch (const InputError& e) {
+    return e.what();
+  }
+  return "<no error>";
 }
 
 fs::path shared_dir() { return MOTIONLAB_SHARED_DIR; }

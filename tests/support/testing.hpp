@@ -2,6 +2,7 @@
 #pragma once
 
 #include <filesystem>
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -32,6 +33,9 @@ class TempDir {
  private:
   std::filesystem::path path_;
 };
+
+// The message of the InputError that `f` throws, or "<no error>".
+std::string input_error_of(const std::function<void()>& f);
 
 std::filesystem::path shared_dir();
 std::filesystem::path test_data_dir();

@@ -17,12 +17,7 @@ std::string golden(const std::string& name) {
   return (test::shared_dir() / "golden/reference-seed0" / name).string();
 }
 std::string error_of(const std::string& bytes) {
-  try {
-    parse_npy(bytes, "x.npy");
-  } catch (const InputError& e) {
-    return e.what();
-  }
-  return "<no error>";
+  return test::input_error_of([&] { parse_npy(bytes, "x.npy"); });
 }
 }  // namespace
 

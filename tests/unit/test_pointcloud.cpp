@@ -16,12 +16,7 @@ using namespace motionlab::data;
 namespace {
 std::filesystem::path fixture(const std::string& rel) { return test::shared_dir() / "fixtures/real" / rel; }
 std::string error_of(const std::string& bytes) {
-  try {
-    parse_pcd_bin(bytes, "s.pcd.bin");
-  } catch (const InputError& e) {
-    return e.what();
-  }
-  return "<no error>";
+  return test::input_error_of([&] { parse_pcd_bin(bytes, "s.pcd.bin"); });
 }
 }  // namespace
 

@@ -62,12 +62,7 @@ std::string floats(std::initializer_list<float> v) {
 }
 
 std::string error_of(const std::string& bytes) {
-  try {
-    parse_torch_checkpoint(bytes, "x.pth");
-  } catch (const InputError& e) {
-    return e.what();
-  }
-  return "<no error>";
+  return test::input_error_of([&] { parse_torch_checkpoint(bytes, "x.pth"); });
 }
 
 }  // namespace
