@@ -2,7 +2,14 @@
 // Run: build/release/tests/bench_data
 #include <benchmark/benchmark.h>
 
+#include <sys/resource.h>
+
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+
 #include "core/process.hpp"
+#include "data/nuscenes/tables.hpp"
 #include "data/bev.hpp"
 #include "data/pointcloud.hpp"
 #include "geometry/ransac.hpp"
@@ -41,6 +48,64 @@ void BM_Voxelize(benchmark::State& state) {
   state.SetItemsProcessed(state.iterations() * std::int64_t(c.size()));
 }
 BENCHMARK(BM_Voxelize)->Unit(benchmark::kMicrosecond);
+
+// Trainval-size tables: 2.6 million sample_data rows (one in eight LIDAR_TOP, as in nuScenes trainval),
+// written once to a temp dataroot; reports the file size and the peak RSS growth of load_tables.
+void BM_LoadTables2600k(benchmark::State& state) {
+  namespace fs = std::filesystem;
+  const fs::path root = fs::temp_directory_path() / "motionlab_bench_tables";
+  const fs::path dir = root / "v1.0-trainval";
+  const std::int64_t rows = 2600000;
+  fs::create_directories(dir);
+  auto write = [&](const char* name, const std::string& text) {
+    std::ofstream(dir / (std::string(name) + ".json")) << text;
+  };
+  char tok[64];
+  auto token = [&](const char* prefix, std::int64_t i) {
+    std::snprintf(tok, sizeof tok, "%s%027lld", prefix, static_cast<long long>(i));
+    return std::string(tok);
+  };
+  write("sensor", "[{\"token\": \"s_lidar\", \"channel\": \"LIDAR_TOP\"}, {\"token\": \"s_cam\", \"channel\": \"CAM_FRONT\"}]");
+  write("calibrated_sensor",
+        "[{\"token\": \"c_lidar\", \"sensor_token\": \"s_lidar\", \"translation\": [0.94, 0, 1.84], \"rotation\": [1, 0, 0, 0]},"
+        " {\"token\": \"c_cam\", \"sensor_token\": \"s_cam\", \"translation\": [1, 0, 1.5], \"rotation\": [1, 0, 0, 0]}]");
+  write("ego_pose", "[{\"token\": \"e0\", \"translation\": [0, 0, 0], \"rotation\": [1, 0, 0, 0], \"timestamp\": 0}]");
+  write("sample", "[{\"token\": \"smp0\", \"scene_token\": \"sc0\", \"prev\": \"\", \"next\": \"\", \"timestamp\": 0}]");
+  write("scene", "[{\"token\": \"sc0\", \"name\": \"scene-0001\", \"first_sample_token\": \"smp0\", "
+                 "\"last_sample_token\": \"smp0\", \"nbr_samples\": 1}]");
+  write("category", "[]");
+  write("instance", "[]");
+  write("sample_annotation", "[]");
+  {
+    std::ofstream out(dir / "sample_data.json");
+    out << "[";
+    for (std::int64_t i = 0; i < rows; ++i) {
+      const bool lidar = i % 8 == 0;
+      const std::int64_t li = i / 8;
+      out << (i ? ", " : "") << "{\"token\": \"" << token("sd", i) << "\", \"sample_token\": \"smp0\", "
+          << "\"ego_pose_token\": \"e0\", \"calibrated_sensor_token\": \"" << (lidar ? "c_lidar" : "c_cam")
+          << "\", \"timestamp\": " << 1533151603547590 + i * 6250 << ", \"fileformat\": \"pcd\", "
+          << "\"is_key_frame\": false, \"height\": 0, \"width\": 0, \"filename\": \"sweeps/LIDAR_TOP/"
+          << token("n008__LIDAR_TOP__", i) << ".pcd.bin\", \"prev\": \"" << (lidar && li > 0 ? token("sd", i - 8) : "")
+          << "\", \"next\": \"" << (lidar && i + 8 < rows ? token("sd", i + 8) : "") << "\"}";
+    }
+    out << "]";
+  }
+  const double file_mb = double(fs::file_size(dir / "sample_data.json")) / 1048576.0;
+  struct rusage before;
+  getrusage(RUSAGE_SELF, &before);
+  for (auto _ : state) {
+    auto t = data::nuscenes::load_tables(root, "v1.0-trainval");
+    benchmark::DoNotOptimize(t.lidar.data());
+    state.counters["lidar_rows"] = double(t.lidar.size());
+  }
+  struct rusage after;
+  getrusage(RUSAGE_SELF, &after);
+  state.counters["file_MB"] = file_mb;
+  state.counters["peak_rss_growth_MB"] = double(after.ru_maxrss - before.ru_maxrss) / 1024.0;
+  fs::remove_all(root);
+}
+BENCHMARK(BM_LoadTables2600k)->Unit(benchmark::kMillisecond)->Iterations(1);
 
 }  // namespace
 
