@@ -38,6 +38,7 @@ find_package(spdlog REQUIRED)
 find_package(nlohmann_json REQUIRED)
 find_package(CLI11 REQUIRED)
 find_package(simdjson REQUIRED)
+find_package(Eigen3 REQUIRED NO_MODULE)
 if(MOTIONLAB_WITH_TORCH)
   find_package(Torch REQUIRED)
   # at::parallel_for is an inline template around `#pragma omp parallel`: code that calls it must be built
@@ -69,7 +70,7 @@ target_include_directories(motionlab_core PUBLIC ${CMAKE_SOURCE_DIR}/src PRIVATE
 target_compile_options(motionlab_core PRIVATE ${MOTIONLAB_WARNINGS})
 target_compile_definitions(motionlab_core PUBLIC MOTIONLAB_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
 target_link_libraries(motionlab_core PUBLIC yaml-cpp fmt::fmt spdlog::spdlog nlohmann_json::nlohmann_json
-                      Threads::Threads simdjson::simdjson)
+                      Threads::Threads simdjson::simdjson Eigen3::Eigen)
 if(MOTIONLAB_WITH_TORCH)
   # provenance.cpp reads the LibTorch version macro (torch/version.h only, no torch library).
   target_compile_definitions(motionlab_core PRIVATE MOTIONLAB_WITH_TORCH=1)
