@@ -125,17 +125,60 @@ struct Row {
   }
 };
 
-// The fields a row had (a handful: a flat list beats a hash set).
-struct Seen {
-  std::vector<std::string_view> keys;
-  void emplace(std::string_view k) { keys.push_back(k); }
-  bool count(std::string_view k) const { return std::find(keys.begin(), keys.end(), k) != keys.end(); }
+// One column of a table: its name, how to store it, whether every row must have it.
+template <class T>
+struct Field {
+  const char* name;
+  std::function<void(T&, od::value, const Row&, std::string_view)> set;
+  bool required = true;
 };
 
-// Fields a row must have: checked after the row is read.
-void require(const Row& r, const Seen& seen, std::initializer_list<const char*> fields) {
-  for (const char* f : fields)
-    if (!seen.count(f)) r.bad(f, "is missing");
+// Reads every row of `file` into a T through its fields (unknown keys are ignored, missing required ones
+// are errors naming the row and field) and hands each to `keep`.
+template <class T>
+void read_table(const fs::path& file, const std::vector<Field<T>>& fields, const std::function<void(T&&)>& keep) {
+  for_each_row(file, [&](od::object& o, std::size_t i) {
+    const Row r{file, i};
+    T rec{};
+    std::uint64_t seen = 0;
+    for (auto field : o) {
+      const std::string_view k = field.unescaped_key();
+      for (std::size_t j = 0; j < fields.size(); ++j)
+        if (k == fields[j].name) {
+          fields[j].set(rec, field.value(), r, k);
+          seen |= std::uint64_t(1) << j;
+          break;
+        }
+    }
+    for (std::size_t j = 0; j < fields.size(); ++j)
+      if (fields[j].required && !((seen >> j) & 1)) r.bad(fields[j].name, "is missing");
+    keep(std::move(rec));
+  });
+}
+
+template <class T>
+auto text(std::string T::*m) {
+  return [m](T& rec, od::value v, const Row& r, std::string_view k) { rec.*m = r.str(v, k); };
+}
+template <class T, class I>
+auto integer(I T::*m) {
+  return [m](T& rec, od::value v, const Row& r, std::string_view k) { rec.*m = I(r.integer(v, k)); };
+}
+template <class T>
+auto vec3(Vec3 T::*m) {
+  return [m](T& rec, od::value v, const Row& r, std::string_view k) { rec.*m = r.numbers<3>(v, k); };
+}
+template <class T>
+auto quat(Quat T::*m) {
+  return [m](T& rec, od::value v, const Row& r, std::string_view k) { rec.*m = r.numbers<4>(v, k); };
+}
+template <class T>
+auto boolean(bool T::*m) {
+  return [m](T& rec, od::value v, const Row& r, std::string_view k) {
+    bool b;
+    if (v.get_bool().get(b)) r.bad(k, "must be true or false");
+    rec.*m = b;
+  };
 }
 
 template <class T>
@@ -171,214 +214,95 @@ Tables load_tables(const fs::path& root, const std::string& version) {
   auto table = [&](const char* name) { return dir / (std::string(name) + ".json"); };
 
   // sensor + calibrated_sensor first: sample_data rows are filtered to LIDAR_TOP through them.
+  struct SensorRow {
+    std::string token, channel;
+  };
   std::unordered_map<std::string, std::string> channel_of_sensor;
-  {
-    const fs::path f = table("sensor");
-    for_each_row(f, [&](od::object& o, std::size_t i) {
-      Row r{f, i};
-      std::string token, channel;
-      Seen seen;
-      for (auto field : o) {
-        const std::string_view k = field.unescaped_key();
-        if (k == "token") token = r.str(field.value(), k);
-        else if (k == "channel") channel = r.str(field.value(), k);
-        else continue;
-        seen.emplace(k);
-      }
-      require(r, seen, {"token", "channel"});
-      channel_of_sensor[token] = channel;
-    });
-  }
+  read_table<SensorRow>(table("sensor"), {{"token", text(&SensorRow::token)}, {"channel", text(&SensorRow::channel)}},
+                        [&](SensorRow&& r) { channel_of_sensor[r.token] = r.channel; });
+  struct CalibrationRow {
+    Pose pose;
+    std::string sensor;
+  };
   std::unordered_set<std::string> lidar_top_calibrations;
-  {
-    const fs::path f = table("calibrated_sensor");
-    for_each_row(f, [&](od::object& o, std::size_t i) {
-      Row r{f, i};
-      Pose p;
-      std::string sensor;
-      Seen seen;
-      for (auto field : o) {
-        const std::string_view k = field.unescaped_key();
-        if (k == "token") p.token = r.str(field.value(), k);
-        else if (k == "sensor_token") sensor = r.str(field.value(), k);
-        else if (k == "translation") p.translation = r.numbers<3>(field.value(), k);
-        else if (k == "rotation") p.rotation = r.numbers<4>(field.value(), k);
-        else continue;
-        seen.emplace(k);
-      }
-      require(r, seen, {"token", "sensor_token", "translation", "rotation"});
-      auto it = channel_of_sensor.find(sensor);
-      if (it == channel_of_sensor.end())
-        throw InputError(f.string() + ": row " + p.token + ": sensor_token '" + sensor + "' does not resolve");
-      if (it->second == "LIDAR_TOP") {
-        lidar_top_calibrations.insert(p.token);
-        t.calibrations.push_back(p);
-      }
-    });
-  }
-  {
-    const fs::path f = table("ego_pose");
-    for_each_row(f, [&](od::object& o, std::size_t i) {
-      Row r{f, i};
-      Pose p;
-      Seen seen;
-      for (auto field : o) {
-        const std::string_view k = field.unescaped_key();
-        if (k == "token") p.token = r.str(field.value(), k);
-        else if (k == "translation") p.translation = r.numbers<3>(field.value(), k);
-        else if (k == "rotation") p.rotation = r.numbers<4>(field.value(), k);
-        else continue;
-        seen.emplace(k);
-      }
-      require(r, seen, {"token", "translation", "rotation"});
-      t.ego_poses.push_back(std::move(p));
-    });
-  }
-  {
-    const fs::path f = table("sample_data");
-    for_each_row(f, [&](od::object& o, std::size_t i) {
-      Row r{f, i};
-      SampleData s;
-      Seen seen;
-      for (auto field : o) {
-        const std::string_view k = field.unescaped_key();
-        if (k == "token") s.token = r.str(field.value(), k);
-        else if (k == "sample_token") s.sample_token = r.str(field.value(), k);
-        else if (k == "ego_pose_token") s.ego_pose_token = r.str(field.value(), k);
-        else if (k == "calibrated_sensor_token") s.calibrated_sensor_token = r.str(field.value(), k);
-        else if (k == "filename") s.filename = r.str(field.value(), k);
-        else if (k == "prev") s.prev = r.str(field.value(), k);
-        else if (k == "next") s.next = r.str(field.value(), k);
-        else if (k == "timestamp") s.timestamp = r.integer(field.value(), k);
-        else if (k == "is_key_frame") {
-          bool b;
-          if (field.value().get_bool().get(b)) r.bad(k, "must be true or false");
-          s.is_key_frame = b;
-        } else {
-          continue;
-        }
-        seen.emplace(k);
-      }
-      require(r, seen, {"token", "sample_token", "ego_pose_token", "calibrated_sensor_token", "filename", "prev",
-                        "next", "timestamp", "is_key_frame"});
-      if (lidar_top_calibrations.count(s.calibrated_sensor_token)) t.lidar.push_back(std::move(s));
-    });
-  }
-  {
-    const fs::path f = table("sample");
-    for_each_row(f, [&](od::object& o, std::size_t i) {
-      Row r{f, i};
-      Sample s;
-      Seen seen;
-      for (auto field : o) {
-        const std::string_view k = field.unescaped_key();
-        if (k == "token") s.token = r.str(field.value(), k);
-        else if (k == "scene_token") s.scene_token = r.str(field.value(), k);
-        else if (k == "prev") s.prev = r.str(field.value(), k);
-        else if (k == "next") s.next = r.str(field.value(), k);
-        else if (k == "timestamp") s.timestamp = r.integer(field.value(), k);
-        else continue;
-        seen.emplace(k);
-      }
-      require(r, seen, {"token", "scene_token", "prev", "next", "timestamp"});
-      t.samples.push_back(std::move(s));
-    });
-  }
-  {
-    const fs::path f = table("scene");
-    for_each_row(f, [&](od::object& o, std::size_t i) {
-      Row r{f, i};
-      Scene s;
-      Seen seen;
-      for (auto field : o) {
-        const std::string_view k = field.unescaped_key();
-        if (k == "token") s.token = r.str(field.value(), k);
-        else if (k == "name") s.name = r.str(field.value(), k);
-        else if (k == "first_sample_token") s.first_sample_token = r.str(field.value(), k);
-        else if (k == "last_sample_token") s.last_sample_token = r.str(field.value(), k);
-        else if (k == "nbr_samples") s.nbr_samples = int(r.integer(field.value(), k));
-        else continue;
-        seen.emplace(k);
-      }
-      require(r, seen, {"token", "name", "first_sample_token", "last_sample_token", "nbr_samples"});
-      t.scenes.push_back(std::move(s));
-    });
-  }
-  {
-    const fs::path f = table("category");
-    for_each_row(f, [&](od::object& o, std::size_t i) {
-      Row r{f, i};
-      Category c;
-      Seen seen;
-      for (auto field : o) {
-        const std::string_view k = field.unescaped_key();
-        if (k == "token") c.token = r.str(field.value(), k);
-        else if (k == "name") c.name = r.str(field.value(), k);
-        else if (k == "index") c.index = int(r.integer(field.value(), k));
-        else continue;
-        seen.emplace(k);
-      }
-      require(r, seen, {"token", "name"});
-      t.categories.push_back(std::move(c));
-    });
-  }
-  {
-    const fs::path f = table("instance");
-    for_each_row(f, [&](od::object& o, std::size_t i) {
-      Row r{f, i};
-      Instance in;
-      Seen seen;
-      for (auto field : o) {
-        const std::string_view k = field.unescaped_key();
-        if (k == "token") in.token = r.str(field.value(), k);
-        else if (k == "category_token") in.category_token = r.str(field.value(), k);
-        else continue;
-        seen.emplace(k);
-      }
-      require(r, seen, {"token", "category_token"});
-      t.instances.push_back(std::move(in));
-    });
-  }
-  {
-    const fs::path f = table("sample_annotation");
-    for_each_row(f, [&](od::object& o, std::size_t i) {
-      Row r{f, i};
-      Annotation a;
-      Seen seen;
-      for (auto field : o) {
-        const std::string_view k = field.unescaped_key();
-        if (k == "token") a.token = r.str(field.value(), k);
-        else if (k == "sample_token") a.sample_token = r.str(field.value(), k);
-        else if (k == "instance_token") a.instance_token = r.str(field.value(), k);
-        else if (k == "prev") a.prev = r.str(field.value(), k);
-        else if (k == "next") a.next = r.str(field.value(), k);
-        else if (k == "translation") a.translation = r.numbers<3>(field.value(), k);
-        else if (k == "size") a.size = r.numbers<3>(field.value(), k);
-        else if (k == "rotation") a.rotation = r.numbers<4>(field.value(), k);
-        else continue;
-        seen.emplace(k);
-      }
-      require(r, seen, {"token", "sample_token", "instance_token", "prev", "next", "translation", "size", "rotation"});
-      t.annotations.push_back(std::move(a));
-    });
-  }
-  const fs::path lidarseg = table("lidarseg");
-  if (fs::exists(lidarseg)) {
-    for_each_row(lidarseg, [&](od::object& o, std::size_t i) {
-      Row r{lidarseg, i};
-      std::string sd, file;
-      Seen seen;
-      for (auto field : o) {
-        const std::string_view k = field.unescaped_key();
-        if (k == "sample_data_token") sd = r.str(field.value(), k);
-        else if (k == "filename") file = r.str(field.value(), k);
-        else continue;
-        seen.emplace(k);
-      }
-      require(r, seen, {"sample_data_token", "filename"});
-      t.lidarseg[sd] = file;
-    });
-  }
+  const fs::path cal_file = table("calibrated_sensor");
+  read_table<CalibrationRow>(cal_file,
+                             {{"token", [](CalibrationRow& c, od::value v, const Row& r, std::string_view k) {
+                                 c.pose.token = r.str(v, k);
+                               }},
+                              {"sensor_token", text(&CalibrationRow::sensor)},
+                              {"translation", [](CalibrationRow& c, od::value v, const Row& r, std::string_view k) {
+                                 c.pose.translation = r.numbers<3>(v, k);
+                               }},
+                              {"rotation", [](CalibrationRow& c, od::value v, const Row& r, std::string_view k) {
+                                 c.pose.rotation = r.numbers<4>(v, k);
+                               }}},
+                             [&](CalibrationRow&& c) {
+                               auto it = channel_of_sensor.find(c.sensor);
+                               if (it == channel_of_sensor.end())
+                                 throw InputError(cal_file.string() + ": row " + c.pose.token + ": sensor_token '" +
+                                                  c.sensor + "' does not resolve");
+                               if (it->second != "LIDAR_TOP") return;
+                               lidar_top_calibrations.insert(c.pose.token);
+                               t.calibrations.push_back(std::move(c.pose));
+                             });
+  read_table<Pose>(table("ego_pose"),
+                   {{"token", text(&Pose::token)}, {"translation", vec3(&Pose::translation)},
+                    {"rotation", quat(&Pose::rotation)}},
+                   [&](Pose&& p) { t.ego_poses.push_back(std::move(p)); });
+  read_table<SampleData>(table("sample_data"),
+                         {{"token", text(&SampleData::token)},
+                          {"sample_token", text(&SampleData::sample_token)},
+                          {"ego_pose_token", text(&SampleData::ego_pose_token)},
+                          {"calibrated_sensor_token", text(&SampleData::calibrated_sensor_token)},
+                          {"filename", text(&SampleData::filename)},
+                          {"prev", text(&SampleData::prev)},
+                          {"next", text(&SampleData::next)},
+                          {"timestamp", integer(&SampleData::timestamp)},
+                          {"is_key_frame", boolean(&SampleData::is_key_frame)}},
+                         [&](SampleData&& s) {
+                           if (lidar_top_calibrations.count(s.calibrated_sensor_token)) t.lidar.push_back(std::move(s));
+                         });
+  read_table<Sample>(table("sample"),
+                     {{"token", text(&Sample::token)},
+                      {"scene_token", text(&Sample::scene_token)},
+                      {"prev", text(&Sample::prev)},
+                      {"next", text(&Sample::next)},
+                      {"timestamp", integer(&Sample::timestamp)}},
+                     [&](Sample&& s) { t.samples.push_back(std::move(s)); });
+  read_table<Scene>(table("scene"),
+                    {{"token", text(&Scene::token)},
+                     {"name", text(&Scene::name)},
+                     {"first_sample_token", text(&Scene::first_sample_token)},
+                     {"last_sample_token", text(&Scene::last_sample_token)},
+                     {"nbr_samples", integer(&Scene::nbr_samples)}},
+                    [&](Scene&& s) { t.scenes.push_back(std::move(s)); });
+  read_table<Category>(table("category"),
+                       {{"token", text(&Category::token)},
+                        {"name", text(&Category::name)},
+                        {"index", integer(&Category::index), /*required=*/false}},
+                       [&](Category&& c) { t.categories.push_back(std::move(c)); });
+  read_table<Instance>(table("instance"),
+                       {{"token", text(&Instance::token)}, {"category_token", text(&Instance::category_token)}},
+                       [&](Instance&& in) { t.instances.push_back(std::move(in)); });
+  read_table<Annotation>(table("sample_annotation"),
+                         {{"token", text(&Annotation::token)},
+                          {"sample_token", text(&Annotation::sample_token)},
+                          {"instance_token", text(&Annotation::instance_token)},
+                          {"prev", text(&Annotation::prev)},
+                          {"next", text(&Annotation::next)},
+                          {"translation", vec3(&Annotation::translation)},
+                          {"size", vec3(&Annotation::size)},
+                          {"rotation", quat(&Annotation::rotation)}},
+                         [&](Annotation&& a) { t.annotations.push_back(std::move(a)); });
+  struct LidarsegRow {
+    std::string sample_data_token, filename;
+  };
+  if (fs::exists(table("lidarseg")))
+    read_table<LidarsegRow>(table("lidarseg"),
+                            {{"sample_data_token", text(&LidarsegRow::sample_data_token)},
+                             {"filename", text(&LidarsegRow::filename)}},
+                            [&](LidarsegRow&& r) { t.lidarseg[r.sample_data_token] = r.filename; });
 
   // Indices and links; every token must resolve.
   t.sample_index = index_tokens(t.samples, table("sample"));
