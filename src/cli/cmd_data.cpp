@@ -7,7 +7,9 @@
 #include "cli/cli.hpp"
 #include "core/npy.hpp"
 #include "core/threads.hpp"
+#include "data/nuscenes/check.hpp"
 #include "data/pointcloud.hpp"
+#include "data/synth/synth.hpp"
 #include "geometry/ransac.hpp"
 
 namespace motionlab::cli {
@@ -41,9 +43,61 @@ int run_data_ground(const DataGroundOptions& opt) {
   return 0;
 }
 
+int run_data_synth(const data::synth::SynthOptions& opt) {
+  const auto s = data::synth::generate_dataset(opt);
+  std::printf("%s: %d scenes, %d sweeps (%d keyframes), %d boxes, %.0f points per sweep, %.1f MB, %.1f s (%.1f sweeps/s)\n",
+              opt.out.string().c_str(), s.scenes, s.sweeps, s.keyframes, s.annotations,
+              double(s.points) / std::max(1, s.sweeps), double(s.bytes) / 1e6, s.seconds, s.sweeps / std::max(1e-9, s.seconds));
+  std::printf("splits: train %zu, val %zu, test %zu scenes (splits.txt)\n", s.split_train.size(), s.split_val.size(),
+              s.split_test.size());
+  return 0;
+}
+
+struct DataCheckOptions {
+  data::nuscenes::CheckOptions check;
+  std::string version;
+};
+
+int run_data_check(const DataCheckOptions& o) {
+  auto opt = o.check;
+  opt.version = o.version;
+  const auto rep = data::nuscenes::check_dataset(opt);
+  std::cout << rep.summary;
+  if (rep.ok()) {
+    std::cout << "ok: no problems found\n";
+    return 0;
+  }
+  for (const auto& p : rep.problems) std::cerr << "problem: " << p << "\n";
+  if (rep.problem_count > rep.problems.size()) {
+    std::cerr << "... and " << rep.problem_count - rep.problems.size() << " more\n";
+  }
+  std::cerr << o.check.root.string() << ": " << rep.problem_count << " problem(s)\n";
+  return 2;
+}
+
 void add_data_command(CLI::App& app, Action& action) {
-  auto* d = app.add_subcommand("data", "Datasets: ground segmentation (reader, synth and prepare to come)");
+  auto* d = app.add_subcommand("data", "Datasets: synthetic generation, validation, ground segmentation");
   d->require_subcommand(1);
+  {
+    auto so = std::make_shared<data::synth::SynthOptions>();
+    auto* s = d->add_subcommand("synth", "Generate a synthetic driving dataset in the nuScenes layout");
+    s->add_option("--out", so->out, "Output dataroot (created; must be empty unless --overwrite)")->required();
+    s->add_option("--profile", so->profile, "Size profile: tiny, cpu, paper")->capture_default_str();
+    s->add_option("--scenes", so->scenes, "Number of scenes (0 = the profile's)")->capture_default_str();
+    s->add_option("--seed", so->seed, "Seed (same seed and options = identical bytes)")->capture_default_str();
+    s->add_option("--version", so->version, "Table folder name")->capture_default_str();
+    s->add_option("--threads", so->threads, "Threads (0 = the budget)")->capture_default_str();
+    s->add_flag("--overwrite", so->overwrite, "Replace an existing non-empty output folder");
+    s->callback([&action, so] { action = [so] { return run_data_synth(*so); }; });
+  }
+  {
+    auto co = std::make_shared<DataCheckOptions>();
+    auto* c = d->add_subcommand("check", "Validate a nuScenes-format dataroot and print its statistics");
+    c->add_option("--dataset", co->check.root, "Dataroot (holds the version folder, samples/, sweeps/)")->required();
+    c->add_option("--version", co->version, "Table folder (default: the only one under the dataroot)");
+    c->add_option("--threads", co->check.threads, "Threads (0 = the budget)")->capture_default_str();
+    c->callback([&action, co] { action = [co] { return run_data_check(*co); }; });
+  }
   auto o = std::make_shared<DataGroundOptions>();
   auto* g = d->add_subcommand("ground", "RANSAC ground of one sweep in its own sensor frame: uint8 per point, 1 = ground");
   g->add_option("--points", o->points, "A .pcd.bin sweep (x, y, z, intensity, ring float32)")->required();

@@ -1,0 +1,55 @@
+// `motionlab data synth`: generates a synthetic driving dataset in the nuScenes v1.0 layout (tables,
+// samples/ and sweeps/ point files, lidarseg labels, a split file), deterministically from a seed, with
+// scenes simulated in parallel and the whole folder written under a temporary name and renamed at the end.
+#pragma once
+
+#include <cstdint>
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include "core/registry.hpp"
+#include "data/synth/lidar.hpp"
+#include "data/synth/world.hpp"
+
+namespace motionlab::data::synth {
+
+struct SynthProfile {
+  std::string name;
+  int scenes = 8;
+  double duration_s = 8.0;  // per scene; keyframes every 0.5 s, sweeps at 20 Hz
+  LidarSpec lidar;
+  SceneOptions scene;
+  std::string doc;
+};
+const Registry<SynthProfile>& synth_profiles();
+
+struct SynthOptions {
+  std::filesystem::path out;
+  std::string profile = "cpu";
+  int scenes = 0;  // 0: the profile's
+  std::uint64_t seed = 0;
+  bool overwrite = false;
+  int threads = 0;
+  std::string version = "v1.0-synth";
+  bool progress = true;
+};
+
+struct SynthSummary {
+  int scenes = 0, sweeps = 0, keyframes = 0, annotations = 0;
+  std::uint64_t points = 0, bytes = 0;
+  double seconds = 0;
+  std::vector<std::string> split_train, split_val, split_test;  // scene names
+};
+
+// InputError (nothing written) for an unknown profile, an absurd size, or an existing non-empty output
+// folder without `overwrite`.
+SynthSummary generate_dataset(const SynthOptions& options);
+
+// Scene seed and split of scene i (shared with the tests, which rebuild a scene's world).
+std::uint64_t scene_seed(std::uint64_t seed, int scene);
+// The LIDAR_TOP mounting: sensor -> ego (x right, y forward, z up; 1.84 m above the ground).
+SensorPose lidar_mount();
+SensorPose sensor_pose(const EgoPose& ego);
+
+}  // namespace motionlab::data::synth
