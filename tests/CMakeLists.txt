@@ -10,6 +10,7 @@ target_link_libraries(motionlab_testing PUBLIC motionlab_core GTest::gtest)
 target_compile_definitions(motionlab_testing PUBLIC
   MOTIONLAB_SHARED_DIR="${MOTIONLAB_SHARED_DIR}"
   MOTIONLAB_TEST_DATA="${CMAKE_CURRENT_SOURCE_DIR}/data"
+  MOTIONLAB_FIXTURE_DIR="${CMAKE_BINARY_DIR}/test-fixtures"
   MOTIONLAB_BIN="$<$<BOOL:${MOTIONLAB_WITH_TORCH}>:$<TARGET_FILE:motionlab>>")
 
 # Fast unit tests of the torch-free core (these also run under the asan preset).

@@ -7,7 +7,10 @@
 #include "cli/cli.hpp"
 #include "core/npy.hpp"
 #include "core/threads.hpp"
+#include "core/config/experiment.hpp"
+#include "core/strings.hpp"
 #include "data/nuscenes/check.hpp"
+#include "data/prepare.hpp"
 #include "data/pointcloud.hpp"
 #include "data/synth/synth.hpp"
 #include "geometry/ransac.hpp"
@@ -75,6 +78,37 @@ int run_data_check(const DataCheckOptions& o) {
   return 2;
 }
 
+struct DataPrepareOptions {
+  std::string dataset, out, profile = "cpu", config, version, splits = "train,val,test";
+  std::vector<std::string> overrides;
+  int threads = 0;
+};
+
+int run_data_prepare(const DataPrepareOptions& o) {
+  namespace fs = std::filesystem;
+  const fs::path cfg = o.config.empty()
+                           ? fs::path(MOTIONLAB_SOURCE_DIR) / "experiments/profiles" / (o.profile + ".yaml")
+                           : fs::path(o.config);
+  if (o.config.empty() && !profiles().contains(o.profile)) profiles().get(o.profile);  // the error lists the names
+  const auto exp = config::resolve_experiment(cfg, o.overrides);
+  data::PrepareOptions p;
+  p.data = exp.config.data;
+  if (!o.dataset.empty()) p.data.dataset = o.dataset;
+  if (!o.version.empty()) p.data.version = o.version;
+  p.dataset = p.data.dataset;
+  p.version = p.data.version;
+  p.out = o.out.empty() ? data::default_cache_dir(exp.config.runtime.cache_dir, p.data) : fs::path(o.out);
+  p.splits = split(o.splits, ',');
+  p.threads = o.threads;
+  const auto s = data::prepare_cache(p);
+  std::string per;
+  for (const auto& [k, v] : s.per_split) per += (per.empty() ? "" : ", ") + k + " " + std::to_string(v);
+  std::printf("%s: %zu samples (%s): %zu built, %zu kept; %.1f s (%.1f samples/s built)\ndata config hash: %s\n",
+              p.out.string().c_str(), s.samples, per.c_str(), s.built, s.reused, s.seconds,
+              double(s.built) / std::max(1e-9, s.seconds), s.hash.c_str());
+  return 0;
+}
+
 void add_data_command(CLI::App& app, Action& action) {
   auto* d = app.add_subcommand("data", "Datasets: synthetic generation, validation, ground segmentation");
   d->require_subcommand(1);
@@ -89,6 +123,19 @@ void add_data_command(CLI::App& app, Action& action) {
     s->add_option("--threads", so->threads, "Threads (0 = the budget)")->capture_default_str();
     s->add_flag("--overwrite", so->overwrite, "Replace an existing non-empty output folder");
     s->callback([&action, so] { action = [so] { return run_data_synth(*so); }; });
+  }
+  {
+    auto po = std::make_shared<DataPrepareOptions>();
+    auto* p = d->add_subcommand("prepare", "Build the sample cache (inputs, GT motion, weak frames) of a dataset");
+    p->add_option("--dataset", po->dataset, "Dataroot (default: the config's data.dataset)");
+    p->add_option("--out", po->out, "Cache folder (default: <runtime.cache_dir>/<dataset>-<data hash>)");
+    p->add_option("--profile", po->profile, "Profile whose data settings to use (experiments/profiles)")->capture_default_str();
+    p->add_option("--config", po->config, "Experiment config to take the data settings from (instead of --profile)");
+    p->add_option("--version", po->version, "Table folder (default: the config's data.version)");
+    p->add_option("--split", po->splits, "Splits to prepare, comma-separated")->capture_default_str();
+    p->add_option("--threads", po->threads, "Threads (0 = the budget)")->capture_default_str();
+    p->add_option("overrides", po->overrides, "key=value overrides of the config");
+    p->callback([&action, po] { action = [po] { return run_data_prepare(*po); }; });
   }
   {
     auto co = std::make_shared<DataCheckOptions>();

@@ -87,6 +87,31 @@ struct SplitMix64 {
 };
 }  // namespace
 
+std::vector<std::uint32_t> annotation_ranks(std::size_t n, const std::string& token, std::uint64_t seed) {
+  const auto d = [&] {
+    Sha256 h;
+    h.update(token);
+    h.update(&seed, sizeof seed);
+    return h.digest();
+  }();
+  std::uint64_t s = 0;
+  for (int i = 0; i < 8; ++i) s = (s << 8) | d[std::size_t(i)];
+  SplitMix64 rng{s};
+  // The same Fisher-Yates as annotation_mask, run to the end: rank[p] = position of point p.
+  std::vector<std::uint32_t> perm(n), rank(n);
+  for (std::size_t i = 0; i < n; ++i) perm[i] = std::uint32_t(i);
+  for (std::size_t i = 0; i + 1 < n; ++i) {
+    const std::size_t j = i + std::size_t(rng.below(n - i));
+    std::swap(perm[i], perm[j]);
+  }
+  for (std::size_t i = 0; i < n; ++i) rank[perm[i]] = std::uint32_t(i);
+  return rank;
+}
+
+std::size_t annotated_count(std::size_t n, double ratio) {
+  return std::min(n, std::size_t(std::floor(ratio * double(n))));
+}
+
 std::vector<std::uint8_t> annotation_mask(std::size_t n, double ratio, const std::string& token, std::uint64_t seed) {
   std::vector<std::uint8_t> mask(n, 0);
   const std::size_t k = std::size_t(std::floor(ratio * double(n)));

@@ -31,6 +31,10 @@ bool is_close_point(float x, float y, double half_size = 1.0);
 
 // Seeded partial annotation: the first floor(ratio * n) entries of a permutation of the n points, seeded
 // from the sample_data token and a global seed (the reference draws it unseeded). 1 = annotated.
+// The whole permutation as ranks: point p is annotated at ratio r iff rank[p] < annotated_count(n, r), which
+// equals annotation_mask(n, r, token, seed)[p] for every r (one cache serves every ratio).
+std::vector<std::uint32_t> annotation_ranks(std::size_t n, const std::string& token, std::uint64_t seed);
+std::size_t annotated_count(std::size_t n, double ratio);
 std::vector<std::uint8_t> annotation_mask(std::size_t n, double ratio, const std::string& token, std::uint64_t seed);
 
 }  // namespace motionlab::data

@@ -1,6 +1,12 @@
 #include "support/testing.hpp"
 
 #include <fcntl.h>
+#include <sys/file.h>
+#include <unistd.h>
+
+#include "data/synth/synth.hpp"
+
+#include <fcntl.h>
 #include <poll.h>
 #include <spawn.h>
 #include <sys/wait.h>
@@ -115,6 +121,32 @@ std::string input_error_of(const std::function<void()>& f) {
     return e.what();
   }
   return "<no error>";
+}
+
+fs::path synth_fixture(const std::string& profile, std::uint64_t seed) {
+  // Built once per test build (tests run as separate processes): under the build tree, guarded by a lock
+  // file, and rebuilt when older than the running test executable (a changed generator).
+  const fs::path exe = fs::read_symlink("/proc/self/exe");
+  const fs::path dir = fs::path(MOTIONLAB_FIXTURE_DIR);
+  fs::create_directories(dir);
+  const fs::path root = dir / ("synth-" + profile + "-" + std::to_string(seed));
+  const int fd = ::open((dir / ("synth-" + profile + ".lock")).c_str(), O_CREAT | O_RDWR, 0644);
+  ::flock(fd, LOCK_EX);
+  std::error_code ec;
+  const bool fresh = fs::exists(root / "synth.json") && fs::last_write_time(root / "synth.json", ec) > fs::last_write_time(exe, ec);
+  if (!fresh) {
+    data::synth::SynthOptions o;
+    o.out = root;
+    o.profile = profile;
+    o.seed = seed;
+    o.overwrite = true;
+    o.progress = false;
+    o.threads = 2;
+    data::synth::generate_dataset(o);
+  }
+  ::flock(fd, LOCK_UN);
+  ::close(fd);
+  return root;
 }
 
 fs::path shared_dir() { return MOTIONLAB_SHARED_DIR; }

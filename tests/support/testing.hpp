@@ -2,6 +2,7 @@
 #pragma once
 
 #include <filesystem>
+#include <cstdint>
 #include <functional>
 #include <string>
 #include <vector>
@@ -36,6 +37,9 @@ class TempDir {
 
 // The message of the InputError that `f` throws, or "<no error>".
 std::string input_error_of(const std::function<void()>& f);
+
+// A synthetic dataset generated once per test build and shared by the test processes (read-only use).
+std::filesystem::path synth_fixture(const std::string& profile = "tiny", std::uint64_t seed = 7);
 
 std::filesystem::path shared_dir();
 std::filesystem::path test_data_dir();

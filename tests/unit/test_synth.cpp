@@ -32,15 +32,8 @@ synth::SynthOptions tiny_options(const fs::path& out, std::uint64_t seed = 7) {
   return o;
 }
 
-// One tiny dataset shared by the tests of this file.
-const fs::path& tiny_dataset() {
-  static test::TempDir* dir = new test::TempDir();
-  static const fs::path root = [] {
-    synth::generate_dataset(tiny_options(*dir / "synth"));
-    return *dir / "synth";
-  }();
-  return root;
-}
+// The tiny dataset of seed 7 shared by the test processes.
+fs::path tiny_dataset() { return test::synth_fixture("tiny", 7); }
 
 std::map<std::string, std::string> file_hashes(const fs::path& root) {
   std::map<std::string, std::string> out;

@@ -28,6 +28,7 @@ struct DataConfig {
   int fg_point_cap = 12000;
   int seg_point_cap = 30000;
   bool legacy_close_removal = false;
+  std::int64_t annotation_seed = 0;
 
   template <class V>
   void visit(V& v) {
@@ -49,6 +50,8 @@ struct DataConfig {
     v("seg_point_cap", seg_point_cap, Rule().between(1, 1000000).doc("max points in the FG/BG loss"));
     v("legacy_close_removal", legacy_close_removal,
       Rule().doc("remove close points of the +-0.5 s frames in the current frame, as the CVPR code"));
+    v("annotation_seed", annotation_seed,
+      Rule().at_least(0).doc("seed of the partial-annotation permutations (fixed across training seeds)"));
   }
 };
 
@@ -103,12 +106,14 @@ struct RuntimeConfig {
   int threads = 0;
   std::string runs_dir = "results/runs";
   std::string log_level = "info";
+  std::string cache_dir = "results/cache";
 
   template <class V>
   void visit(V& v) {
     v("threads", threads, Rule().between(0, 1024).doc("intra-op threads (0 = all cores)"));
     v("runs_dir", runs_dir, Rule().doc("where run folders are created"));
     v("log_level", log_level, Rule().one_of({"trace", "debug", "info", "warn", "error"}).doc("log verbosity"));
+    v("cache_dir", cache_dir, Rule().doc("where sample caches live (one folder per dataset and data config)"));
   }
 };
 

@@ -54,6 +54,10 @@ std::uint64_t scene_seed(std::uint64_t seed, int scene) {
   return splitmix64(s);
 }
 
+std::uint64_t sweep_seed(std::uint64_t seed, int scene, int sweep) {
+  return scene_seed(seed ^ 0x5eedull, scene * 100000 + sweep);
+}
+
 SensorPose lidar_mount() {
   // nuScenes LIDAR_TOP: translation (0.943, 0, 1.84) in the ego frame, yaw -90 degrees (sensor y = ego x).
   SensorPose m;
@@ -155,7 +159,7 @@ SceneOutput simulate_scene(const SynthOptions& opt, const SynthProfile& prof, in
     const int k_next = (i + kSweepsPerKeyframe - 1) / kSweepsPerKeyframe;  // the keyframe at or after sweep i
     const EgoPose ego = world.ego_pose(t);
     const SensorPose sensor = sensor_pose(ego);
-    const Sweep sw = simulate_sweep(world, t, sensor, prof.lidar, scene_seed(opt.seed ^ 0x5eedull, scene * 100000 + i));
+    const Sweep sw = simulate_sweep(world, t, sensor, prof.lidar, sweep_seed(opt.seed, scene, i));
 
     const std::string sd_token = tok("sample_data", scene, i);
     const std::string rel = std::string(key ? "samples" : "sweeps") + "/LIDAR_TOP/" + log_name + "__LIDAR_TOP__" +

@@ -48,6 +48,7 @@ SynthSummary generate_dataset(const SynthOptions& options);
 
 // Scene seed and split of scene i (shared with the tests, which rebuild a scene's world).
 std::uint64_t scene_seed(std::uint64_t seed, int scene);
+std::uint64_t sweep_seed(std::uint64_t seed, int scene, int sweep);  // the LiDAR noise of one sweep
 // The LIDAR_TOP mounting: sensor -> ego (x right, y forward, z up; 1.84 m above the ground).
 SensorPose lidar_mount();
 SensorPose sensor_pose(const EgoPose& ego);

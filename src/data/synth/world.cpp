@@ -260,6 +260,64 @@ World::World(std::uint64_t seed, const SceneOptions& options) : options_(options
   build_ego(rng);
   build_structure(rng);
   build_agents(rng);
+  prune_collisions();
+}
+
+namespace {
+
+// 2-D oriented rectangles (centre, yaw, half length, half width) overlap test by separating axes.
+bool rects_overlap(const Vec2& ca, double ya, double la, double wa, const Vec2& cb, double yb, double lb, double wb) {
+  const Vec2 ax[4] = {{std::cos(ya), std::sin(ya)}, {-std::sin(ya), std::cos(ya)}, {std::cos(yb), std::sin(yb)},
+                      {-std::sin(yb), std::cos(yb)}};
+  const Vec2 d = cb - ca;
+  for (const Vec2& n : ax) {
+    const double ra = la * std::abs(n.dot(ax[0])) + wa * std::abs(n.dot(ax[1]));
+    const double rb = lb * std::abs(n.dot(ax[2])) + wb * std::abs(n.dot(ax[3]));
+    if (std::abs(d.dot(n)) > ra + rb) return false;
+  }
+  return true;
+}
+
+}  // namespace
+
+void World::prune_collisions() {
+  // Agents never share space with each other or with the ego vehicle: an agent whose box (plus a 0.3 m
+  // margin) overlaps an earlier kept agent or the ego at any instant is dropped (static ones come first).
+  constexpr double kMargin = 0.3, kStep = 0.1;
+  const int steps = int(std::ceil(options_.duration_s / kStep)) + 1;
+  std::vector<Agent> kept;
+  std::vector<std::vector<AgentPose>> kept_poses;
+  std::vector<std::pair<Vec2, double>> ego(static_cast<std::size_t>(steps));
+  for (int k = 0; k < steps; ++k) {
+    const EgoPose e = ego_pose(k * kStep);
+    const Vec2 fwd = e.rotation.col(0).head<2>().normalized();
+    ego[std::size_t(k)] = {e.translation.head<2>() + 1.3 * fwd, std::atan2(fwd.y(), fwd.x())};
+  }
+  std::vector<Agent> all = std::move(agents_);
+  agents_.clear();
+  for (auto& a : all) {
+    agents_.push_back(a);
+    std::vector<AgentPose> poses(static_cast<std::size_t>(steps));
+    for (int k = 0; k < steps; ++k) poses[std::size_t(k)] = agent_pose(agents_.size() - 1, k * kStep);
+    agents_.pop_back();
+    const double la = a.size.y() / 2 + kMargin, wa = a.size.x() / 2 + kMargin;
+    bool clash = false;
+    for (int k = 0; k < steps && !clash; ++k) {
+      const AgentPose& p = poses[std::size_t(k)];
+      const Vec2 c = p.center.head<2>();
+      clash = rects_overlap(c, p.yaw, la, wa, ego[std::size_t(k)].first, ego[std::size_t(k)].second, 2.4, 1.0);
+      for (std::size_t j = 0; j < kept.size() && !clash; ++j) {
+        const AgentPose& q = kept_poses[j][std::size_t(k)];
+        if ((q.center.head<2>() - c).squaredNorm() > 400.0) continue;
+        clash = rects_overlap(c, p.yaw, la, wa, q.center.head<2>(), q.yaw, kept[j].size.y() / 2, kept[j].size.x() / 2);
+      }
+    }
+    if (!clash) {
+      kept.push_back(std::move(a));
+      kept_poses.push_back(std::move(poses));
+    }
+  }
+  agents_ = std::move(kept);
 }
 
 void World::build_roads(std::uint64_t& rng) {

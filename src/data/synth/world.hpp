@@ -145,6 +145,7 @@ class World {
   void build_structure(std::uint64_t& rng);
   void build_agents(std::uint64_t& rng);
   void build_ego(std::uint64_t& rng);
+  void prune_collisions();
 
   SceneOptions options_;
   Terrain terrain_;

@@ -1,0 +1,474 @@
+#include "data/prepare.hpp"
+
+#include <spdlog/spdlog.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <atomic>
+#include <unordered_map>
+
+#include "core/error.hpp"
+#include "core/fs.hpp"
+#include "core/progress.hpp"
+#include "core/sha256.hpp"
+#include "core/threads.hpp"
+#include "data/bev.hpp"
+#include "data/gt.hpp"
+#include "data/labels.hpp"
+#include "data/pointcloud.hpp"
+#include "geometry/transform.hpp"
+
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+namespace motionlab::data {
+
+BevGrid grid_of(const config::DataConfig& d) {
+  BevGrid g;
+  g.x_range = d.x_range, g.y_range = d.y_range, g.z_range = d.z_range;
+  g.voxel = d.voxel_size;
+  return g;
+}
+
+SplitRule SplitRule::of(const std::string& split) {
+  if (split == "train") return {30, 20, 1};
+  return {25, 20, 2};
+}
+
+std::vector<SampleSpec> select_samples(const nuscenes::Tables& t, const Splits& splits, const std::string& split) {
+  const SplitRule rule = SplitRule::of(split);
+  std::vector<SampleSpec> out;
+  for (int scene : splits.get(split)) {
+    if (scene < 0 || scene >= int(t.scenes.size())) {
+      throw InputError(splits.source.string() + ": split '" + split + "' names scene " + std::to_string(scene) +
+                       " but the tables have " + std::to_string(t.scenes.size()));
+    }
+    // The scene's keyframes in chain order.
+    std::vector<int> keys;
+    auto it = t.sample_index.find(t.scenes[std::size_t(scene)].first_sample_token);
+    while (it != t.sample_index.end()) {
+      keys.push_back(it->second);
+      const auto& s = t.samples[std::size_t(it->second)];
+      if (s.next.empty()) break;
+      it = t.sample_index.find(s.next);
+    }
+    int k = 0;
+    for (std::size_t i = 0; i < keys.size(); i += std::size_t(rule.keyframe_step)) {
+      const auto& s = t.samples[std::size_t(keys[i])];
+      if (s.lidar < 0) continue;
+      SampleSpec spec;
+      spec.split = split, spec.scene = scene, spec.sample = keys[i];
+      int cur = s.lidar;
+      bool ok = true;
+      spec.back.push_back(cur);
+      for (int b = 1; b < rule.back && ok; ++b) {
+        cur = t.lidar[std::size_t(cur)].prev_index;
+        if (cur < 0) ok = false;
+        else spec.back.push_back(cur);
+      }
+      cur = s.lidar;
+      for (int f = 0; f < rule.forward && ok; ++f) {
+        cur = t.lidar[std::size_t(cur)].next_index;
+        if (cur < 0) ok = false;
+        else spec.forward.push_back(cur);
+      }
+      if (ok) {  // all sweeps distinct in time (MotionNet counts distinct timestamps)
+        std::vector<std::int64_t> ts;
+        for (int x : spec.back) ts.push_back(t.lidar[std::size_t(x)].timestamp);
+        for (int x : spec.forward) ts.push_back(t.lidar[std::size_t(x)].timestamp);
+        std::sort(ts.begin(), ts.end());
+        ok = std::unique(ts.begin(), ts.end()) == ts.end();
+      }
+      if (!ok) continue;
+      spec.k = k++;
+      spec.name = std::to_string(scene) + "_" + std::to_string(spec.k);
+      out.push_back(std::move(spec));
+    }
+  }
+  return out;
+}
+
+geometry::GroundOptions ground_options_for(const config::DataConfig&) { return geometry::GroundOptions{}; }
+
+std::string data_config_hash(const config::DataConfig& d, const fs::path& root, const std::string& version) {
+  const auto g = ground_options_for(d);
+  json j{{"cache_format", kCacheFormatVersion},
+         {"x_range", d.x_range},
+         {"y_range", d.y_range},
+         {"z_range", d.z_range},
+         {"voxel_size", d.voxel_size},
+         {"num_frames", d.num_frames},
+         {"frame_stride", d.frame_stride},
+         {"future_sweeps", d.future_sweeps},
+         {"legacy_close_removal", d.legacy_close_removal},
+         {"annotation_seed", d.annotation_seed},
+         {"ground", {{"iterations", g.iterations}, {"candidate_max_z", g.candidate_max_z}, {"distance", g.distance},
+                     {"max_angle_deg", g.max_angle_deg}, {"close", g.close}, {"x_range", g.x_range},
+                     {"y_range", g.y_range}, {"z_range", g.z_range}}},
+         {"version", version}};
+  // Dataset fingerprint: the scene table's bytes and the sizes of the big tables (moving the folder keeps it).
+  const fs::path tables = root / version;
+  std::error_code ec;
+  j["dataset"] = {{"scene", fs::exists(tables / "scene.json") ? sha256_hex(read_file(tables / "scene.json")) : ""},
+                  {"sample_data_bytes", fs::file_size(tables / "sample_data.json", ec)},
+                  {"sample_annotation_bytes", fs::file_size(tables / "sample_annotation.json", ec)}};
+  if (fs::exists(root / "synth.json")) j["dataset"]["synth"] = sha256_hex(read_file(root / "synth.json"));
+  return sha256_hex(j.dump());
+}
+
+fs::path default_cache_dir(const fs::path& cache_dir, const config::DataConfig& d) {
+  const fs::path root(d.dataset);
+  std::string name = root.filename().string();
+  if (name.empty()) name = root.parent_path().filename().string();
+  const std::string h = data_config_hash(d, root, d.version);
+  return cache_dir / (name + "-" + h.substr(0, 12));
+}
+
+namespace {
+
+geometry::Rigid rigid_of(const nuscenes::Pose& p) { return geometry::Rigid::from(p.translation, p.rotation); }
+
+GtBox box_of(const nuscenes::Annotation& a) {
+  GtBox b;
+  b.center = Eigen::Vector3d(a.translation[0], a.translation[1], a.translation[2]);
+  b.rotation = Eigen::Quaterniond(a.rotation[0], a.rotation[1], a.rotation[2], a.rotation[3]).normalized();
+  b.size = Eigen::Vector3d(a.size[0], a.size[1], a.size[2]);
+  return b;
+}
+
+GtBox to_reference(const GtBox& g, const geometry::Rigid& cs, const geometry::Rigid& ego) {
+  const auto q = g.rotation;
+  const geometry::Box r = geometry::box_to_reference({{g.center.x(), g.center.y(), g.center.z()}, {q.w(), q.x(), q.y(), q.z()}},
+                                                     cs, ego);
+  GtBox out;
+  out.center = Eigen::Vector3d(r.center[0], r.center[1], r.center[2]);
+  out.rotation = Eigen::Quaterniond(r.rotation[0], r.rotation[1], r.rotation[2], r.rotation[3]).normalized();
+  out.size = g.size;
+  return out;
+}
+
+std::uint64_t token_seed(const std::string& token) {
+  const auto d = [&] {
+    Sha256 h;
+    h.update("ground/" + token);
+    return h.digest();
+  }();
+  std::uint64_t s = 0;
+  for (int i = 0; i < 8; ++i) s = (s << 8) | d[std::size_t(i)];
+  return s;
+}
+
+}  // namespace
+
+std::vector<float> synced_points(const nuscenes::Tables& t, int sweep, int reference, const BevGrid& grid,
+                                 std::vector<std::uint32_t>* raw_index) {
+  const auto& sd = t.lidar[std::size_t(sweep)];
+  const auto& ref = t.lidar[std::size_t(reference)];
+  const auto T = geometry::sweep_to_reference(rigid_of(t.calibrations[std::size_t(sd.calibrated_sensor)]),
+                                              rigid_of(t.ego_poses[std::size_t(sd.ego_pose)]),
+                                              rigid_of(t.calibrations[std::size_t(ref.calibrated_sensor)]),
+                                              rigid_of(t.ego_poses[std::size_t(ref.ego_pose)]));
+  PointCloud c = read_pcd_bin(t.root / sd.filename);
+  geometry::transform_points(T, c.xyz.data(), c.size(), c.xyz.data());
+  std::vector<float> kept;
+  kept.reserve(c.xyz.size());
+  for (std::size_t i = 0; i < c.size(); ++i) {
+    const float x = c.xyz[3 * i], y = c.xyz[3 * i + 1], z = c.xyz[3 * i + 2];
+    if (is_close_point(x, y) || !grid.contains(x, y, z)) continue;
+    kept.insert(kept.end(), {x, y, z});
+    if (raw_index) raw_index->push_back(std::uint32_t(i));
+  }
+  return kept;
+}
+
+GtInput gt_input_for(const nuscenes::Tables& t, const SampleSpec& spec, const std::vector<float>& current,
+                     int future_sweeps) {
+  const auto& ref = t.lidar[std::size_t(spec.back[0])];
+  const auto cs_r = rigid_of(t.calibrations[std::size_t(ref.calibrated_sensor)]);
+  const auto ego_r = rigid_of(t.ego_poses[std::size_t(ref.ego_pose)]);
+  const auto& sample = t.samples[std::size_t(spec.sample)];
+  GtInput gin;
+  gin.points = current.data();
+  gin.n = current.size() / 3;
+  auto instance_box = [&](int sample_index, int instance) -> const nuscenes::Annotation* {
+    for (int a : t.samples[std::size_t(sample_index)].annotations)
+      if (t.annotations[std::size_t(a)].instance == instance) return &t.annotations[std::size_t(a)];
+    return nullptr;
+  };
+  std::vector<int> instances;
+  for (int a : sample.annotations) {
+    const auto& ann = t.annotations[std::size_t(a)];
+    gin.boxes.push_back(to_reference(box_of(ann), cs_r, ego_r));
+    gin.categories.push_back(motion_category(t.category_name(ann)));
+    instances.push_back(ann.instance);
+  }
+  const int steps = std::min<int>(future_sweeps, int(spec.forward.size()));
+  for (int s = 0; s < steps; ++s) {
+    const auto& sd = t.lidar[std::size_t(spec.forward[std::size_t(s)])];
+    std::vector<std::optional<GtBox>> row(instances.size());
+    const int curr = sd.sample;
+    for (std::size_t a = 0; a < instances.size() && curr >= 0; ++a) {
+      const auto* in_curr = instance_box(curr, instances[a]);
+      if (!in_curr) continue;
+      GtBox b = box_of(*in_curr);
+      const auto& cs = t.samples[std::size_t(curr)];
+      if (!sd.is_key_frame && !cs.prev.empty()) {
+        auto pit = t.sample_index.find(cs.prev);
+        if (pit != t.sample_index.end()) {
+          if (const auto* in_prev = instance_box(pit->second, instances[a])) {
+            b = interpolate_box(box_of(*in_prev), t.samples[std::size_t(pit->second)].timestamp, b, cs.timestamp, sd.timestamp);
+          }
+        }
+      }
+      row[a] = to_reference(b, cs_r, ego_r);
+    }
+    gin.future.push_back(std::move(row));
+  }
+  return gin;
+}
+
+CacheWriter build_sample(const nuscenes::Tables& t, const SampleSpec& spec, const config::DataConfig& d, json* meta) {
+  const BevGrid grid = grid_of(d);
+  const auto& ref = t.lidar[std::size_t(spec.back[0])];
+  const auto cs_r = rigid_of(t.calibrations[std::size_t(ref.calibrated_sensor)]);
+  const auto ego_r = rigid_of(t.ego_poses[std::size_t(ref.ego_pose)]);
+  auto to_ref = [&](const nuscenes::SampleData& s) {
+    return geometry::sweep_to_reference(rigid_of(t.calibrations[std::size_t(s.calibrated_sensor)]),
+                                        rigid_of(t.ego_poses[std::size_t(s.ego_pose)]), cs_r, ego_r);
+  };
+  CacheWriter w;
+
+  // 1. Input frames, oldest first: [M]'s order of operations (transform, close removal, strict crop).
+  std::vector<std::uint16_t> voxels;
+  std::vector<std::int32_t> voxel_counts;
+  std::vector<float> current;  // the reference sweep's kept points, for the GT
+  for (int f = 0; f < d.num_frames; ++f) {
+    const int b = (d.num_frames - 1 - f) * d.frame_stride;
+    if (b >= int(spec.back.size())) throw InputError("data.num_frames x data.frame_stride reaches past the selected back sweeps");
+    std::vector<float> kept = synced_points(t, spec.back[std::size_t(b)], spec.back[0], grid, nullptr);
+    const auto occ = voxelize(kept.data(), kept.size() / 3, grid);
+    const std::int64_t H = grid.size_x(), W = grid.size_y(), C = grid.size_z();
+    std::int32_t count = 0;
+    for (std::int64_t i = 0; i < H; ++i)
+      for (std::int64_t j = 0; j < W; ++j)
+        for (std::int64_t k = 0; k < C; ++k)
+          if (occ[std::size_t((i * W + j) * C + k)]) {
+            voxels.insert(voxels.end(), {std::uint16_t(i), std::uint16_t(j), std::uint16_t(k)});
+            ++count;
+          }
+    voxel_counts.push_back(count);
+    if (f == d.num_frames - 1) current = std::move(kept);
+  }
+  w.add("voxels", voxels, {std::int64_t(voxels.size() / 3), 3});
+  w.add("voxel_counts", voxel_counts, {std::int64_t(voxel_counts.size())});
+
+  // 2. GT motion from the reference sample's boxes.
+  const auto& sample = t.samples[std::size_t(spec.sample)];
+  const GtInput gin = gt_input_for(t, spec, current, d.future_sweeps);
+  const int steps = int(gin.future.size());
+  const GtResult gt = compute_gt(gin, grid);
+  const std::int64_t P = std::int64_t(gt.cells.size());
+  std::vector<std::int16_t> cells;
+  for (const auto& c : gt.cells) cells.insert(cells.end(), {c[0], c[1]});
+  w.add("gt_cells", cells, {P, 2});
+  w.add("gt_disp", gt.disp, {steps, P, 2});
+  w.add("gt_valid", gt.valid, {steps, P});
+  w.add("gt_cat", gt.category, {P, 5});
+
+  // 3. The weak frames: previous, current and next keyframe.
+  std::vector<std::pair<std::string, std::string>> frames{{"prev", sample.prev}, {"cur", sample.token}, {"next", sample.next}};
+  std::array<std::uint8_t, 256> fgbg{};
+  bool have_fgbg = false;
+  if (!t.lidarseg.empty()) {
+    std::vector<std::pair<std::string, int>> cats;
+    for (const auto& c : t.categories)
+      if (c.index >= 0) cats.emplace_back(c.name, c.index);
+    if (!cats.empty()) fgbg = fgbg_lookup(cats, (t.root / t.version / "category.json").string()), have_fgbg = true;
+  }
+  json frames_meta = json::object();
+  const auto gopt = ground_options_for(d);
+  for (const auto& [key, token] : frames) {
+    auto sit = t.sample_index.find(token);
+    std::vector<float> xyz;
+    std::vector<std::uint8_t> lab, ground;
+    std::vector<std::uint32_t> rank;
+    json fm{{"present", false}};
+    if (!token.empty() && sit != t.sample_index.end() && t.samples[std::size_t(sit->second)].lidar >= 0) {
+      const auto& sd = t.lidar[std::size_t(t.samples[std::size_t(sit->second)].lidar)];
+      PointCloud c = read_pcd_bin(t.root / sd.filename);
+      const std::size_t n = c.size();
+      std::vector<std::uint8_t> raw_lab(n, 0);
+      auto lit = t.lidarseg.find(sd.token);
+      const bool labelled = have_fgbg && lit != t.lidarseg.end();
+      if (labelled) {
+        const auto cls = read_lidarseg(t.root / lit->second, n);
+        for (std::size_t i = 0; i < n; ++i) raw_lab[i] = fgbg[cls[i]];
+      }
+      const auto ranks = annotation_ranks(n, sd.token, std::uint64_t(d.annotation_seed));
+      auto g = gopt;
+      g.seed = token_seed(sd.token);
+      const auto gr = geometry::segment_ground(c.xyz.data(), n, g, 1);
+      std::vector<char> own_close(n);
+      for (std::size_t i = 0; i < n; ++i) own_close[i] = is_close_point(c.xyz[3 * i], c.xyz[3 * i + 1]);
+      geometry::transform_points(to_ref(sd), c.xyz.data(), n, c.xyz.data());
+      for (std::size_t i = 0; i < n; ++i) {
+        const float x = c.xyz[3 * i], y = c.xyz[3 * i + 1], z = c.xyz[3 * i + 2];
+        const bool close = d.legacy_close_removal ? is_close_point(x, y) : own_close[i];
+        if (close || !grid.contains(x, y, z)) continue;
+        xyz.insert(xyz.end(), {x, y, z});
+        lab.push_back(raw_lab[i]);
+        rank.push_back(ranks[i]);
+        ground.push_back(gr.mask[i]);
+      }
+      fm = json{{"present", true}, {"token", sd.token}, {"n_raw", n}, {"labelled", labelled}, {"ground_found", gr.found},
+                {"timestamp", sd.timestamp}};
+    }
+    const std::int64_t M = std::int64_t(lab.size());
+    w.add(key + "_xyz", xyz, {M, 3});
+    w.add(key + "_fgbg", lab, {M});
+    w.add(key + "_rank", rank, {M});
+    w.add(key + "_ground", ground, {M});
+    frames_meta[key] = fm;
+  }
+  if (meta) {
+    *meta = json{{"name", spec.name},   {"split", spec.split},     {"scene", spec.scene},
+                 {"k", spec.k},         {"sample_token", sample.token}, {"lidar_token", ref.token},
+                 {"timestamp", ref.timestamp}, {"frames", frames_meta}, {"gt_steps", steps}};
+  }
+  return w;
+}
+
+namespace {
+
+json manifest_json(const std::string& hash, const config::DataConfig& d, const PrepareOptions& o, const std::string& state,
+                   const std::map<std::string, std::vector<SampleSpec>>& specs) {
+  json splits = json::object();
+  for (const auto& [name, list] : specs) {
+    json rows = json::array();
+    for (const auto& s : list) rows.push_back({{"name", s.name}, {"scene", s.scene}, {"k", s.k}, {"file", "samples/" + s.name + ".mlc"}});
+    splits[name] = rows;
+  }
+  const json dc = config::to_json(d, false);
+  return json{{"format", kCacheFormatVersion}, {"config_hash", hash}, {"data_config", dc},
+              {"dataset", {{"root", fs::absolute(o.dataset).string()}, {"version", o.version}}},
+              {"state", state}, {"splits", splits}};
+}
+
+}  // namespace
+
+PrepareSummary prepare_cache(const PrepareOptions& opt) {
+  const auto start = std::chrono::steady_clock::now();
+  PrepareSummary sum;
+  const std::string version = opt.version.empty() ? opt.data.version : opt.version;
+  PrepareOptions o = opt;
+  o.version = version;
+  const std::string hash = data_config_hash(opt.data, opt.dataset, version);
+  sum.hash = hash;
+  const fs::path manifest = opt.out / "manifest.json";
+  if (fs::exists(manifest)) {
+    json m;
+    try {
+      m = json::parse(read_file(manifest));
+    } catch (const json::exception& e) {
+      throw InputError(manifest.string() + ": unreadable manifest (" + e.what() + ")");
+    }
+    const std::string other = m.value("config_hash", "");
+    if (other != hash) {
+      throw InputError(opt.out.string() + ": cache of another data config (hash " + other.substr(0, 12) + ", this config " +
+                       hash.substr(0, 12) + "); use another --out or delete the folder");
+    }
+  } else if (fs::exists(opt.out) && !fs::is_empty(opt.out)) {
+    throw InputError(opt.out.string() + ": not empty and not a motionlab cache (no manifest.json)");
+  }
+  const auto tables = nuscenes::load_tables(opt.dataset, version);
+  const auto splits = read_splits(splits_file_for(opt.dataset, version));
+  std::map<std::string, std::vector<SampleSpec>> specs;
+  std::vector<const SampleSpec*> all;
+  for (const auto& s : opt.splits) specs[s] = select_samples(tables, splits, s);
+  for (const auto& [name, list] : specs) {
+    if (list.empty()) throw InputError(splits.source.string() + ": split '" + name + "' yields no samples");
+    sum.per_split[name] = list.size();
+    for (const auto& s : list) all.push_back(&s);
+  }
+  fs::create_directories(opt.out / "samples");
+  write_file_atomic(manifest, manifest_json(hash, opt.data, o, "building", specs).dump(1));
+
+  std::unique_ptr<Progress> progress;
+  if (opt.progress) {
+    ProgressOptions po;
+    po.unit = "samples";
+    progress = std::make_unique<Progress>("prepare", std::int64_t(all.size()), po);
+  }
+  std::atomic<std::size_t> built{0}, reused{0};
+  parallel_for(all.size(), ThreadBudget::resolve(opt.threads).total, [&](std::size_t i) {
+    const SampleSpec& s = *all[i];
+    const fs::path file = opt.out / "samples" / (s.name + ".mlc");
+    bool ok = false;
+    if (fs::exists(file)) {
+      try {
+        auto f = CacheFile::open(file, hash, true);
+        ok = f.meta().value("split", "") == s.split;
+      } catch (const InputError& e) {
+        spdlog::warn("{}: rebuilding ({})", file.string(), e.what());
+      }
+    }
+    if (ok) {
+      ++reused;
+    } else {
+      json meta;
+      const CacheWriter w = build_sample(tables, s, opt.data, &meta);
+      w.write(file, hash, meta);
+      ++built;
+    }
+    if (progress) progress->advance();
+  });
+  if (progress) progress->finish();
+  write_file_atomic(manifest, manifest_json(hash, opt.data, o, "complete", specs).dump(1));
+  sum.samples = all.size();
+  sum.built = built, sum.reused = reused;
+  sum.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  return sum;
+}
+
+const std::vector<CacheEntry>& CacheIndex::split(const std::string& name) const {
+  auto it = splits.find(name);
+  if (it == splits.end() || it->second.empty()) {
+    throw InputError(root.string() + ": the cache has no samples for split '" + name + "'");
+  }
+  return it->second;
+}
+
+CacheIndex open_cache(const fs::path& root, const std::string& expected_hash) {
+  const fs::path manifest = root / "manifest.json";
+  if (!fs::exists(manifest)) {
+    throw InputError(root.string() + ": no sample cache here (run: motionlab data prepare)");
+  }
+  json m;
+  try {
+    m = json::parse(read_file(manifest));
+  } catch (const json::exception& e) {
+    throw InputError(manifest.string() + ": unreadable manifest (" + e.what() + ")");
+  }
+  CacheIndex idx;
+  idx.root = root;
+  idx.hash = m.value("config_hash", "");
+  if (!expected_hash.empty() && idx.hash != expected_hash) {
+    throw InputError(root.string() + ": cache built with another data config (hash " + idx.hash.substr(0, 12) +
+                     ", expected " + expected_hash.substr(0, 12) + ")");
+  }
+  if (m.value("state", "") != "complete") {
+    throw InputError(root.string() + ": incomplete cache (an interrupted prepare; rerun motionlab data prepare)");
+  }
+  idx.data_config = m.value("data_config", json::object());
+  for (const auto& [name, rows] : m.at("splits").items()) {
+    auto& list = idx.splits[name];
+    for (const auto& r : rows) {
+      list.push_back({r.at("name").get<std::string>(), name, r.at("scene").get<int>(), r.at("k").get<int>(),
+                      root / r.at("file").get<std::string>()});
+    }
+  }
+  return idx;
+}
+
+}  // namespace motionlab::data

@@ -1,0 +1,100 @@
+// Sample preparation (`motionlab data prepare`): MotionNet's sweep selection per split (30/25 back and 20
+// forward sweeps, keyframe step 1 / 2 with its parity rule), synchronisation into the keyframe's LIDAR_TOP
+// frame, sparse BEV voxels of the 5 input frames, GT motion from boxes, and the -0.5 / 0 / +0.5 s keyframe
+// clouds with FG/BG labels, annotation ranks (every ratio) and RANSAC ground masks, one cache file each.
+#pragma once
+
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include "core/config/experiment.hpp"
+#include "data/bev_grid.hpp"
+#include "data/cache.hpp"
+#include "data/gt.hpp"
+#include "data/nuscenes/tables.hpp"
+#include "data/splits.hpp"
+#include "geometry/ransac.hpp"
+
+namespace motionlab::data {
+
+BevGrid grid_of(const config::DataConfig& d);
+
+// MotionNet's per-split sweep selection (spec section 1).
+struct SplitRule {
+  int back = 30, forward = 20, keyframe_step = 1;
+  static SplitRule of(const std::string& split);  // train: 30/20/1, val and test: 25/20/2
+};
+
+struct SampleSpec {
+  std::string name;   // "<sceneIdx>_<k>"
+  std::string split;
+  int scene = 0, k = 0;
+  int sample = -1;                 // keyframe sample index in the tables
+  std::vector<int> back, forward;  // sample_data indices: back[0] = r, back[j] = j sweeps earlier; forward[s] = s + 1 later
+};
+
+std::vector<SampleSpec> select_samples(const nuscenes::Tables& t, const Splits& splits, const std::string& split);
+
+// The hash that identifies a cache: the data config fields that change its content, the ground options,
+// the cache format version and a fingerprint of the dataset's tables.
+std::string data_config_hash(const config::DataConfig& d, const std::filesystem::path& root, const std::string& version);
+geometry::GroundOptions ground_options_for(const config::DataConfig& d);
+
+// Sweep `sweep` in the frame of sweep `reference`, MotionNet's way: the float64 chain, float32 points,
+// close points removed after the transform, then the strict crop. raw_index: file position of each point.
+std::vector<float> synced_points(const nuscenes::Tables& t, int sweep, int reference, const BevGrid& grid,
+                                 std::vector<std::uint32_t>* raw_index);
+
+// The GT inputs of a sample: its boxes at r and at each future sweep (interpolated between keyframes), in
+// frame r, for the reference sweep's kept points `current` (N x 3).
+GtInput gt_input_for(const nuscenes::Tables& t, const SampleSpec& spec, const std::vector<float>& current,
+                     int future_sweeps);
+
+// Builds one sample's arrays. InputError naming the file for unreadable point or label files.
+CacheWriter build_sample(const nuscenes::Tables& t, const SampleSpec& spec, const config::DataConfig& d,
+                         nlohmann::json* meta);
+
+struct PrepareOptions {
+  std::filesystem::path dataset, out;
+  std::string version;
+  config::DataConfig data;
+  std::vector<std::string> splits{"train", "val", "test"};
+  int threads = 0;
+  bool progress = true;
+};
+
+struct PrepareSummary {
+  std::size_t samples = 0, built = 0, reused = 0;
+  std::map<std::string, std::size_t> per_split;
+  double seconds = 0;
+  std::string hash;
+};
+
+// Incremental: valid entries of this config are kept, others rebuilt; a cache folder of another data
+// config is refused (InputError naming both hashes). The manifest is written at the start ("building")
+// and at the end ("complete"), each sample file atomically.
+PrepareSummary prepare_cache(const PrepareOptions& options);
+
+// The default cache folder of a data config: <cache_dir>/<dataset folder name>-<hash prefix>.
+std::filesystem::path default_cache_dir(const std::filesystem::path& cache_dir, const config::DataConfig& d);
+
+struct CacheEntry {
+  std::string name, split;
+  int scene = 0, k = 0;
+  std::filesystem::path file;
+};
+
+struct CacheIndex {
+  std::filesystem::path root;
+  std::string hash;
+  nlohmann::json data_config;
+  std::map<std::string, std::vector<CacheEntry>> splits;
+  const std::vector<CacheEntry>& split(const std::string& name) const;  // InputError when absent or empty
+};
+
+// Opens a complete cache; InputError (naming the folder and what to run) when it is missing, incomplete,
+// or built with another data config.
+CacheIndex open_cache(const std::filesystem::path& root, const std::string& expected_hash);
+
+}  // namespace motionlab::data
