@@ -60,9 +60,9 @@ set(MOTIONLAB_WARNINGS -Wall -Wextra -Wno-unused-parameter)
 # motionlab_lib is the library every target links. Its torch-free part (config, npy, logging, hashing,
 # point files, voxels, RANSAC, ...) is the static library motionlab_core inside it, so that the core unit
 # tests and the sanitizer build do not load LibTorch (0.5 s per test process) or parse its headers.
-# Rule: src/core, src/geometry and src/data are torch-free except files named *_torch.cpp; every other
+# Rule: src/core, src/geometry, src/data and src/eval are torch-free except files named *_torch.cpp; every other
 # module uses torch.
-file(GLOB_RECURSE MOTIONLAB_CORE_SOURCES CONFIGURE_DEPENDS src/core/*.cpp src/geometry/*.cpp src/data/*.cpp)
+file(GLOB_RECURSE MOTIONLAB_CORE_SOURCES CONFIGURE_DEPENDS src/core/*.cpp src/geometry/*.cpp src/data/*.cpp src/eval/*.cpp)
 list(FILTER MOTIONLAB_CORE_SOURCES EXCLUDE REGEX ".*_torch\\.cpp$")
 add_library(motionlab_core STATIC ${MOTIONLAB_CORE_SOURCES})
 add_dependencies(motionlab_core motionlab_version)
@@ -78,7 +78,7 @@ if(MOTIONLAB_WITH_TORCH)
 
   file(GLOB_RECURSE MOTIONLAB_TORCH_SOURCES CONFIGURE_DEPENDS
        src/core/*_torch.cpp src/geometry/*_torch.cpp src/data/*_torch.cpp src/model/*.cpp src/loss/*.cpp
-       src/train/*.cpp src/eval/*.cpp src/sweep/*.cpp src/store/*.cpp src/report/*.cpp)
+       src/train/*.cpp src/eval/*_torch.cpp src/sweep/*.cpp src/store/*.cpp src/report/*.cpp)
   add_library(motionlab_lib STATIC ${MOTIONLAB_TORCH_SOURCES})
   target_compile_options(motionlab_lib PRIVATE ${MOTIONLAB_WARNINGS})
   target_link_libraries(motionlab_lib PUBLIC motionlab_core ${TORCH_LIBRARIES} OpenMP::OpenMP_CXX)

@@ -21,5 +21,6 @@ void add_config_command(CLI::App& app, Action& action);
 void add_loss_command(CLI::App& app, Action& action);
 void add_model_command(CLI::App& app, Action& action);
 void add_data_command(CLI::App& app, Action& action);
+void add_eval_command(CLI::App& app, Action& action);
 
 }  // namespace motionlab::cli

@@ -1,0 +1,63 @@
+// The evaluation protocol of the reference code (spec section 9): the 0.5 s output doubled to 1 s, cells
+// predicted BG or moving <= 0.2 m zeroed, static = GT motion <= 0.01 m at every future sweep, slow / fast
+// by the 1 s GT displacement in [0, 5) / [5, 20) m, valid cells at +1 s inside the 8-cell border, errors
+// pooled over all cells of all samples (mean, median), FG/BG accuracy from one pooled confusion matrix.
+#pragma once
+
+#include <cstdint>
+#include <nlohmann/json.hpp>
+#include <vector>
+
+namespace motionlab::eval {
+
+struct EvalOptions {
+  int border = 8;                  // ROI: rows and columns border .. size - border - 1
+  double zero_below = 0.2;         // |D_1s| <= this is zeroed (m)
+  double static_threshold = 0.01;  // per future sweep (m)
+  double fast_from = 5.0, fast_to = 20.0;
+  double extrapolate = 2.0;        // 0.5 s output -> 1 s
+};
+
+// Dense arrays of one sample, row-major. fgbg may be null (no segmentation head: only the 0.2 m rule).
+struct EvalSample {
+  int steps = 20, H = 0, W = 0;
+  const float* gt_disp = nullptr;    // (steps, H, W, 2)
+  const float* valid = nullptr;      // (steps, H, W), > 0 = valid
+  const float* pred = nullptr;       // (2, H, W), the 0.5 s output
+  const float* fgbg = nullptr;       // (2, H, W) logits, channel 0 = BG
+  const float* category = nullptr;   // (H, W, 5)
+  const float* non_empty = nullptr;  // (H, W)
+};
+
+struct GroupStats {
+  std::size_t count = 0;
+  double mean = 0, median = 0;
+};
+
+struct Metrics {
+  GroupStats groups[3];  // static, slow, fast
+  bool has_accuracy = false;
+  double bg_acc = 0, fg_acc = 0, overall_acc = 0;
+  std::size_t bg_total = 0, fg_total = 0;
+  nlohmann::json to_json() const;
+};
+
+class Evaluator {
+ public:
+  explicit Evaluator(EvalOptions options = {}) : opt_(options) {}
+  void add(const EvalSample& s);
+  Metrics result() const;
+  std::size_t samples() const { return samples_; }
+
+ private:
+  EvalOptions opt_;
+  std::vector<double> errors_[3];
+  std::uint64_t confusion_[2][2] = {{0, 0}, {0, 0}};  // [gt][pred], 0 = BG
+  bool any_fgbg_ = false;
+  std::size_t samples_ = 0;
+};
+
+// numpy's median (linear interpolation between the two middle values).
+double median_of(std::vector<double> v);
+
+}  // namespace motionlab::eval
