@@ -13,3 +13,7 @@ train:
   epochs: 2
   batch_size: 2
   milestones: [1]
+  stage1_epochs: 1
+  stage1_batch_size: 4
+loss:
+  conf_warmup_epochs: 1

@@ -37,6 +37,7 @@ int run_cli(const std::vector<std::string>& args) {
   add_model_command(app, action);
   add_data_command(app, action);
   add_eval_command(app, action);
+  add_train_command(app, action);
 
   try {
     std::vector<std::string> rev(args.rbegin(), args.rend() - 1);

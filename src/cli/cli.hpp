@@ -22,5 +22,7 @@ void add_loss_command(CLI::App& app, Action& action);
 void add_model_command(CLI::App& app, Action& action);
 void add_data_command(CLI::App& app, Action& action);
 void add_eval_command(CLI::App& app, Action& action);
+void add_eval_run_options(CLI::App& eval, Action& action);
+void add_train_command(CLI::App& app, Action& action);
 
 }  // namespace motionlab::cli

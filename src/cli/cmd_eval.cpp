@@ -78,8 +78,9 @@ int run_eval_metrics(const EvalMetricsOptions& o) {
 }  // namespace
 
 void add_eval_command(CLI::App& app, Action& action) {
-  auto* eval = app.add_subcommand("eval", "Evaluate by the reference protocol");
-  eval->require_subcommand(1);
+  auto* eval = app.add_subcommand("eval", "Evaluate a run folder, or npy predictions (metrics), by the reference protocol");
+  eval->require_subcommand(0, 1);
+  add_eval_run_options(*eval, action);
   auto o = std::make_shared<EvalMetricsOptions>();
   auto* m = eval->add_subcommand("metrics", "Score npy predictions (eval_*.npy, as in the golden data) by the protocol");
   m->add_option("--inputs", o->inputs, "Folder with eval_gt_disp, eval_valid, eval_pred_disp_0p5s[, eval_fgbg_logits, eval_cat_map, eval_non_empty].npy")->required();

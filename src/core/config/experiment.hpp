@@ -69,12 +69,14 @@ struct ModelConfig {
 struct LossConfig {
   std::string preset = "rccd_smooth";
   double phi = 0.005;
+  double alpha_bg = 0.005;
   int conf_warmup_epochs = 10;
 
   template <class V>
   void visit(V& v) {
     v("preset", preset, Rule().doc("named loss configuration (motionlab list shows them)"));
     v("phi", phi, Rule().at_least(0).doc("weight of the static loss on background / ground points"));
+    v("alpha_bg", alpha_bg, Rule().at_least(0).at_most(1).doc("weight of BG points in the FG/BG cross-entropy"));
     v("conf_warmup_epochs", conf_warmup_epochs,
       Rule().at_least(0).doc("epochs before confidence reweighting starts"));
   }
@@ -88,6 +90,9 @@ struct TrainConfig {
   double gamma = 0.5;
   double beta1 = 1.0;
   double beta2 = 5.0;
+  int stage1_epochs = 40;      // PreSegNet (WeakMotion-FB with partial labels)
+  int stage1_batch_size = 32;
+  bool presegnet_bn_train_mode = false;
 
   template <class V>
   void visit(V& v) {
@@ -98,6 +103,10 @@ struct TrainConfig {
     v("gamma", gamma, Rule().greater_than(0).at_most(1).doc("LR decay factor at each milestone"));
     v("beta1", beta1, Rule().at_least(0).doc("weight of the FG/BG classification loss"));
     v("beta2", beta2, Rule().at_least(0).doc("weight of the motion loss"));
+    v("stage1_epochs", stage1_epochs, Rule().between(1, 10000).doc("PreSegNet epochs (stage 1 of WeakMotion-FB)"));
+    v("stage1_batch_size", stage1_batch_size, Rule().between(1, 4096).doc("PreSegNet batch size"));
+    v("presegnet_bn_train_mode", presegnet_bn_train_mode,
+      Rule().doc("predict the stage-2 FG masks with BatchNorm in train mode (the reference quirk)"));
   }
 };
 

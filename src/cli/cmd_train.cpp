@@ -1,0 +1,88 @@
+// `motionlab train CONFIG.yaml [key=value ...]`: trains (or resumes) the run and evaluates it on val and
+// test; `motionlab eval RUN_DIR [--split S]` re-evaluates a finished run.
+#include <CLI/CLI.hpp>
+#include <iostream>
+
+#include "cli/cli.hpp"
+#include "core/config/experiment.hpp"
+#include "core/fs.hpp"
+#include "train/trainer.hpp"
+
+namespace motionlab::cli {
+
+namespace {
+
+struct TrainCmdOptions {
+  std::string config, cache;
+  std::vector<std::string> overrides;
+};
+
+void print_metrics(const nlohmann::json& m) {
+  for (const char* g : {"static", "slow", "fast"}) {
+    if (!m.contains(g)) continue;
+    std::printf("  %-6s n=%-7lld mean %.4f  median %.4f\n", g, (long long)m[g]["count"].get<std::int64_t>(),
+                m[g]["mean"].get<double>(), m[g]["median"].get<double>());
+  }
+  if (m.contains("bg_acc")) {
+    std::printf("  FG/BG accuracy: BG %.1f%%  FG %.1f%%  overall %.1f%%\n", 100 * m["bg_acc"].get<double>(),
+                100 * m["fg_acc"].get<double>(), 100 * m["overall_acc"].get<double>());
+  }
+}
+
+int run_train(const TrainCmdOptions& o) {
+  const auto exp = config::resolve_experiment(o.config, o.overrides);
+  train::TrainOptions t;
+  t.cache = o.cache;
+  const auto r = train::train_run(exp, t);
+  if (r.state != "done") {
+    std::cerr << r.dir.string() << ": run " << r.state << " (see status.json)\n";
+    return 3;
+  }
+  std::printf("%s: done\ntest:\n", r.dir.string().c_str());
+  print_metrics(r.metrics);
+  if (r.metrics.contains("val")) {
+    std::printf("val:\n");
+    print_metrics(r.metrics["val"]);
+  }
+  return 0;
+}
+
+struct EvalRunOptions {
+  std::string run_dir, split = "test", cache;
+  int threads = 0;
+};
+
+int run_eval_run(const EvalRunOptions& o) {
+  const auto m = train::evaluate_run(o.run_dir, o.split, o.threads, o.cache);
+  write_file_atomic(std::filesystem::path(o.run_dir) / "metrics.json", m.dump(2) + "\n");
+  std::printf("%s (%s):\n", o.run_dir.c_str(), o.split.c_str());
+  print_metrics(m);
+  return 0;
+}
+
+}  // namespace
+
+void add_train_command(CLI::App& app, Action& action) {
+  auto o = std::make_shared<TrainCmdOptions>();
+  auto* t = app.add_subcommand("train", "Train one experiment (resumes a killed run) and evaluate it");
+  t->add_option("config", o->config, "Experiment config (YAML)")->required();
+  t->add_option("overrides", o->overrides, "key=value overrides");
+  t->add_option("--cache", o->cache, "Sample cache folder (default: derived from the data config)");
+  t->callback([&action, o] { action = [o] { return run_train(*o); }; });
+}
+
+void add_eval_run_options(CLI::App& eval, Action& action) {
+  auto o = std::make_shared<EvalRunOptions>();
+  eval.add_option("run_dir", o->run_dir, "Run folder (results/runs/<run_id>)");
+  eval.add_option("--split", o->split, "Split to evaluate")->capture_default_str();
+  eval.add_option("--cache", o->cache, "Sample cache folder (default: derived from the run's config)");
+  eval.add_option("--threads", o->threads, "Threads (0 = the run's)")->capture_default_str();
+  eval.callback([&action, o, &eval] {
+    if (eval.get_subcommands().empty()) {
+      if (o->run_dir.empty()) throw CLI::RequiredError("RUN_DIR (or the metrics subcommand)");
+      action = [o] { return run_eval_run(*o); };
+    }
+  });
+}
+
+}  // namespace motionlab::cli

@@ -1,0 +1,48 @@
+// Training and evaluation of the paper's methods: the method registry (WeakMotion-FB with its PreSegNet
+// stage, WeakMotion-NG, SelfMotion-NG, raw points, the CVPR WeakMotion), the trainer (Adam with the step
+// schedule, prefetching loader, seeded determinism, per-epoch checkpoints with automatic resume, NaN guard,
+// JSONL log) and the evaluation of a run folder by the reference protocol.
+#pragma once
+
+#include <filesystem>
+#include <nlohmann/json.hpp>
+#include <string>
+
+#include "core/config/experiment.hpp"
+#include "core/registry.hpp"
+
+namespace motionlab::train {
+
+enum class PointSet { kForeground, kNonGround, kRaw };
+
+struct Method {
+  std::string name;
+  std::string model;       // network of the motion stage ("" = the config's model.name)
+  PointSet points = PointSet::kForeground;
+  bool seg_loss = true;    // train the FG/BG head with the partial labels
+  bool presegnet = false;  // stage 1 PreSegNet predicts the FG masks when labels are partial
+  std::string doc;
+};
+const Registry<Method>& methods();
+
+struct TrainOptions {
+  bool progress = true;
+  std::filesystem::path cache;  // empty: the default cache folder of the config
+};
+
+struct RunResult {
+  std::string run_id, state;  // state: done | diverged
+  std::filesystem::path dir;
+  nlohmann::json metrics;
+};
+
+// Trains (or resumes) the run of `exp` under runtime.runs_dir/<run_id>/ and evaluates it on val and test.
+// InputError before any training for an unknown method, a model the method cannot train, a missing cache
+// or one of another data config, or a split without samples.
+RunResult train_run(const config::ResolvedExperiment& exp, const TrainOptions& options);
+
+// Evaluates the final checkpoint of a run folder on `split` and returns the metrics JSON.
+nlohmann::json evaluate_run(const std::filesystem::path& run_dir, const std::string& split, int threads,
+                            const std::filesystem::path& cache = {});
+
+}  // namespace motionlab::train
