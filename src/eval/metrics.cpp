@@ -50,6 +50,7 @@ void Evaluator::add(const EvalSample& s) {
       float dx = float(opt_.extrapolate) * s.pred[c], dy = float(opt_.extrapolate) * s.pred[HW + c];
       const bool bg = s.fgbg && !(s.fgbg[HW + c] > s.fgbg[c]);
       if (bg || std::hypot(double(dx), double(dy)) <= opt_.zero_below) dx = dy = 0.0f;
+      zero_sum_[group] += L;
       errors_[group].push_back(std::hypot(double(g[0]) - double(dx), double(g[1]) - double(dy)));
     }
   }
@@ -62,6 +63,7 @@ Metrics Evaluator::result() const {
     m.groups[k].count = e.size();
     m.groups[k].mean = e.empty() ? 0.0 : std::accumulate(e.begin(), e.end(), 0.0) / double(e.size());
     m.groups[k].median = median_of(e);
+    m.zero_motion_mean[k] = e.empty() ? 0.0 : zero_sum_[k] / double(e.size());
   }
   if (any_fgbg_) {
     m.has_accuracy = true;
@@ -81,6 +83,7 @@ nlohmann::json Metrics::to_json() const {
   for (int k = 0; k < 3; ++k) {
     j[names[k]] = {{"count", groups[k].count}, {"mean", groups[k].mean}, {"median", groups[k].median}};
   }
+  j["zero_motion"] = {{"static", zero_motion_mean[0]}, {"slow", zero_motion_mean[1]}, {"fast", zero_motion_mean[2]}};
   if (has_accuracy) {
     j["bg_acc"] = bg_acc;
     j["fg_acc"] = fg_acc;

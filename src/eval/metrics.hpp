@@ -36,6 +36,7 @@ struct GroupStats {
 
 struct Metrics {
   GroupStats groups[3];  // static, slow, fast
+  double zero_motion_mean[3] = {0, 0, 0};  // the same cells scored for a predictor of zero motion
   bool has_accuracy = false;
   double bg_acc = 0, fg_acc = 0, overall_acc = 0;
   std::size_t bg_total = 0, fg_total = 0;
@@ -52,6 +53,7 @@ class Evaluator {
  private:
   EvalOptions opt_;
   std::vector<double> errors_[3];
+  double zero_sum_[3] = {0, 0, 0};  // errors of the zero-motion predictor, for reference
   std::uint64_t confusion_[2][2] = {{0, 0}, {0, 0}};  // [gt][pred], 0 = BG
   bool any_fgbg_ = false;
   std::size_t samples_ = 0;

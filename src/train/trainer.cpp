@@ -4,6 +4,8 @@
 #include <torch/torch.h>
 
 #include <chrono>
+#include <csignal>
+#include <optional>
 #include <fstream>
 #include <future>
 #include <random>
@@ -330,6 +332,15 @@ bool run_stage(const Context& c, model::Network net, const StageSpec& st, const 
     spdlog::info("{}: resuming {} from epoch {}", dir.string(), st.name, start);
   }
   const fs::path log = dir / "train.jsonl";
+  // Crash injection for the resume tests: MOTIONLAB_TEST_KILL_AT=<stage>:<epoch>:<batch> sends SIGKILL there.
+  std::optional<std::pair<int, int>> kill_at;
+  if (const char* k = std::getenv("MOTIONLAB_TEST_KILL_AT")) {
+    const std::string spec = k;
+    const auto a = spec.find(':'), b = spec.rfind(':');
+    if (a != std::string::npos && b > a && spec.substr(0, a) == st.name) {
+      kill_at = std::make_pair(std::stoi(spec.substr(a + 1, b - a - 1)), std::stoi(spec.substr(b + 1)));
+    }
+  }
   StageTimes total;
   std::size_t total_samples = 0;
   double total_s = 0;
@@ -377,6 +388,10 @@ bool run_stage(const Context& c, model::Network net, const StageSpec& st, const 
                            {"reason", "non-finite loss (" + std::to_string(value) + ")"}});
         spdlog::error("{}: {} loss is not finite at epoch {} batch {}: run diverged", dir.string(), st.name, epoch, bi);
         return false;
+      }
+      if (kill_at && kill_at->first == epoch && kill_at->second == int(bi)) {
+        spdlog::warn("MOTIONLAB_TEST_KILL_AT: killing the process at epoch {} batch {}", epoch, bi);
+        std::raise(SIGKILL);
       }
       const auto b0 = std::chrono::steady_clock::now();
       if (loss.requires_grad()) loss.backward();

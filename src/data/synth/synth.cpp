@@ -33,9 +33,11 @@ const Registry<SynthProfile>& synth_profiles() {
     r->add("tiny", tiny.doc, tiny);
     SynthProfile cpu;
     cpu.name = "cpu";
-    cpu.scenes = 9;
-    cpu.duration_s = 8.0;
-    cpu.doc = "9 scenes x 8 s with the full 32 x 1080 LiDAR (~1450 sweeps, < 1 GB): the CPU ablations";
+    cpu.scenes = 12;
+    cpu.duration_s = 10.0;
+    cpu.lidar.azimuth_steps = 600;
+    cpu.scene.moving_vehicles = 12, cpu.scene.cyclists = 5, cpu.scene.pedestrians = 14;
+    cpu.doc = "12 scenes x 10 s, 32 beams x 600 steps (0.6 deg; ~2400 sweeps, ~0.8 GB): the CPU ablations";
     r->add("cpu", cpu.doc, cpu);
     SynthProfile paper;
     paper.name = "paper";
@@ -364,7 +366,7 @@ SynthSummary generate_dataset(const SynthOptions& opt) {
   write_table(tables, "map", ojson::array());
 
   // Splits by scene index (the position in scene.json), in the format of the MotionNet split file.
-  const int n_test = std::max(1, int(std::lround(0.2 * scenes))), n_val = std::max(1, int(std::lround(0.12 * scenes)));
+  const int n_test = std::max(1, int(std::lround(0.25 * scenes))), n_val = std::max(1, int(std::lround(0.1 * scenes)));
   const int n_train = scenes - n_test - n_val;
   std::string split = "# synthetic split: indices into scene.json. train " + std::to_string(n_train) + ", val " +
                       std::to_string(n_val) + ", test " + std::to_string(n_test) + ".\n";

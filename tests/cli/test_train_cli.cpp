@@ -1,0 +1,149 @@
+// `motionlab train` / `eval RUN_DIR` end to end on the tiny synthetic dataset: every method trains and is
+// evaluated; a run killed mid-training resumes and ends with the metrics of an uninterrupted run; bad
+// configs and caches are refused before any training.
+#include <gtest/gtest.h>
+
+#include <nlohmann/json.hpp>
+
+#include "core/fs.hpp"
+#include "support/testing.hpp"
+
+using namespace motionlab;
+using namespace motionlab::test;
+namespace fs = std::filesystem;
+
+namespace {
+
+std::string experiment(const std::string& method) {
+  return (fs::path(MOTIONLAB_SOURCE_DIR) / "experiments/tiny" / (method + ".yaml")).string();
+}
+
+// Overrides that point a tiny experiment at the shared synthetic fixture and the temp folder.
+std::vector<std::string> tiny_args(const TempDir& d, const std::string& method, std::vector<std::string> extra = {}) {
+  std::vector<std::string> a{"train", experiment(method), "data.dataset=" + synth_fixture().string(),
+                             "runtime.cache_dir=" + (d / "cache").string(), "runtime.runs_dir=" + (d / "runs").string(),
+                             "runtime.threads=2"};
+  a.insert(a.end(), extra.begin(), extra.end());
+  return a;
+}
+
+void prepare(const TempDir& d) {
+  const auto r = run_motionlab({"data", "prepare", "--profile", "tiny", "--dataset", synth_fixture().string(),
+                                "runtime.cache_dir=" + (d / "cache").string()});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+}
+
+fs::path only_run(const TempDir& d) {
+  std::vector<fs::path> runs;
+  for (const auto& e : fs::directory_iterator(d / "runs")) runs.push_back(e.path());
+  EXPECT_EQ(runs.size(), 1u);
+  return runs.empty() ? fs::path() : runs[0];
+}
+
+void expect_metrics(const fs::path& run, bool accuracy) {
+  const auto m = nlohmann::json::parse(read_file(run / "metrics.json"));
+  for (const char* g : {"static", "slow", "fast"}) {
+    ASSERT_TRUE(m.contains(g)) << g;
+    EXPECT_GE(m[g]["count"].get<int>(), 0);
+  }
+  EXPECT_GT(m["static"]["count"].get<int>(), 100);
+  EXPECT_EQ(m.contains("bg_acc"), accuracy);
+  EXPECT_TRUE(m.contains("val"));
+  EXPECT_EQ(nlohmann::json::parse(read_file(run / "status.json"))["state"], "done");
+  EXPECT_TRUE(fs::exists(run / "train.jsonl"));
+  EXPECT_TRUE(fs::exists(run / "config.yaml"));
+}
+
+void train_method(const std::string& method, bool accuracy) {
+  TempDir d;
+  prepare(d);
+  const auto r = run_motionlab(tiny_args(d, method));
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.out.find("test:"), std::string::npos);
+  expect_metrics(only_run(d), accuracy);
+}
+
+}  // namespace
+
+TEST(CliTrain, WeakMotionFbTrainsBothStagesAndEvaluates) {
+  TempDir d;
+  prepare(d);
+  const auto r = run_motionlab(tiny_args(d, "weakmotion_fb"));
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const auto run = only_run(d);
+  expect_metrics(run, true);
+  EXPECT_TRUE(fs::exists(run / "checkpoints/presegnet_last.pt"));
+  EXPECT_NE(read_file(run / "train.jsonl").find("\"stage\":\"presegnet\""), std::string::npos);
+  // eval RUN_DIR reproduces the test metrics of the run.
+  const auto before = nlohmann::json::parse(read_file(run / "metrics.json"));
+  const auto e = run_motionlab({"eval", run.string(), "--split", "test", "--threads", "2"});
+  ASSERT_EQ(e.exit_code, 0) << e.err;
+  const auto after = nlohmann::json::parse(read_file(run / "metrics.json"));
+  EXPECT_EQ(after["static"], before["static"]);
+  EXPECT_EQ(after["fast"], before["fast"]);
+  EXPECT_EQ(after["bg_acc"], before["bg_acc"]);
+}
+
+TEST(CliTrain, WeakMotionFbWithFullLabelsSkipsPreSegNet) {
+  TempDir d;
+  prepare(d);
+  const auto r = run_motionlab(tiny_args(d, "weakmotion_fb", {"data.annotation_ratio=1.0"}));
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_FALSE(fs::exists(only_run(d) / "checkpoints/presegnet_last.pt"));
+}
+
+TEST(CliTrain, WeakMotionNgTrains) { train_method("weakmotion_ng", true); }
+TEST(CliTrain, SelfMotionNgTrains) { train_method("selfmotion_ng", false); }
+TEST(CliTrain, RawPointsTrains) { train_method("raw_points", true); }
+TEST(CliTrain, WeakMotionCvprTrains) { train_method("weakmotion_cvpr", true); }
+
+TEST(CliTrain, KilledRunResumesToTheSameMetrics) {
+  TempDir a, b;
+  prepare(a);
+  prepare(b);
+  const std::vector<std::string> extra{"train.epochs=3", "train.milestones=[2]"};
+  const auto full = run_motionlab(tiny_args(a, "selfmotion_ng", extra));
+  ASSERT_EQ(full.exit_code, 0) << full.err;
+  // Killed in epoch 3 (after the epoch-2 checkpoint), then started again.
+  setenv("MOTIONLAB_TEST_KILL_AT", "motion:3:1", 1);
+  const auto killed = run_motionlab(tiny_args(b, "selfmotion_ng", extra));
+  unsetenv("MOTIONLAB_TEST_KILL_AT");
+  EXPECT_NE(killed.exit_code, 0);
+  EXPECT_FALSE(fs::exists(only_run(b) / "metrics.json"));
+  const auto resumed = run_motionlab(tiny_args(b, "selfmotion_ng", extra));
+  ASSERT_EQ(resumed.exit_code, 0) << resumed.err;
+  EXPECT_NE(resumed.err.find("resuming motion from epoch 3"), std::string::npos) << resumed.err;
+  auto ma = nlohmann::json::parse(read_file(only_run(a) / "metrics.json"));
+  auto mb = nlohmann::json::parse(read_file(only_run(b) / "metrics.json"));
+  for (const char* g : {"static", "slow", "fast"}) EXPECT_EQ(ma[g], mb[g]) << g;
+  EXPECT_EQ(ma["val"]["static"], mb["val"]["static"]);
+}
+
+TEST(CliTrain, BadInputIsRefusedBeforeTraining) {
+  TempDir d;
+  auto r = run_motionlab(tiny_args(d, "selfmotion_ng", {"method=selfmotion"}));
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find("method"), std::string::npos) << r.err;
+  r = run_motionlab(tiny_args(d, "selfmotion_ng"));  // no cache yet
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find("run: motionlab data prepare"), std::string::npos) << r.err;
+  EXPECT_EQ(r.err_lines().size(), 1u) << r.err;
+  r = run_motionlab(tiny_args(d, "selfmotion_ng", {"model.name=weakmotionnet"}));
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find("trains selfmotionnet"), std::string::npos) << r.err;
+  // A cache with only the training split: the missing val split is named before training starts.
+  auto p = run_motionlab({"data", "prepare", "--profile", "tiny", "--dataset", synth_fixture().string(), "--split", "train",
+                          "runtime.cache_dir=" + (d / "cache").string()});
+  ASSERT_EQ(p.exit_code, 0) << p.err;
+  r = run_motionlab(tiny_args(d, "selfmotion_ng"));
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find("no samples for split 'val'"), std::string::npos) << r.err;
+  EXPECT_FALSE(fs::exists(d / "runs"));
+  // The cache of another data config (its folder given explicitly).
+  r = run_motionlab(tiny_args(d, "selfmotion_ng", {"data.voxel_size=[0.5,0.5,0.4]"}));
+  EXPECT_EQ(r.exit_code, 2);
+  const auto cache = (*fs::directory_iterator(d / "cache")).path();
+  r = run_motionlab(tiny_args(d, "selfmotion_ng", {"data.voxel_size=[0.5,0.5,0.4]", "--cache", cache.string()}));
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find("another data config"), std::string::npos) << r.err;
+}
