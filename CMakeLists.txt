@@ -39,6 +39,7 @@ find_package(nlohmann_json REQUIRED)
 find_package(CLI11 REQUIRED)
 find_package(simdjson REQUIRED)
 find_package(Eigen3 REQUIRED NO_MODULE)
+find_package(SQLite3 REQUIRED)
 if(MOTIONLAB_WITH_TORCH)
   find_package(Torch REQUIRED)
   # at::parallel_for is an inline template around `#pragma omp parallel`: code that calls it must be built
@@ -60,9 +61,10 @@ set(MOTIONLAB_WARNINGS -Wall -Wextra -Wno-unused-parameter)
 # motionlab_lib is the library every target links. Its torch-free part (config, npy, logging, hashing,
 # point files, voxels, RANSAC, ...) is the static library motionlab_core inside it, so that the core unit
 # tests and the sanitizer build do not load LibTorch (0.5 s per test process) or parse its headers.
-# Rule: src/core, src/geometry, src/data and src/eval are torch-free except files named *_torch.cpp; every other
+# Rule: src/core, geometry, data, eval, store, sweep and report are torch-free except files named *_torch.cpp; every other
 # module uses torch.
-file(GLOB_RECURSE MOTIONLAB_CORE_SOURCES CONFIGURE_DEPENDS src/core/*.cpp src/geometry/*.cpp src/data/*.cpp src/eval/*.cpp)
+file(GLOB_RECURSE MOTIONLAB_CORE_SOURCES CONFIGURE_DEPENDS src/core/*.cpp src/geometry/*.cpp src/data/*.cpp src/eval/*.cpp
+     src/store/*.cpp src/sweep/*.cpp src/report/*.cpp)
 list(FILTER MOTIONLAB_CORE_SOURCES EXCLUDE REGEX ".*_torch\\.cpp$")
 add_library(motionlab_core STATIC ${MOTIONLAB_CORE_SOURCES})
 add_dependencies(motionlab_core motionlab_version)
@@ -70,7 +72,7 @@ target_include_directories(motionlab_core PUBLIC ${CMAKE_SOURCE_DIR}/src PRIVATE
 target_compile_options(motionlab_core PRIVATE ${MOTIONLAB_WARNINGS})
 target_compile_definitions(motionlab_core PUBLIC MOTIONLAB_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
 target_link_libraries(motionlab_core PUBLIC yaml-cpp fmt::fmt spdlog::spdlog nlohmann_json::nlohmann_json
-                      Threads::Threads simdjson::simdjson Eigen3::Eigen)
+                      Threads::Threads simdjson::simdjson Eigen3::Eigen SQLite::SQLite3)
 if(MOTIONLAB_WITH_TORCH)
   # provenance.cpp reads the LibTorch version macro (torch/version.h only, no torch library).
   target_compile_definitions(motionlab_core PRIVATE MOTIONLAB_WITH_TORCH=1)
@@ -78,7 +80,7 @@ if(MOTIONLAB_WITH_TORCH)
 
   file(GLOB_RECURSE MOTIONLAB_TORCH_SOURCES CONFIGURE_DEPENDS
        src/core/*_torch.cpp src/geometry/*_torch.cpp src/data/*_torch.cpp src/model/*.cpp src/loss/*.cpp
-       src/train/*.cpp src/eval/*_torch.cpp src/sweep/*.cpp src/store/*.cpp src/report/*.cpp)
+       src/train/*.cpp src/eval/*_torch.cpp src/sweep/*_torch.cpp src/store/*_torch.cpp src/report/*_torch.cpp)
   add_library(motionlab_lib STATIC ${MOTIONLAB_TORCH_SOURCES})
   target_compile_options(motionlab_lib PRIVATE ${MOTIONLAB_WARNINGS})
   target_link_libraries(motionlab_lib PUBLIC motionlab_core ${TORCH_LIBRARIES} OpenMP::OpenMP_CXX)
@@ -100,6 +102,7 @@ if(MOTIONLAB_WITH_TORCH)
   target_precompile_headers(motionlab REUSE_FROM motionlab_lib)
   # Subcommand files that do not touch torch (add to this list when writing one).
   set(MOTIONLAB_CLI_NO_PCH src/cli/main.cpp src/cli/cli.cpp src/cli/cmd_list.cpp src/cli/cmd_config.cpp
+      src/cli/cmd_sweep.cpp src/cli/cmd_eval.cpp
       src/cli/cmd_data.cpp)
   set_source_files_properties(${MOTIONLAB_CLI_NO_PCH} PROPERTIES SKIP_PRECOMPILE_HEADERS ON)
 endif()

@@ -12,6 +12,11 @@ data:
 model:
   width: 0.5
 train:
-  epochs: 12
-  batch_size: 8
-  milestones: [6, 9]
+  epochs: 30
+  batch_size: 4
+  lr: 0.001
+  milestones: [15, 22, 27]
+  stage1_epochs: 10
+  stage1_batch_size: 16
+loss:
+  conf_warmup_epochs: 5

@@ -12,6 +12,7 @@ model:
 train:
   epochs: 2
   batch_size: 2
+  lr: 0.001
   milestones: [1]
   stage1_epochs: 1
   stage1_batch_size: 4

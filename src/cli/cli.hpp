@@ -24,5 +24,6 @@ void add_data_command(CLI::App& app, Action& action);
 void add_eval_command(CLI::App& app, Action& action);
 void add_eval_run_options(CLI::App& eval, Action& action);
 void add_train_command(CLI::App& app, Action& action);
+void add_sweep_commands(CLI::App& app, Action& action);
 
 }  // namespace motionlab::cli

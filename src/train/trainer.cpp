@@ -332,6 +332,22 @@ bool run_stage(const Context& c, model::Network net, const StageSpec& st, const 
     spdlog::info("{}: resuming {} from epoch {}", dir.string(), st.name, start);
   }
   const fs::path log = dir / "train.jsonl";
+  // Epochs logged by a killed attempt after its last checkpoint are redone: drop their lines.
+  if (fs::exists(log)) {
+    std::ifstream in(log);
+    std::string kept, line;
+    while (std::getline(in, line)) {
+      if (line.empty()) continue;
+      try {
+        const json j = json::parse(line);
+        if (j.value("stage", "") == st.name && j.value("epoch", 0) >= start) continue;
+      } catch (const json::exception&) {
+        continue;  // a line cut by the kill
+      }
+      kept += line + "\n";
+    }
+    write_file_atomic(log, kept);
+  }
   // Crash injection for the resume tests: MOTIONLAB_TEST_KILL_AT=<stage>:<epoch>:<batch> sends SIGKILL there.
   std::optional<std::pair<int, int>> kill_at;
   if (const char* k = std::getenv("MOTIONLAB_TEST_KILL_AT")) {
@@ -491,6 +507,10 @@ Context make_context(const config::ResolvedExperiment& exp, const fs::path& cach
     if (c.cfg.model.name == "presegnet") throw InputError("model.name: raw_points trains weakmotionnet or selfmotionnet, not presegnet");
     c.method.model = c.cfg.model.name;
     c.method.seg_loss = c.method.model == "weakmotionnet";
+  } else if (c.method.points == PointSet::kForeground && c.cfg.model.name == "selfmotionnet") {
+    // WeakMotion-FB "without the segmentation head" (Table 6 rows a-h): FG masks supervise, no L_cls.
+    c.method.model = "selfmotionnet";
+    c.method.seg_loss = false;
   } else if (c.cfg.model.name != c.method.model) {
     throw InputError("model.name: method " + c.cfg.method + " trains " + c.method.model + ", the config names " +
                      c.cfg.model.name);

@@ -2,6 +2,7 @@
 
 #include <fcntl.h>
 #include <sys/file.h>
+#include <sys/wait.h>
 #include <unistd.h>
 
 #include "data/synth/synth.hpp"
@@ -121,6 +122,31 @@ std::string input_error_of(const std::function<void()>& f) {
     return e.what();
   }
   return "<no error>";
+}
+
+int spawn_motionlab(const std::vector<std::string>& args, const fs::path& log) {
+  std::vector<std::string> argv_s{MOTIONLAB_BIN};
+  argv_s.insert(argv_s.end(), args.begin(), args.end());
+  const pid_t pid = ::fork();
+  if (pid == 0) {
+    const int fd = ::open(log.c_str(), O_WRONLY | O_CREAT | O_APPEND, 0644);
+    ::dup2(fd, 1);
+    ::dup2(fd, 2);
+    std::vector<char*> argv;
+    for (auto& a : argv_s) argv.push_back(a.data());
+    argv.push_back(nullptr);
+    ::execv(argv[0], argv.data());
+    _exit(127);
+  }
+  return int(pid);
+}
+
+int wait_process(int pid) {
+  int st = 0;
+  ::waitpid(pid_t(pid), &st, 0);
+  if (WIFEXITED(st)) return WEXITSTATUS(st);
+  if (WIFSIGNALED(st)) return -WTERMSIG(st);
+  return -1;
 }
 
 fs::path synth_fixture(const std::string& profile, std::uint64_t seed) {

@@ -20,6 +20,11 @@ ProcessResult run_process(const std::vector<std::string>& argv, const std::files
 // Runs the motionlab executable built next to the tests.
 ProcessResult run_motionlab(const std::vector<std::string>& args, const std::filesystem::path& cwd = {});
 
+// Starts the motionlab executable in the background (output to `log`); returns its pid.
+int spawn_motionlab(const std::vector<std::string>& args, const std::filesystem::path& log);
+// Waits for a spawned process; returns its exit code, or -signal.
+int wait_process(int pid);
+
 // A fresh directory removed at scope exit.
 class TempDir {
  public:

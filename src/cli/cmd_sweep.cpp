@@ -1,0 +1,142 @@
+// `motionlab sweep plan|run|status SWEEP.yaml`, `motionlab report` and `motionlab demo` (synthetic data
+// -> prepare -> the demo sweep -> its report: the README's main command).
+#include <CLI/CLI.hpp>
+#include <iostream>
+
+#include "cli/cli.hpp"
+#include "core/config/experiment.hpp"
+#include "core/error.hpp"
+#include "core/strings.hpp"
+#include "data/prepare.hpp"
+#include "data/synth/synth.hpp"
+#include "report/report.hpp"
+#include "sweep/runner.hpp"
+
+namespace fs = std::filesystem;
+
+namespace motionlab::cli {
+
+namespace {
+
+int run_sweep_run(const sweep::RunnerOptions& o) {
+  const auto s = sweep::run(o);
+  std::printf("%d of %d runs done (%d ran now, %d already done), %d failed, %d diverged; %.0f s wall, CPU use %.0f%% of the cores given to jobs\n",
+              s.done, s.total, s.ran, s.skipped, s.failed, s.diverged, s.wall_s, 100 * s.cpu_utilisation);
+  return s.failed + s.diverged > 0 ? 1 : 0;
+}
+
+struct ReportCmd {
+  std::string db = "results/motionlab.sqlite", sweep, formats = "md,tex,html", out = "report";
+};
+
+int run_report(const ReportCmd& o) {
+  for (const auto& p : report::write_reports(o.db, o.sweep, split(o.formats, ','), o.out)) std::cout << p.string() << "\n";
+  return 0;
+}
+
+struct DemoCmd {
+  int jobs = 2;
+  std::string out = "report", db = "results/motionlab.sqlite", spec;
+};
+
+int run_demo(const DemoCmd& o) {
+  const fs::path src(MOTIONLAB_SOURCE_DIR);
+  const fs::path spec_file = o.spec.empty() ? src / "sweeps/demo.yaml" : fs::path(o.spec);
+  const auto spec = sweep::read_sweep(spec_file);
+  const auto base = config::resolve_experiment(spec.base, {});
+  const auto& d = base.config.data;
+  // 1. The synthetic dataset (kept when already generated with the same settings).
+  const fs::path dataset(d.dataset);
+  if (!fs::exists(dataset / "synth.json")) {
+    std::printf("[1/4] generating the synthetic dataset %s (profile %s)\n", dataset.string().c_str(), base.config.profile.c_str());
+    data::synth::SynthOptions so;
+    so.out = dataset;
+    so.profile = base.config.profile == "paper" ? "cpu" : base.config.profile;
+    so.version = d.version;
+    so.overwrite = true;
+    const auto s = data::synth::generate_dataset(so);
+    std::printf("      %d scenes, %d sweeps in %.0f s\n", s.scenes, s.sweeps, s.seconds);
+  } else {
+    std::printf("[1/4] synthetic dataset %s: present\n", dataset.string().c_str());
+  }
+  // 2. The sample cache of the demo's data config.
+  data::PrepareOptions po;
+  po.dataset = dataset;
+  po.version = d.version;
+  po.data = d;
+  po.out = data::default_cache_dir(base.config.runtime.cache_dir, d);
+  std::printf("[2/4] preparing samples into %s\n", po.out.string().c_str());
+  const auto ps = data::prepare_cache(po);
+  std::printf("      %zu samples (%zu built, %zu kept) in %.0f s\n", ps.samples, ps.built, ps.reused, ps.seconds);
+  // 3. The sweep.
+  sweep::RunnerOptions ro;
+  ro.spec = spec_file;
+  ro.db = o.db;
+  ro.jobs = o.jobs;
+  std::printf("[3/4] running the sweep %s (%s) with %d parallel jobs\n", spec.name.c_str(), spec_file.string().c_str(), o.jobs);
+  const auto rs = sweep::run(ro);
+  std::printf("      %d of %d runs done in %.0f s (CPU use %.0f%%)\n", rs.done, rs.total, rs.wall_s, 100 * rs.cpu_utilisation);
+  // 4. The report.
+  std::printf("[4/4] rendering the report\n");
+  const auto files = report::write_reports(o.db, spec.name, {"md", "tex", "html"}, o.out);
+  std::printf("report: %s\n", files.front().string().c_str());
+  for (std::size_t i = 1; i < files.size(); ++i) std::printf("        %s\n", files[i].string().c_str());
+  return rs.failed + rs.diverged > 0 ? 1 : 0;
+}
+
+void add_runner_options(CLI::App* c, sweep::RunnerOptions& o) {
+  c->add_option("spec", o.spec, "Sweep spec (YAML)")->required();
+  c->add_option("--db", o.db, "Results database")->capture_default_str();
+}
+
+}  // namespace
+
+void add_sweep_commands(CLI::App& app, Action& action) {
+  auto* s = app.add_subcommand("sweep", "Ablation sweeps: plan, run, status");
+  s->require_subcommand(1);
+  {
+    auto o = std::make_shared<sweep::RunnerOptions>();
+    auto* p = s->add_subcommand("plan", "The expanded jobs with run ids and states; no work done");
+    add_runner_options(p, *o);
+    p->callback([&action, o] { action = [o] { sweep::plan(*o, std::cout); return 0; }; });
+  }
+  {
+    auto o = std::make_shared<sweep::RunnerOptions>();
+    auto* r = s->add_subcommand("run", "Run what is missing (done runs are skipped), in parallel within the core budget");
+    add_runner_options(r, *o);
+    r->add_option("--jobs", o->jobs, "Parallel training processes")->capture_default_str();
+    r->add_option("--threads-per-job", o->threads_per_job, "Threads per job (0 = cores / jobs)")->capture_default_str();
+    r->add_flag("--rerun-failed", o->rerun_failed, "Also rerun failed runs");
+    r->add_flag("--force", o->force, "Rerun every run, done ones included");
+    r->add_flag("--fail-fast", o->fail_fast, "Stop claiming new runs after the first failure");
+    r->add_option("--max-attempts", o->max_attempts, "Attempts per run before it is marked failed")->capture_default_str();
+    r->add_option("--stale-after", o->stale_s, "Seconds without heartbeat before a lease is taken over")->capture_default_str();
+    r->callback([&action, o] { action = [o] { return run_sweep_run(*o); }; });
+  }
+  {
+    auto o = std::make_shared<sweep::RunnerOptions>();
+    auto* st = s->add_subcommand("status", "Counts of runs by state");
+    add_runner_options(st, *o);
+    st->callback([&action, o] { action = [o] { sweep::status(*o, std::cout); return 0; }; });
+  }
+  {
+    auto o = std::make_shared<ReportCmd>();
+    auto* r = app.add_subcommand("report", "Render paper-style tables from the results database");
+    r->add_option("--sweep", o->sweep, "Sweep name (default: every sweep)");
+    r->add_option("--format", o->formats, "Comma-separated: md, tex, html")->capture_default_str();
+    r->add_option("--out", o->out, "Output folder")->capture_default_str();
+    r->add_option("--db", o->db, "Results database")->capture_default_str();
+    r->callback([&action, o] { action = [o] { return run_report(*o); }; });
+  }
+  {
+    auto o = std::make_shared<DemoCmd>();
+    auto* d = app.add_subcommand("demo", "Synthetic dataset -> prepare -> the demo sweep (Table 6 rows) -> report");
+    d->add_option("--jobs", o->jobs, "Parallel training processes")->capture_default_str();
+    d->add_option("--out", o->out, "Report folder")->capture_default_str();
+    d->add_option("--db", o->db, "Results database")->capture_default_str();
+    d->add_option("--spec", o->spec, "Sweep spec (default: sweeps/demo.yaml)");
+    d->callback([&action, o] { action = [o] { return run_demo(*o); }; });
+  }
+}
+
+}  // namespace motionlab::cli

@@ -1,0 +1,328 @@
+#include "report/report.hpp"
+
+#include <sqlite3.h>
+
+#include <cmath>
+#include <map>
+#include <sstream>
+
+#include "core/error.hpp"
+#include "core/fs.hpp"
+#include "store/store.hpp"
+
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+namespace motionlab::report {
+
+namespace {
+
+bool higher_is_better(const std::string& metric) { return metric.find("acc") != std::string::npos; }
+
+std::string header_of(const std::string& c) {
+  static const std::map<std::string, std::string> names{
+      {"static.mean", "Static mean"}, {"static.median", "Static median"}, {"slow.mean", "Slow mean"},
+      {"slow.median", "Slow median"}, {"fast.mean", "Fast mean"},         {"fast.median", "Fast median"},
+      {"bg_acc", "BG acc"},           {"fg_acc", "FG acc"},               {"overall_acc", "Overall acc"}};
+  auto it = names.find(c);
+  return it == names.end() ? c : it->second;
+}
+
+std::string num(double v, const std::string& metric) {
+  char b[32];
+  if (higher_is_better(metric)) std::snprintf(b, sizeof b, "%.1f%%", 100 * v);
+  else std::snprintf(b, sizeof b, "%.4f", v);
+  return b;
+}
+
+std::string pm(const Cell& c, const std::string& metric) {
+  if (c.n == 0) return "-";
+  std::string s = num(c.mean, metric);
+  if (c.n > 1) {
+    char b[32];
+    if (higher_is_better(metric)) std::snprintf(b, sizeof b, " ± %.1f", 100 * c.std);
+    else std::snprintf(b, sizeof b, " ± %.4f", c.std);
+    s += b;
+  }
+  return s;
+}
+
+std::string delta(const Cell& c) {
+  if (!c.has_delta) return "";
+  char b[32];
+  std::snprintf(b, sizeof b, " (%+.0f%%)", 100 * c.delta);
+  std::string s = b;
+  const auto pos = s.find('-');
+  if (pos != std::string::npos) s.replace(pos, 1, "\u2212");
+  return s;
+}
+
+std::string paper_num(const Cell& c, const std::string& metric) { return c.has_paper ? num(c.paper, metric) : "-"; }
+
+std::string html_escape(const std::string& s) {
+  std::string o;
+  for (char ch : s) {
+    if (ch == '<') o += "&lt;";
+    else if (ch == '>') o += "&gt;";
+    else if (ch == '&') o += "&amp;";
+    else if (ch == '"') o += "&quot;";
+    else o += ch;
+  }
+  return o;
+}
+
+std::string tex_escape(const std::string& s) {
+  std::string o;
+  for (char ch : s) {
+    if (ch == '%' || ch == '&' || ch == '_' || ch == '#' || ch == '$') o += std::string("\\") + ch;
+    else o += ch;
+  }
+  return o;
+}
+
+}  // namespace
+
+Table build_table(const fs::path& db_path, const std::string& sweep) {
+  if (!fs::exists(db_path)) throw InputError(db_path.string() + ": no results database");
+  store::Store db(db_path);
+  const json spec = db.sweep_spec(sweep);
+  Table t;
+  t.sweep = sweep;
+  t.title = spec.value("title", sweep);
+  const json rep = spec.value("report", json::object());
+  t.split = rep.value("split", "test");
+  t.baseline = rep.value("baseline", "");
+  if (rep.contains("columns")) t.columns = rep["columns"].get<std::vector<std::string>>();
+  else t.columns = {"static.mean", "slow.mean", "fast.mean"};
+  if (rep.contains("notes")) {
+    if (rep["notes"].is_array()) t.notes = rep["notes"].get<std::vector<std::string>>();
+    else t.notes = {rep["notes"].get<std::string>()};
+  }
+  // References per row label, from the spec's variants.
+  std::map<std::string, json> refs;
+  for (const auto& ax : spec.value("axes", json::array()))
+    for (const auto& v : ax.value("variants", json::array())) refs[v["label"].get<std::string>()] = v.value("reference", json::object());
+
+  sqlite3* h = db.handle();
+  sqlite3_stmt* s = nullptr;
+  sqlite3_prepare_v2(h,
+                     "SELECT w.row, w.label, r.state, m.name, m.value FROM sweep_runs w JOIN runs r ON r.run_id = w.run_id "
+                     "LEFT JOIN metrics m ON m.run_id = w.run_id AND m.split = ?2 AND r.state = 'done' "
+                     "WHERE w.sweep = ?1 ORDER BY w.row, w.seed",
+                     -1, &s, nullptr);
+  sqlite3_bind_text(s, 1, sweep.c_str(), -1, SQLITE_TRANSIENT);
+  sqlite3_bind_text(s, 2, t.split.c_str(), -1, SQLITE_TRANSIENT);
+  struct Acc {
+    std::string label;
+    std::map<std::string, std::vector<double>> values;
+  };
+  std::map<int, Acc> rows;
+  std::map<int, std::map<std::string, std::string>> states;  // row -> (run key -> state) counted below
+  std::map<int, int> runs_per_row, done_per_row;
+  // One row per (run, metric): count runs by distinct (row, state) entries through metric rows.
+  std::map<int, std::map<std::string, bool>> seen;
+  while (sqlite3_step(s) == SQLITE_ROW) {
+    const int row = sqlite3_column_int(s, 0);
+    auto& a = rows[row];
+    a.label = reinterpret_cast<const char*>(sqlite3_column_text(s, 1));
+    if (sqlite3_column_type(s, 3) != SQLITE_NULL) {
+      a.values[reinterpret_cast<const char*>(sqlite3_column_text(s, 3))].push_back(sqlite3_column_double(s, 4));
+    }
+  }
+  sqlite3_finalize(s);
+  sqlite3_prepare_v2(h, "SELECT w.row, COUNT(*), SUM(r.state = 'done') FROM sweep_runs w JOIN runs r ON r.run_id = w.run_id "
+                        "WHERE w.sweep = ?1 GROUP BY w.row", -1, &s, nullptr);
+  sqlite3_bind_text(s, 1, sweep.c_str(), -1, SQLITE_TRANSIENT);
+  while (sqlite3_step(s) == SQLITE_ROW) {
+    runs_per_row[sqlite3_column_int(s, 0)] = sqlite3_column_int(s, 1);
+    done_per_row[sqlite3_column_int(s, 0)] = sqlite3_column_int(s, 2);
+  }
+  sqlite3_finalize(s);
+
+  for (const auto& [row, a] : rows) {
+    Row r;
+    r.label = a.label;
+    r.runs = runs_per_row[row];
+    r.done = done_per_row[row];
+    const json ref = refs.count(a.label) ? refs[a.label] : json::object();
+    for (const auto& col : t.columns) {
+      Cell c;
+      auto it = a.values.find(col);
+      if (it != a.values.end() && !it->second.empty()) {
+        const auto& v = it->second;
+        c.n = int(v.size());
+        for (double x : v) c.mean += x;
+        c.mean /= double(c.n);
+        if (c.n > 1) {
+          double ss = 0;
+          for (double x : v) ss += (x - c.mean) * (x - c.mean);
+          c.std = std::sqrt(ss / double(c.n - 1));
+        }
+      }
+      const std::string short_key = col.substr(0, col.find(".mean"));
+      if (ref.contains(col)) c.has_paper = true, c.paper = ref[col].get<double>();
+      else if (ref.contains(short_key)) c.has_paper = true, c.paper = ref[short_key].get<double>();
+      r.cells.push_back(c);
+    }
+    t.rows.push_back(r);
+  }
+  // Relative change to the baseline row (errors only) and the best value per column.
+  const Row* base = nullptr;
+  for (const auto& r : t.rows)
+    if (r.label == t.baseline) base = &r;
+  if (!t.baseline.empty() && !base) t.notes.push_back("baseline row '" + t.baseline + "' has no results yet");
+  for (std::size_t k = 0; k < t.columns.size(); ++k) {
+    const bool hib = higher_is_better(t.columns[k]);
+    int best = -1;
+    for (std::size_t i = 0; i < t.rows.size(); ++i) {
+      Cell& c = t.rows[i].cells[k];
+      if (c.n == 0) continue;
+      if (base && &t.rows[i] != base && base->cells[k].n > 0 && !hib && base->cells[k].mean > 0) {
+        c.has_delta = true;
+        c.delta = (c.mean - base->cells[k].mean) / base->cells[k].mean;
+      }
+      if (best < 0 || (hib ? c.mean > t.rows[std::size_t(best)].cells[k].mean : c.mean < t.rows[std::size_t(best)].cells[k].mean))
+        best = int(i);
+    }
+    if (best >= 0) t.rows[std::size_t(best)].cells[k].best = true;
+  }
+  return t;
+}
+
+std::string render_markdown(const Table& t) {
+  std::ostringstream o;
+  o << "# " << t.title << "\n\n";
+  o << "Split: " << t.split << ". Mean ± std over seeds (n runs); errors in metres at 1 s; the paper's value beside each; "
+    << "relative change to the baseline row in brackets; best value per column in bold.\n\n";
+  o << "| Row | n |";
+  for (const auto& c : t.columns) o << " " << header_of(c) << " | paper |";
+  o << "\n|---|---|";
+  for (std::size_t i = 0; i < t.columns.size(); ++i) o << "---|---|";
+  o << "\n";
+  for (const auto& r : t.rows) {
+    o << "| " << r.label << " | " << r.done << "/" << r.runs << " |";
+    for (std::size_t k = 0; k < t.columns.size(); ++k) {
+      const Cell& c = r.cells[k];
+      const std::string v = pm(c, t.columns[k]) + delta(c);
+      o << " " << (c.best ? "**" + v + "**" : v) << " | " << paper_num(c, t.columns[k]) << " |";
+    }
+    o << "\n";
+  }
+  for (const auto& n : t.notes) o << "\n> " << n << "\n";
+  return o.str();
+}
+
+std::string render_latex(const Table& t) {
+  std::ostringstream o;
+  o << "% " << t.title << " (motionlab report; split " << t.split << ")\n";
+  o << "\\begin{table}[t]\n\\centering\n\\small\n\\begin{tabular}{l r";
+  for (std::size_t i = 0; i < t.columns.size(); ++i) o << " r r";
+  o << "}\n\\toprule\nRow & $n$";
+  for (const auto& c : t.columns) o << " & " << tex_escape(header_of(c)) << " & paper";
+  o << " \\\\\n\\midrule\n";
+  for (const auto& r : t.rows) {
+    o << tex_escape(r.label) << " & " << r.done << "/" << r.runs;
+    for (std::size_t k = 0; k < t.columns.size(); ++k) {
+      const Cell& c = r.cells[k];
+      std::string v = pm(c, t.columns[k]);
+      auto p = v.find("±");
+      if (p != std::string::npos) v.replace(p, std::string("±").size(), "$\\pm$");
+      std::string d = delta(c);
+      p = d.find("\u2212");
+      if (p != std::string::npos) d.replace(p, std::string("\u2212").size(), "$-$");
+      v = tex_escape(v + d);
+      o << " & " << (c.best ? "\\textbf{" + v + "}" : v) << " & " << tex_escape(paper_num(c, t.columns[k]));
+    }
+    o << " \\\\\n";
+  }
+  o << "\\bottomrule\n\\end{tabular}\n\\caption{" << tex_escape(t.title)
+    << ". Mean $\\pm$ std over seeds; relative change to the baseline in brackets; best in bold.}\n\\end{table}\n";
+  return o.str();
+}
+
+std::string render_html(const Table& t) {
+  std::ostringstream o;
+  o << "<!DOCTYPE html>\n<html><head><meta charset=\"utf-8\"><title>" << html_escape(t.title) << "</title>\n<style>"
+    << "body{font-family:sans-serif;margin:2em;color:#222}table{border-collapse:collapse}th,td{padding:4px 10px;"
+    << "border-bottom:1px solid #ccc;text-align:right}th:first-child,td:first-child{text-align:left}.paper{color:#777}"
+    << ".best{font-weight:bold}.chart{margin-top:2em}</style></head><body>\n";
+  o << "<h1>" << html_escape(t.title) << "</h1>\n<p>Split: " << html_escape(t.split)
+    << ". Mean &plusmn; std over seeds; errors in metres at 1 s; paper values in grey; relative change to the baseline "
+       "in brackets; best per column in bold.</p>\n<table><tr><th>Row</th><th>n</th>";
+  for (const auto& c : t.columns) o << "<th>" << html_escape(header_of(c)) << "</th><th class=\"paper\">paper</th>";
+  o << "</tr>\n";
+  for (const auto& r : t.rows) {
+    o << "<tr><td>" << html_escape(r.label) << "</td><td>" << r.done << "/" << r.runs << "</td>";
+    for (std::size_t k = 0; k < t.columns.size(); ++k) {
+      const Cell& c = r.cells[k];
+      o << "<td" << (c.best ? " class=\"best\"" : "") << ">" << html_escape(pm(c, t.columns[k]) + delta(c)) << "</td><td class=\"paper\">"
+        << html_escape(paper_num(c, t.columns[k])) << "</td>";
+    }
+    o << "</tr>\n";
+  }
+  o << "</table>\n";
+  // One bar chart per column: ours (blue, with a std error bar) and the paper (grey).
+  for (std::size_t k = 0; k < t.columns.size(); ++k) {
+    double vmax = 0;
+    for (const auto& r : t.rows) vmax = std::max({vmax, r.cells[k].mean + r.cells[k].std, r.cells[k].has_paper ? r.cells[k].paper : 0.0});
+    if (vmax <= 0) continue;
+    const int bar_h = 18, left = 260, width = 420;
+    const int height = int(t.rows.size()) * (2 * bar_h + 8) + 30;
+    o << "<div class=\"chart\"><h3>" << html_escape(header_of(t.columns[k])) << "</h3>\n<svg xmlns=\"http://www.w3.org/2000/svg\" width=\""
+      << left + width + 80 << "\" height=\"" << height << "\">\n";
+    int y = 10;
+    for (const auto& r : t.rows) {
+      const Cell& c = r.cells[k];
+      o << "<text x=\"0\" y=\"" << y + bar_h << "\" font-size=\"12\">" << html_escape(r.label) << "</text>\n";
+      if (c.n > 0) {
+        const double w = width * c.mean / vmax, e = width * c.std / vmax;
+        o << "<rect x=\"" << left << "\" y=\"" << y << "\" width=\"" << w << "\" height=\"" << bar_h << "\" fill=\"#4878a8\"/>\n";
+        if (c.n > 1)
+          o << "<line x1=\"" << left + w - e << "\" x2=\"" << left + w + e << "\" y1=\"" << y + bar_h / 2 << "\" y2=\"" << y + bar_h / 2
+            << "\" stroke=\"#000\"/>\n";
+        o << "<text x=\"" << left + w + e + 4 << "\" y=\"" << y + bar_h - 4 << "\" font-size=\"11\">" << html_escape(num(c.mean, t.columns[k]))
+          << "</text>\n";
+      }
+      y += bar_h + 2;
+      if (c.has_paper) {
+        const double w = width * c.paper / vmax;
+        o << "<rect x=\"" << left << "\" y=\"" << y << "\" width=\"" << w << "\" height=\"" << bar_h << "\" fill=\"#bbbbbb\"/>\n";
+        o << "<text x=\"" << left + w + 4 << "\" y=\"" << y + bar_h - 4 << "\" font-size=\"11\" fill=\"#777\">paper "
+          << html_escape(num(c.paper, t.columns[k])) << "</text>\n";
+      }
+      y += bar_h + 6;
+    }
+    o << "</svg></div>\n";
+  }
+  for (const auto& n : t.notes) o << "<p><em>" << html_escape(n) << "</em></p>\n";
+  o << "</body></html>\n";
+  return o.str();
+}
+
+std::vector<fs::path> write_reports(const fs::path& db_path, const std::string& sweep, const std::vector<std::string>& formats,
+                                    const fs::path& out) {
+  for (const auto& f : formats)
+    if (f != "md" && f != "tex" && f != "html") throw InputError("--format: unknown format '" + f + "' (md, tex, html)");
+  std::vector<std::string> names;
+  if (sweep.empty()) {
+    if (!fs::exists(db_path)) throw InputError(db_path.string() + ": no results database");
+    store::Store db(db_path);
+    names = db.sweeps();
+    if (names.empty()) throw InputError(db_path.string() + ": no sweeps recorded yet");
+  } else {
+    names = {sweep};
+  }
+  std::vector<fs::path> written;
+  fs::create_directories(out);
+  for (const auto& n : names) {
+    const Table t = build_table(db_path, n);
+    for (const auto& f : formats) {
+      const fs::path p = out / (n + "." + f);
+      write_file_atomic(p, f == "md" ? render_markdown(t) : f == "tex" ? render_latex(t) : render_html(t));
+      written.push_back(p);
+    }
+  }
+  return written;
+}
+
+}  // namespace motionlab::report

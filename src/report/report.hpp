@@ -1,0 +1,49 @@
+// Paper-style tables rendered from the results store only: rows = the sweep's rows in spec order, columns
+// = the chosen metrics as mean +- std over seeds with n, the paper's numbers side by side, the relative
+// change to the baseline row ("-61%", as in the paper's Table 6), the best value per column marked.
+// Markdown, LaTeX (booktabs) and one self-contained HTML file with inline SVG charts.
+#pragma once
+
+#include <filesystem>
+#include <nlohmann/json.hpp>
+#include <string>
+#include <vector>
+
+namespace motionlab::report {
+
+struct Cell {
+  int n = 0;
+  double mean = 0, std = 0;
+  bool has_paper = false;
+  double paper = 0;
+  bool has_delta = false;
+  double delta = 0;  // relative change to the baseline row
+  bool best = false;
+};
+
+struct Row {
+  std::string label;
+  int runs = 0, done = 0;
+  std::vector<Cell> cells;
+};
+
+struct Table {
+  std::string sweep, title, split, baseline;
+  std::vector<std::string> columns;  // metric names, e.g. static.mean, fg_acc
+  std::vector<Row> rows;
+  std::vector<std::string> notes;
+};
+
+// InputError when the database has no such sweep.
+Table build_table(const std::filesystem::path& db, const std::string& sweep);
+
+std::string render_markdown(const Table& t);
+std::string render_latex(const Table& t);
+std::string render_html(const Table& t);
+
+// Writes <out>/<sweep>.{md,tex,html} for the given formats (every sweep when `sweep` is empty); returns
+// the files written.
+std::vector<std::filesystem::path> write_reports(const std::filesystem::path& db, const std::string& sweep,
+                                                 const std::vector<std::string>& formats, const std::filesystem::path& out);
+
+}  // namespace motionlab::report

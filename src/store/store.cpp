@@ -1,0 +1,316 @@
+#include "store/store.hpp"
+
+#include <sqlite3.h>
+
+#include <chrono>
+#include <cmath>
+#include <fstream>
+#include <thread>
+
+#include "core/error.hpp"
+#include "core/fs.hpp"
+
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+namespace motionlab::store {
+
+double now_seconds() {
+  return std::chrono::duration<double>(std::chrono::system_clock::now().time_since_epoch()).count();
+}
+
+namespace {
+
+// A prepared statement with RAII and typed binds.
+class Stmt {
+ public:
+  Stmt(sqlite3* db, const std::string& sql) : db_(db) {
+    if (sqlite3_prepare_v2(db, sql.c_str(), -1, &s_, nullptr) != SQLITE_OK) {
+      throw RuntimeFailure(std::string("sqlite: ") + sqlite3_errmsg(db) + " in: " + sql);
+    }
+  }
+  ~Stmt() { sqlite3_finalize(s_); }
+  Stmt& bind(int i, const std::string& v) {
+    sqlite3_bind_text(s_, i, v.c_str(), int(v.size()), SQLITE_TRANSIENT);
+    return *this;
+  }
+  Stmt& bind(int i, double v) {
+    sqlite3_bind_double(s_, i, v);
+    return *this;
+  }
+  Stmt& bind(int i, int v) {
+    sqlite3_bind_int(s_, i, v);
+    return *this;
+  }
+  bool step() {
+    const int rc = sqlite3_step(s_);
+    if (rc == SQLITE_ROW) return true;
+    if (rc == SQLITE_DONE) return false;
+    throw RuntimeFailure(std::string("sqlite: ") + sqlite3_errmsg(db_));
+  }
+  std::string text(int c) const {
+    const auto* t = sqlite3_column_text(s_, c);
+    return t ? reinterpret_cast<const char*>(t) : "";
+  }
+  double real(int c) const { return sqlite3_column_double(s_, c); }
+  int integer(int c) const { return sqlite3_column_int(s_, c); }
+
+ private:
+  sqlite3* db_;
+  sqlite3_stmt* s_ = nullptr;
+};
+
+void sql_sqrt(sqlite3_context* ctx, int, sqlite3_value** v) {
+  if (sqlite3_value_type(v[0]) == SQLITE_NULL) return sqlite3_result_null(ctx);
+  sqlite3_result_double(ctx, std::sqrt(std::max(0.0, sqlite3_value_double(v[0]))));
+}
+
+const char* const kMigrations[] = {
+    // 1: the first schema.
+    R"(
+CREATE TABLE sweeps (name TEXT PRIMARY KEY, spec_json TEXT NOT NULL, updated REAL NOT NULL);
+CREATE TABLE runs (
+  run_id TEXT PRIMARY KEY, group_id TEXT NOT NULL, config_json TEXT NOT NULL,
+  state TEXT NOT NULL DEFAULT 'pending' CHECK (state IN ('pending','running','done','failed','diverged')),
+  attempts INTEGER NOT NULL DEFAULT 0, lease_owner TEXT NOT NULL DEFAULT '', heartbeat REAL NOT NULL DEFAULT 0,
+  reason TEXT NOT NULL DEFAULT '', created REAL NOT NULL, started REAL, finished REAL, train_seconds REAL,
+  git_sha TEXT, git_dirty INTEGER, libtorch TEXT, host TEXT, dataset_hash TEXT, provenance_json TEXT);
+CREATE TABLE sweep_runs (sweep TEXT NOT NULL, run_id TEXT NOT NULL, row INTEGER NOT NULL, label TEXT NOT NULL,
+  seed INTEGER NOT NULL, PRIMARY KEY (sweep, run_id));
+CREATE TABLE metrics (run_id TEXT NOT NULL, split TEXT NOT NULL, name TEXT NOT NULL, value REAL,
+  PRIMARY KEY (run_id, split, name));
+CREATE TABLE curves (run_id TEXT NOT NULL, stage TEXT NOT NULL, epoch INTEGER NOT NULL, name TEXT NOT NULL,
+  value REAL, PRIMARY KEY (run_id, stage, epoch, name));
+CREATE VIEW group_metrics AS
+  SELECT r.group_id AS group_id, m.split AS split, m.name AS metric, COUNT(*) AS n, AVG(m.value) AS mean,
+         CASE WHEN COUNT(*) > 1 THEN ml_sqrt((SUM(m.value * m.value) - COUNT(*) * AVG(m.value) * AVG(m.value)) / (COUNT(*) - 1))
+              ELSE 0 END AS std
+  FROM metrics m JOIN runs r ON r.run_id = m.run_id WHERE r.state = 'done' GROUP BY r.group_id, m.split, m.name;
+)"};
+
+}  // namespace
+
+Store::Store(const fs::path& path) : path_(path) {
+  if (!path.parent_path().empty()) fs::create_directories(path.parent_path());
+  if (sqlite3_open_v2(path.c_str(), &db_, SQLITE_OPEN_READWRITE | SQLITE_OPEN_CREATE | SQLITE_OPEN_FULLMUTEX, nullptr) !=
+      SQLITE_OK) {
+    const std::string msg = db_ ? sqlite3_errmsg(db_) : "out of memory";
+    sqlite3_close(db_);
+    db_ = nullptr;
+    throw InputError(path.string() + ": cannot open the results database (" + msg + ")");
+  }
+  sqlite3_busy_timeout(db_, 30000);
+  sqlite3_create_function(db_, "ml_sqrt", 1, SQLITE_UTF8 | SQLITE_DETERMINISTIC, nullptr, sql_sqrt, nullptr, nullptr);
+  try {
+    exec("PRAGMA journal_mode=WAL");
+    exec("PRAGMA synchronous=NORMAL");
+    exec("PRAGMA foreign_keys=ON");
+    migrate();
+  } catch (const RuntimeFailure& e) {
+    sqlite3_close(db_);
+    db_ = nullptr;
+    throw InputError(path.string() + ": not a usable results database (" + e.what() + ")");
+  } catch (...) {
+    sqlite3_close(db_);
+    db_ = nullptr;
+    throw;
+  }
+}
+
+Store::~Store() {
+  if (db_) sqlite3_close(db_);
+}
+
+void Store::exec(const std::string& sql) {
+  char* err = nullptr;
+  if (sqlite3_exec(db_, sql.c_str(), nullptr, nullptr, &err) != SQLITE_OK) {
+    std::string msg = err ? err : "error";
+    sqlite3_free(err);
+    throw RuntimeFailure("sqlite: " + msg);
+  }
+}
+
+void Store::migrate() {
+  transaction([&] {
+    Stmt v(db_, "PRAGMA user_version");
+    v.step();
+    const int version = v.integer(0);
+    if (version > kSchemaVersion) {
+      throw InputError(path_.string() + ": database schema version " + std::to_string(version) +
+                       " is newer than this build's (" + std::to_string(kSchemaVersion) + "); use a newer motionlab");
+    }
+    for (int k = version; k < kSchemaVersion; ++k) exec(kMigrations[k]);
+    if (version < kSchemaVersion) exec("PRAGMA user_version = " + std::to_string(kSchemaVersion));
+  });
+}
+
+void Store::transaction(const std::function<void()>& fn) {
+  for (int attempt = 0;; ++attempt) {
+    const int rc = sqlite3_exec(db_, "BEGIN IMMEDIATE", nullptr, nullptr, nullptr);
+    if (rc == SQLITE_BUSY && attempt < 200) {
+      std::this_thread::sleep_for(std::chrono::milliseconds(50));
+      continue;
+    }
+    if (rc != SQLITE_OK) throw RuntimeFailure(path_.string() + ": database is locked (" + sqlite3_errmsg(db_) + ")");
+    break;
+  }
+  try {
+    fn();
+    exec("COMMIT");
+  } catch (...) {
+    sqlite3_exec(db_, "ROLLBACK", nullptr, nullptr, nullptr);
+    throw;
+  }
+}
+
+void Store::upsert_sweep(const std::string& name, const json& spec) {
+  transaction([&] {
+    Stmt(db_, "INSERT INTO sweeps(name, spec_json, updated) VALUES (?1, ?2, ?3) ON CONFLICT(name) DO UPDATE SET spec_json = ?2, updated = ?3")
+        .bind(1, name).bind(2, spec.dump()).bind(3, now_seconds()).step();
+    Stmt(db_, "DELETE FROM sweep_runs WHERE sweep = ?1").bind(1, name).step();
+  });
+}
+
+void Store::add_sweep_run(const std::string& sweep, const std::string& run_id, const std::string& group_id, int row,
+                          const std::string& label, int seed, const json& config) {
+  transaction([&] {
+    Stmt(db_, "INSERT OR IGNORE INTO runs(run_id, group_id, config_json, created) VALUES (?1, ?2, ?3, ?4)")
+        .bind(1, run_id).bind(2, group_id).bind(3, config.dump()).bind(4, now_seconds()).step();
+    Stmt(db_, "INSERT OR REPLACE INTO sweep_runs(sweep, run_id, row, label, seed) VALUES (?1, ?2, ?3, ?4, ?5)")
+        .bind(1, sweep).bind(2, run_id).bind(3, row).bind(4, label).bind(5, seed).step();
+  });
+}
+
+static RunRow read_run(const Stmt& s) {
+  RunRow r;
+  r.run_id = s.text(0), r.group_id = s.text(1), r.state = s.text(2), r.attempts = s.integer(3);
+  r.lease_owner = s.text(4), r.heartbeat = s.real(5), r.reason = s.text(6), r.config_json = s.text(7);
+  return r;
+}
+
+std::optional<RunRow> Store::run(const std::string& run_id) {
+  Stmt s(db_, "SELECT run_id, group_id, state, attempts, lease_owner, heartbeat, reason, config_json FROM runs WHERE run_id = ?1");
+  s.bind(1, run_id);
+  if (!s.step()) return std::nullopt;
+  return read_run(s);
+}
+
+std::vector<RunRow> Store::sweep_runs(const std::string& sweep) {
+  Stmt s(db_, "SELECT r.run_id, r.group_id, r.state, r.attempts, r.lease_owner, r.heartbeat, r.reason, r.config_json "
+              "FROM sweep_runs w JOIN runs r ON r.run_id = w.run_id WHERE w.sweep = ?1 ORDER BY w.row, w.seed");
+  s.bind(1, sweep);
+  std::vector<RunRow> out;
+  while (s.step()) out.push_back(read_run(s));
+  return out;
+}
+
+std::optional<std::string> Store::claim(const std::string& sweep, const std::string& owner, double now, double stale_s,
+                                        bool rerun_failed, int max_attempts) {
+  std::optional<std::string> got;
+  transaction([&] {
+    Stmt s(db_, "SELECT r.run_id FROM sweep_runs w JOIN runs r ON r.run_id = w.run_id WHERE w.sweep = ?1 AND ("
+                "(r.state = 'pending') OR (r.state = 'running' AND r.heartbeat < ?2) OR "
+                "(?3 = 1 AND r.state = 'failed' AND r.attempts < ?4)) ORDER BY w.row, w.seed LIMIT 1");
+    s.bind(1, sweep).bind(2, now - stale_s).bind(3, rerun_failed ? 1 : 0).bind(4, max_attempts);
+    if (!s.step()) return;
+    got = s.text(0);
+    Stmt(db_, "UPDATE runs SET state = 'running', lease_owner = ?2, heartbeat = ?3, attempts = attempts + 1, "
+              "started = ?3, reason = '' WHERE run_id = ?1")
+        .bind(1, *got).bind(2, owner).bind(3, now).step();
+  });
+  return got;
+}
+
+void Store::heartbeat(const std::string& run_id, const std::string& owner, double now) {
+  transaction([&] {
+    Stmt(db_, "UPDATE runs SET heartbeat = ?3 WHERE run_id = ?1 AND lease_owner = ?2 AND state = 'running'")
+        .bind(1, run_id).bind(2, owner).bind(3, now).step();
+  });
+}
+
+void Store::set_state(const std::string& run_id, const std::string& state, const std::string& reason) {
+  transaction([&] {
+    Stmt(db_, "UPDATE runs SET state = ?2, reason = ?3, finished = ?4, lease_owner = CASE WHEN ?2 = 'running' THEN lease_owner ELSE '' END WHERE run_id = ?1")
+        .bind(1, run_id).bind(2, state).bind(3, reason).bind(4, now_seconds()).step();
+  });
+}
+
+void Store::reset(const std::string& run_id) {
+  transaction([&] {
+    Stmt(db_, "UPDATE runs SET state = 'pending', attempts = 0, reason = '', lease_owner = '' WHERE run_id = ?1").bind(1, run_id).step();
+  });
+}
+
+void Store::import_run(const std::string& run_id, const fs::path& dir) {
+  const json metrics = json::parse(read_file(dir / "metrics.json"));
+  json status = json::object();
+  if (fs::exists(dir / "status.json")) status = json::parse(read_file(dir / "status.json"));
+  std::vector<json> curves;
+  if (fs::exists(dir / "train.jsonl")) {
+    std::ifstream in(dir / "train.jsonl");
+    std::string line;
+    while (std::getline(in, line))
+      if (!line.empty()) curves.push_back(json::parse(line));
+  }
+  transaction([&] {
+    Stmt(db_, "DELETE FROM metrics WHERE run_id = ?1").bind(1, run_id).step();
+    Stmt(db_, "DELETE FROM curves WHERE run_id = ?1").bind(1, run_id).step();
+    auto put = [&](const std::string& split, const json& m) {
+      auto one = [&](const std::string& name, double v) {
+        Stmt(db_, "INSERT INTO metrics(run_id, split, name, value) VALUES (?1, ?2, ?3, ?4)")
+            .bind(1, run_id).bind(2, split).bind(3, name).bind(4, v).step();
+      };
+      for (const char* g : {"static", "slow", "fast"}) {
+        if (!m.contains(g)) continue;
+        one(std::string(g) + ".mean", m[g]["mean"].get<double>());
+        one(std::string(g) + ".median", m[g]["median"].get<double>());
+        one(std::string(g) + ".count", m[g]["count"].get<double>());
+      }
+      for (const char* a : {"bg_acc", "fg_acc", "overall_acc"})
+        if (m.contains(a)) one(a, m[a].get<double>());
+    };
+    put(metrics.value("split", "test"), metrics);
+    if (metrics.contains("val")) put("val", metrics["val"]);
+    for (const auto& c : curves) {
+      auto one = [&](const std::string& name, double v) {
+        Stmt(db_, "INSERT OR REPLACE INTO curves(run_id, stage, epoch, name, value) VALUES (?1, ?2, ?3, ?4, ?5)")
+            .bind(1, run_id).bind(2, c.value("stage", "")).bind(3, c.value("epoch", 0)).bind(4, name).bind(5, v).step();
+      };
+      one("loss", c.value("loss", 0.0));
+      if (c.contains("terms"))
+        for (const auto& [k, v] : c["terms"].items()) one(k, v.get<double>());
+    }
+    const json prov = status.value("provenance", json::object());
+    Stmt(db_, "UPDATE runs SET state = 'done', reason = '', lease_owner = '', finished = COALESCE(finished, ?2), "
+              "train_seconds = ?3, git_sha = ?4, git_dirty = ?5, libtorch = ?6, host = ?7, provenance_json = ?8, "
+              "dataset_hash = ?9 WHERE run_id = ?1")
+        .bind(1, run_id).bind(2, now_seconds()).bind(3, metrics.value("train_seconds", 0.0))
+        .bind(4, prov.value("git_sha", "")).bind(5, prov.value("git_dirty", false) ? 1 : 0)
+        .bind(6, prov.value("libtorch", "")).bind(7, prov.value("host", "")).bind(8, prov.dump())
+        .bind(9, metrics.value("data_hash", "")).step();
+  });
+}
+
+std::vector<GroupStat> Store::group_stats(const std::string& split) {
+  Stmt s(db_, "SELECT group_id, split, metric, n, mean, std FROM group_metrics WHERE split = ?1");
+  s.bind(1, split);
+  std::vector<GroupStat> out;
+  while (s.step()) out.push_back({s.text(0), s.text(1), s.text(2), s.integer(3), s.real(4), s.real(5)});
+  return out;
+}
+
+json Store::sweep_spec(const std::string& name) {
+  Stmt s(db_, "SELECT spec_json FROM sweeps WHERE name = ?1");
+  s.bind(1, name);
+  if (!s.step()) throw InputError(path_.string() + ": no sweep named '" + name + "'");
+  return json::parse(s.text(0));
+}
+
+std::vector<std::string> Store::sweeps() {
+  Stmt s(db_, "SELECT name FROM sweeps ORDER BY name");
+  std::vector<std::string> out;
+  while (s.step()) out.push_back(s.text(0));
+  return out;
+}
+
+}  // namespace motionlab::store

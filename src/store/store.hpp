@@ -1,0 +1,75 @@
+// The SQLite results store (results/motionlab.sqlite by default): sweeps, runs (state machine with lease
+// and heartbeat, attempts, reasons, timings, provenance), metrics, per-epoch curves, and a view with n,
+// mean and std per group and metric. Versioned migrations, WAL, busy timeout, one transaction per import.
+// A run folder's JSON is the source of truth; importing it again changes nothing.
+#pragma once
+
+#include <filesystem>
+#include <functional>
+#include <nlohmann/json.hpp>
+#include <optional>
+#include <string>
+#include <vector>
+
+struct sqlite3;
+
+namespace motionlab::store {
+
+constexpr int kSchemaVersion = 1;
+
+struct RunRow {
+  std::string run_id, group_id, state, reason, lease_owner, config_json;
+  int attempts = 0;
+  double heartbeat = 0;
+};
+
+struct GroupStat {
+  std::string group_id, split, metric;
+  int n = 0;
+  double mean = 0, std = 0;
+};
+
+class Store {
+ public:
+  // Opens (creating and migrating) the database. InputError for a newer schema or an unreadable file.
+  explicit Store(const std::filesystem::path& path);
+  ~Store();
+  Store(const Store&) = delete;
+  Store& operator=(const Store&) = delete;
+
+  // Runs fn in one IMMEDIATE transaction (retried while another writer holds the lock).
+  void transaction(const std::function<void()>& fn);
+
+  void upsert_sweep(const std::string& name, const nlohmann::json& spec);
+  // Registers a run of a sweep (row index and label); keeps an existing run's state.
+  void add_sweep_run(const std::string& sweep, const std::string& run_id, const std::string& group_id, int row,
+                     const std::string& label, int seed, const nlohmann::json& config);
+  std::optional<RunRow> run(const std::string& run_id);
+  std::vector<RunRow> sweep_runs(const std::string& sweep);
+
+  // Claims a run of the sweep for `owner`: a pending one, or a running one whose heartbeat is older than
+  // `stale_s`, or (rerun_failed) a failed one. Atomic across processes. Returns its id.
+  std::optional<std::string> claim(const std::string& sweep, const std::string& owner, double now, double stale_s,
+                                   bool rerun_failed, int max_attempts);
+  void heartbeat(const std::string& run_id, const std::string& owner, double now);
+  void set_state(const std::string& run_id, const std::string& state, const std::string& reason);
+  void reset(const std::string& run_id);  // back to pending with 0 attempts (--force)
+
+  // Imports a finished run folder (metrics.json, train.jsonl, status.json, provenance): idempotent.
+  void import_run(const std::string& run_id, const std::filesystem::path& run_dir);
+
+  std::vector<GroupStat> group_stats(const std::string& split);
+  nlohmann::json sweep_spec(const std::string& name);
+  std::vector<std::string> sweeps();
+  sqlite3* handle() { return db_; }
+
+ private:
+  void exec(const std::string& sql);
+  void migrate();
+  sqlite3* db_ = nullptr;
+  std::filesystem::path path_;
+};
+
+double now_seconds();
+
+}  // namespace motionlab::store

@@ -1,0 +1,258 @@
+#include "sweep/runner.hpp"
+
+#include <fcntl.h>
+#include <signal.h>
+#include <spdlog/spdlog.h>
+#include <sys/prctl.h>
+#include <sys/resource.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <atomic>
+#include <cerrno>
+#include <cstdlib>
+#include <chrono>
+#include <condition_variable>
+#include <iostream>
+#include <map>
+#include <mutex>
+#include <thread>
+
+#include "core/error.hpp"
+#include "core/fs.hpp"
+#include "core/progress.hpp"
+#include "core/threads.hpp"
+#include "store/store.hpp"
+
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+namespace motionlab::sweep {
+
+namespace {
+
+fs::path run_dir(const Job& j) { return fs::path(j.experiment.config.runtime.runs_dir) / j.experiment.run_id; }
+
+bool folder_done(const fs::path& dir) {
+  if (!fs::exists(dir / "metrics.json") || !fs::exists(dir / "status.json")) return false;
+  try {
+    return json::parse(read_file(dir / "status.json")).value("state", "") == "done";
+  } catch (...) {
+    return false;
+  }
+}
+
+std::string owner_id() {
+  char host[256] = {0};
+  ::gethostname(host, sizeof host - 1);
+  return std::string(host) + ":" + std::to_string(::getpid());
+}
+
+std::vector<Job> register_jobs(const RunnerOptions& o, store::Store& db, SweepSpec& spec) {
+  spec = read_sweep(o.spec);
+  auto jobs = expand(spec);
+  db.upsert_sweep(spec.name, spec.to_json());
+  for (const auto& j : jobs) {
+    db.add_sweep_run(spec.name, j.experiment.run_id, j.experiment.group_id, j.row, j.label, int(j.seed),
+                     j.experiment.canonical);
+    // The run folder is the source of truth: a finished folder is imported, whatever the database says.
+    const auto r = db.run(j.experiment.run_id);
+    if (folder_done(run_dir(j)) && r && r->state != "done") db.import_run(j.experiment.run_id, run_dir(j));
+  }
+  return jobs;
+}
+
+// Runs `motionlab train` for a job; returns (exit code or -signal). The child dies with its parent.
+int run_child(const RunnerOptions& o, const SweepSpec& spec, const Job& j, int threads) {
+  const fs::path dir = run_dir(j);
+  fs::create_directories(dir);
+  std::vector<std::string> args{o.executable.string(), "train", fs::absolute(spec.base).string()};
+  for (const auto& ov : j.overrides) args.push_back(ov);
+  args.push_back("runtime.threads=" + std::to_string(threads));
+  const fs::path log = dir / "sweep.log";
+  const pid_t parent = ::getpid();
+  const pid_t pid = ::fork();
+  if (pid < 0) throw RuntimeFailure("fork failed");
+  if (pid == 0) {
+    ::prctl(PR_SET_PDEATHSIG, SIGKILL);
+    if (::getppid() != parent) _exit(127);
+    const int fd = ::open(log.c_str(), O_WRONLY | O_CREAT | O_APPEND, 0644);
+    if (fd >= 0) {
+      ::dup2(fd, 1);
+      ::dup2(fd, 2);
+      ::close(fd);
+    }
+    const int devnull = ::open("/dev/null", O_RDONLY);
+    if (devnull >= 0) ::dup2(devnull, 0);
+    std::vector<char*> argv;
+    for (auto& a : args) argv.push_back(a.data());
+    argv.push_back(nullptr);
+    ::setenv("MOTIONLAB_LOG_NO_TTY", "1", 1);
+    ::execv(argv[0], argv.data());
+    _exit(127);
+  }
+  int st = 0;
+  while (::waitpid(pid, &st, 0) < 0 && errno == EINTR) {
+  }
+  if (WIFEXITED(st)) return WEXITSTATUS(st);
+  if (WIFSIGNALED(st)) return -WTERMSIG(st);
+  return -1;
+}
+
+}  // namespace
+
+void plan(const RunnerOptions& o, std::ostream& out) {
+  store::Store db(o.db);
+  SweepSpec spec;
+  const auto jobs = register_jobs(o, db, spec);
+  out << spec.name << ": " << jobs.size() << " jobs (" << spec.seeds.size() << " seed(s) per row), base "
+      << spec.base.string() << "\n";
+  int done = 0;
+  for (const auto& j : jobs) {
+    const auto r = db.run(j.experiment.run_id);
+    const std::string state = r ? r->state : "pending";
+    done += state == "done";
+    char line[512];
+    std::snprintf(line, sizeof line, "  %-8s %s  seed %-3lld %s%s\n", state.c_str(), j.experiment.run_id.substr(0, 12).c_str(),
+                  (long long)j.seed, j.label.c_str(), r && !r->reason.empty() ? ("  (" + r->reason + ")").c_str() : "");
+    out << line;
+  }
+  out << done << " of " << jobs.size() << " done\n";
+}
+
+void status(const RunnerOptions& o, std::ostream& out) {
+  store::Store db(o.db);
+  SweepSpec spec;
+  const auto jobs = register_jobs(o, db, spec);
+  std::map<std::string, int> count;
+  for (const auto& j : jobs) {
+    const auto r = db.run(j.experiment.run_id);
+    ++count[r ? r->state : "pending"];
+  }
+  out << spec.name << ":";
+  for (const auto& [k, v] : count) out << " " << v << " " << k;
+  out << " (of " << jobs.size() << ")\n";
+}
+
+RunnerSummary run(const RunnerOptions& opt) {
+  RunnerOptions o = opt;
+  // /proc/self/exe (not its target): a child runs this very binary even if the file was rebuilt meanwhile.
+  if (o.executable.empty()) o.executable = "/proc/self/exe";
+  if (o.jobs < 1 || o.jobs > 256) throw InputError("--jobs: " + std::to_string(o.jobs) + " is out of range (1..256)");
+  const int cores = ThreadBudget::resolve(0).total;
+  const int threads = o.threads_per_job > 0 ? o.threads_per_job : std::max(1, cores / o.jobs);
+  store::Store db(o.db);
+  SweepSpec spec;
+  const auto jobs = register_jobs(o, db, spec);
+  std::map<std::string, const Job*> by_id;
+  for (const auto& j : jobs) by_id[j.experiment.run_id] = &j;
+  if (o.force) {
+    for (const auto& j : jobs) db.reset(j.experiment.run_id);
+  }
+  // Leases held by processes of this host that no longer exist (a killed sweep) are released at once;
+  // leases of other hosts wait for --stale-after seconds without heartbeat.
+  {
+    char host[256] = {0};
+    ::gethostname(host, sizeof host - 1);
+    for (const auto& r : db.sweep_runs(spec.name)) {
+      if (r.state != "running") continue;
+      const auto colon = r.lease_owner.find(':');
+      if (colon == std::string::npos || r.lease_owner.substr(0, colon) != host) continue;
+      const pid_t pid = pid_t(std::atoi(r.lease_owner.c_str() + colon + 1));
+      if (pid > 0 && ::kill(pid, 0) != 0 && errno == ESRCH) {
+        db.set_state(r.run_id, "pending", "lease holder " + r.lease_owner + " died");
+      }
+    }
+  }
+  RunnerSummary sum;
+  sum.total = int(jobs.size());
+  const auto t0 = std::chrono::steady_clock::now();
+  const std::string owner = owner_id();
+  std::atomic<bool> stop{false};
+  std::mutex mu;
+  ProgressOptions po;
+  po.unit = "runs";
+  int already = 0;
+  for (const auto& j : jobs) {
+    const auto r = db.run(j.experiment.run_id);
+    already += r && r->state == "done";
+  }
+  Progress bar("sweep " + spec.name, std::int64_t(jobs.size()), po);
+  bar.advance(already);
+  sum.skipped = already;
+
+  auto worker = [&](int w) {
+    store::Store local(o.db);  // one connection per worker thread
+    const std::string me = owner + "/" + std::to_string(w);
+    while (!stop) {
+      const auto id = local.claim(spec.name, me, store::now_seconds(), o.stale_s, o.rerun_failed, o.max_attempts);
+      if (!id) break;
+      const Job& j = *by_id.at(*id);
+      // A folder finished by an earlier (killed) sweep only needs importing.
+      if (!o.force && folder_done(run_dir(j))) {
+        local.import_run(*id, run_dir(j));
+        bar.advance();
+        continue;
+      }
+      std::atomic<bool> running{true};
+      std::mutex hb_mu;
+      std::condition_variable hb_cv;
+      std::thread hb([&] {
+        store::Store hbdb(o.db);
+        std::unique_lock<std::mutex> lk(hb_mu);
+        while (running) {
+          hb_cv.wait_for(lk, std::chrono::duration<double>(o.heartbeat_s));
+          if (running) hbdb.heartbeat(*id, me, store::now_seconds());
+        }
+      });
+      spdlog::info("sweep {}: running {} [{}]", spec.name, id->substr(0, 12), j.label);
+      const int rc = run_child(o, spec, j, threads);
+      {
+        std::lock_guard<std::mutex> lk(hb_mu);
+        running = false;
+      }
+      hb_cv.notify_all();
+      hb.join();
+      std::lock_guard<std::mutex> lk(mu);
+      ++sum.ran;
+      if (rc == 0 && folder_done(run_dir(j))) {
+        local.import_run(*id, run_dir(j));
+        bar.advance();
+      } else if (rc == 3) {
+        local.set_state(*id, "diverged", "NaN/Inf loss (see status.json)");
+        spdlog::warn("sweep {}: run {} diverged", spec.name, id->substr(0, 12));
+        bar.advance();
+      } else {
+        const std::string reason = rc < 0 ? "killed by signal " + std::to_string(-rc) : "exit code " + std::to_string(rc);
+        const auto r = local.run(*id);
+        const bool retry = r && r->attempts < o.max_attempts && rc != 2;
+        local.set_state(*id, retry ? "pending" : "failed", reason + " (attempt " + std::to_string(r ? r->attempts : 0) +
+                                                               ", log: " + (run_dir(j) / "sweep.log").string() + ")");
+        spdlog::warn("sweep {}: run {} [{}] failed: {}{}", spec.name, id->substr(0, 12), j.label, reason,
+                     retry ? ", will retry" : "");
+        if (!retry) bar.advance();
+        if (!retry && o.fail_fast) stop = true;
+      }
+    }
+  };
+  std::vector<std::thread> pool;
+  for (int w = 0; w < std::min<int>(o.jobs, int(jobs.size())); ++w) pool.emplace_back(worker, w);
+  for (auto& t : pool) t.join();
+  bar.finish();
+  sum.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  struct rusage ru{};
+  ::getrusage(RUSAGE_CHILDREN, &ru);
+  const double cpu = double(ru.ru_utime.tv_sec + ru.ru_stime.tv_sec) + 1e-6 * double(ru.ru_utime.tv_usec + ru.ru_stime.tv_usec);
+  const int used = std::min(cores, std::min(o.jobs, sum.total) * threads);
+  sum.cpu_utilisation = sum.wall_s > 0 && used > 0 ? cpu / (sum.wall_s * used) : 0.0;
+  for (const auto& j : jobs) {
+    const auto r = db.run(j.experiment.run_id);
+    const std::string s = r ? r->state : "pending";
+    sum.done += s == "done";
+    sum.failed += s == "failed";
+    sum.diverged += s == "diverged";
+  }
+  return sum;
+}
+
+}  // namespace motionlab::sweep

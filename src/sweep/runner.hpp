@@ -1,0 +1,35 @@
+// Running a sweep: jobs are registered in the results store, claimed atomically (so two `sweep run` on one
+// spec never run a job twice), executed as `motionlab train` child processes within the core budget, kept
+// alive by a heartbeat on their lease (a stale lease is taken over), retried up to a bound with the reason
+// recorded, and imported into the store when done. Completed runs (same config hash) are skipped.
+#pragma once
+
+#include <filesystem>
+#include <string>
+
+#include "sweep/spec.hpp"
+
+namespace motionlab::sweep {
+
+struct RunnerOptions {
+  std::filesystem::path spec, db = "results/motionlab.sqlite";
+  int jobs = 1;             // parallel training processes
+  int threads_per_job = 0;  // 0: the core budget divided by jobs
+  bool rerun_failed = false, force = false, fail_fast = false;
+  int max_attempts = 2;
+  double stale_s = 60.0;    // a running lease without heartbeat for this long is taken over
+  double heartbeat_s = 5.0;
+  std::filesystem::path executable;  // the motionlab binary (default: this process's)
+};
+
+struct RunnerSummary {
+  int total = 0, done = 0, failed = 0, diverged = 0, ran = 0, skipped = 0;
+  double wall_s = 0, cpu_utilisation = 0;  // children's CPU time / (wall x cores used)
+};
+
+// Registers the sweep and its jobs in the store and prints the plan (state of every job); no work done.
+void plan(const RunnerOptions& options, std::ostream& out);
+RunnerSummary run(const RunnerOptions& options);
+void status(const RunnerOptions& options, std::ostream& out);
+
+}  // namespace motionlab::sweep

@@ -1,0 +1,302 @@
+#include "sweep/spec.hpp"
+
+#include <yaml-cpp/yaml.h>
+
+#include <set>
+
+#include "core/error.hpp"
+
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+namespace motionlab::sweep {
+
+namespace {
+
+[[noreturn]] void fail(const fs::path& file, const YAML::Node& n, const std::string& key, const std::string& what) {
+  std::string where = file.string();
+  if (n.IsDefined() && n.Mark().line >= 0) where += ":" + std::to_string(n.Mark().line + 1);
+  throw InputError(where + ": " + key + ": " + what);
+}
+
+json to_json(const YAML::Node& n) {
+  if (n.IsScalar()) {
+    const std::string s = n.Scalar();
+    if (n.Tag() == "!") return s;  // quoted
+    try {
+      std::size_t pos;
+      const long long v = std::stoll(s, &pos);
+      if (pos == s.size()) return v;
+    } catch (...) {
+    }
+    try {
+      std::size_t pos;
+      const double v = std::stod(s, &pos);
+      if (pos == s.size()) return v;
+    } catch (...) {
+    }
+    if (s == "true" || s == "false") return s == "true";
+    if (s == "null" || s == "~") return nullptr;
+    return s;
+  }
+  if (n.IsSequence()) {
+    json a = json::array();
+    for (const auto& e : n) a.push_back(to_json(e));
+    return a;
+  }
+  if (n.IsMap()) {
+    json o = json::object();
+    for (const auto& kv : n) o[kv.first.as<std::string>()] = to_json(kv.second);
+    return o;
+  }
+  return nullptr;
+}
+
+// A flat mapping of dotted keys (nested mappings are flattened: {train: {epochs: 3}} -> train.epochs).
+void flatten(const json& j, const std::string& prefix, json& out) {
+  for (const auto& [k, v] : j.items()) {
+    const std::string key = prefix.empty() ? k : prefix + "." + k;
+    if (v.is_object()) flatten(v, key, out);
+    else out[key] = v;
+  }
+}
+
+void check_keys(const fs::path& file, const YAML::Node& n, const std::string& where, const std::set<std::string>& allowed) {
+  for (const auto& kv : n) {
+    const std::string k = kv.first.as<std::string>();
+    if (!allowed.count(k)) {
+      std::string list;
+      for (const auto& a : allowed) list += (list.empty() ? "" : ", ") + a;
+      fail(file, kv.first, where.empty() ? k : where + "." + k, "unknown key (expected one of: " + list + ")");
+    }
+  }
+}
+
+std::string yaml_value(const json& v) {
+  if (v.is_string()) {
+    // Quote only when YAML would read it as something else.
+    const std::string s = v.get<std::string>();
+    return s;
+  }
+  return v.dump();  // numbers, booleans, lists in flow form are valid YAML
+}
+
+bool matches(const json& assignment, const json& cond) {
+  for (const auto& [k, v] : cond.items()) {
+    if (!assignment.contains(k) || assignment[k] != v) return false;
+  }
+  return true;
+}
+
+}  // namespace
+
+json SweepSpec::to_json() const {
+  json axes_j = json::array();
+  for (const auto& a : axes) {
+    json x{{"kind", a.kind}, {"when", a.when}};
+    if (a.kind == "variants") {
+      json vs = json::array();
+      for (const auto& v : a.variants) vs.push_back({{"label", v.label}, {"set", v.set}, {"reference", v.reference}});
+      x["variants"] = vs;
+    } else {
+      json kv = json::object();
+      for (std::size_t i = 0; i < a.keys.size(); ++i) kv[a.keys[i]] = a.values[i];
+      x["values"] = kv;
+    }
+    axes_j.push_back(x);
+  }
+  return {{"name", name}, {"title", title}, {"file", file.string()}, {"base", base.string()}, {"overrides", overrides},
+          {"axes", axes_j}, {"seeds", seeds}, {"exclude", exclude}, {"report", report}};
+}
+
+SweepSpec read_sweep(const fs::path& file) {
+  if (!fs::exists(file)) throw InputError(file.string() + ": no such sweep spec");
+  YAML::Node root;
+  try {
+    root = YAML::LoadFile(file.string());
+  } catch (const YAML::Exception& e) {
+    throw InputError(file.string() + ":" + std::to_string(e.mark.line + 1) + ": YAML syntax error: " + e.msg);
+  }
+  if (!root.IsMap()) throw InputError(file.string() + ": a sweep spec is a mapping");
+  check_keys(file, root, "", {"name", "title", "base", "overrides", "axes", "seeds", "exclude", "report"});
+  SweepSpec s;
+  s.file = file;
+  s.name = root["name"] ? root["name"].as<std::string>() : file.stem().string();
+  s.title = root["title"] ? root["title"].as<std::string>() : s.name;
+  if (!root["base"]) fail(file, root, "base", "missing (the experiment config every job starts from)");
+  s.base = (file.parent_path() / root["base"].as<std::string>()).lexically_normal();
+  if (!fs::exists(s.base)) fail(file, root["base"], "base", "no such file: " + s.base.string());
+  if (root["overrides"]) {
+    if (!root["overrides"].IsMap()) fail(file, root["overrides"], "overrides", "expected a mapping of keys to values");
+    flatten(to_json(root["overrides"]), "", s.overrides);
+  }
+  if (root["seeds"]) {
+    const auto& n = root["seeds"];
+    if (!n.IsSequence() || n.size() == 0) fail(file, n, "seeds", "expected a non-empty list of integers");
+    s.seeds.clear();
+    for (const auto& e : n) {
+      const json v = to_json(e);
+      if (!v.is_number_integer() || v.get<std::int64_t>() < 0) fail(file, e, "seeds", "'" + e.Scalar() + "' is not a seed");
+      s.seeds.push_back(v.get<std::int64_t>());
+    }
+  }
+  if (root["axes"]) {
+    const auto& axes = root["axes"];
+    if (!axes.IsSequence()) fail(file, axes, "axes", "expected a list of axes");
+    for (std::size_t i = 0; i < axes.size(); ++i) {
+      const auto& a = axes[i];
+      const std::string where = "axes[" + std::to_string(i) + "]";
+      if (!a.IsMap()) fail(file, a, where, "expected a mapping with grid, zip or variants");
+      check_keys(file, a, where, {"grid", "zip", "variants", "when"});
+      Axis ax;
+      int kinds = 0;
+      for (const char* k : {"grid", "zip", "variants"}) kinds += a[k] ? 1 : 0;
+      if (kinds != 1) fail(file, a, where, "exactly one of grid, zip, variants");
+      if (a["when"]) {
+        if (!a["when"].IsMap()) fail(file, a["when"], where + ".when", "expected a mapping of keys to values");
+        flatten(to_json(a["when"]), "", ax.when);
+      }
+      if (a["grid"] || a["zip"]) {
+        ax.kind = a["grid"] ? "grid" : "zip";
+        const auto& m = a[ax.kind];
+        if (!m.IsMap() || m.size() == 0) fail(file, m, where + "." + ax.kind, "expected a mapping of keys to lists");
+        std::size_t len = 0;
+        for (const auto& kv : m) {
+          const std::string key = kv.first.as<std::string>();
+          if (!kv.second.IsSequence() || kv.second.size() == 0) {
+            fail(file, kv.second, where + "." + ax.kind + "." + key, "expected a non-empty list of values");
+          }
+          if (ax.kind == "zip" && len && kv.second.size() != len) {
+            fail(file, kv.second, where + ".zip." + key,
+                 "has " + std::to_string(kv.second.size()) + " values, the other zipped keys " + std::to_string(len));
+          }
+          len = kv.second.size();
+          ax.keys.push_back(key);
+          std::vector<json> vals;
+          for (const auto& e : kv.second) vals.push_back(to_json(e));
+          ax.values.push_back(vals);
+        }
+      } else {
+        ax.kind = "variants";
+        const auto& vs = a["variants"];
+        if (!vs.IsSequence() || vs.size() == 0) fail(file, vs, where + ".variants", "expected a non-empty list");
+        std::set<std::string> labels;
+        for (std::size_t j = 0; j < vs.size(); ++j) {
+          const auto& v = vs[j];
+          const std::string vw = where + ".variants[" + std::to_string(j) + "]";
+          if (!v.IsMap()) fail(file, v, vw, "expected a mapping with label and set");
+          check_keys(file, v, vw, {"label", "set", "reference"});
+          if (!v["label"]) fail(file, v, vw + ".label", "missing");
+          Axis::Variant var;
+          var.label = v["label"].as<std::string>();
+          if (!labels.insert(var.label).second) fail(file, v["label"], vw + ".label", "duplicate label '" + var.label + "'");
+          if (v["set"]) {
+            if (!v["set"].IsMap()) fail(file, v["set"], vw + ".set", "expected a mapping of keys to values");
+            flatten(to_json(v["set"]), "", var.set);
+          }
+          if (v["reference"]) var.reference = to_json(v["reference"]);
+          ax.variants.push_back(var);
+        }
+      }
+      s.axes.push_back(ax);
+    }
+  }
+  if (root["exclude"]) {
+    if (!root["exclude"].IsSequence()) fail(file, root["exclude"], "exclude", "expected a list of mappings");
+    for (const auto& e : root["exclude"]) {
+      if (!e.IsMap()) fail(file, e, "exclude", "expected a mapping of keys to values");
+      json f = json::object();
+      flatten(to_json(e), "", f);
+      s.exclude.push_back(f);
+    }
+  }
+  if (root["report"]) {
+    check_keys(file, root["report"], "report", {"columns", "baseline", "split", "notes", "higher_is_better"});
+    s.report = to_json(root["report"]);
+  }
+  return s;
+}
+
+std::vector<Job> expand(const SweepSpec& spec) {
+  struct Row {
+    json assignment;
+    std::vector<std::string> label;
+    json reference = json::object();
+  };
+  std::vector<Row> rows{{spec.overrides, {}, json::object()}};
+  for (const auto& ax : spec.axes) {
+    std::vector<Row> next;
+    for (const auto& r : rows) {
+      if (!matches(r.assignment, ax.when)) {
+        next.push_back(r);
+        continue;
+      }
+      if (ax.kind == "variants") {
+        for (const auto& v : ax.variants) {
+          Row n = r;
+          for (const auto& [k, val] : v.set.items()) n.assignment[k] = val;
+          n.label.push_back(v.label);
+          if (!v.reference.empty()) n.reference = v.reference;
+          next.push_back(n);
+        }
+      } else if (ax.kind == "zip") {
+        for (std::size_t i = 0; i < ax.values[0].size(); ++i) {
+          Row n = r;
+          std::string l;
+          for (std::size_t k = 0; k < ax.keys.size(); ++k) {
+            n.assignment[ax.keys[k]] = ax.values[k][i];
+            l += (l.empty() ? "" : ", ") + ax.keys[k] + "=" + yaml_value(ax.values[k][i]);
+          }
+          n.label.push_back(l);
+          next.push_back(n);
+        }
+      } else {  // grid: product over its keys, first key outermost
+        std::vector<Row> acc{r};
+        for (std::size_t k = 0; k < ax.keys.size(); ++k) {
+          std::vector<Row> grown;
+          for (const auto& a : acc)
+            for (const auto& val : ax.values[k]) {
+              Row n = a;
+              n.assignment[ax.keys[k]] = val;
+              n.label.push_back(ax.keys[k] + "=" + yaml_value(val));
+              grown.push_back(n);
+            }
+          acc = std::move(grown);
+        }
+        next.insert(next.end(), acc.begin(), acc.end());
+      }
+    }
+    rows = std::move(next);
+  }
+  std::vector<Job> jobs;
+  int row_index = 0;
+  for (const auto& r : rows) {
+    bool excluded = false;
+    for (const auto& e : spec.exclude) excluded = excluded || matches(r.assignment, e);
+    if (excluded) continue;
+    std::string label;
+    for (const auto& l : r.label) label += (label.empty() ? "" : " / ") + l;
+    if (label.empty()) label = "base";
+    for (auto seed : spec.seeds) {
+      Job j;
+      j.row = row_index;
+      j.label = label;
+      j.seed = seed;
+      j.assignment = r.assignment;
+      j.reference = r.reference;
+      for (const auto& [k, v] : r.assignment.items()) j.overrides.push_back(k + "=" + yaml_value(v));
+      j.overrides.push_back("seed=" + std::to_string(seed));
+      try {
+        j.experiment = config::resolve_experiment(spec.base, j.overrides);
+      } catch (const InputError& e) {
+        throw InputError(spec.file.string() + ": row '" + label + "': " + e.what());
+      }
+      jobs.push_back(std::move(j));
+    }
+    ++row_index;
+  }
+  if (jobs.empty()) throw InputError(spec.file.string() + ": the sweep expands to no jobs (everything excluded?)");
+  return jobs;
+}
+
+}  // namespace motionlab::sweep
