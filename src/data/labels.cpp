@@ -87,23 +87,30 @@ struct SplitMix64 {
 };
 }  // namespace
 
-std::vector<std::uint32_t> annotation_ranks(std::size_t n, const std::string& token, std::uint64_t seed) {
-  const auto d = [&] {
-    Sha256 h;
-    h.update(token);
-    h.update(&seed, sizeof seed);
-    return h.digest();
-  }();
+namespace {
+// The permutation of one keyframe's points: a Fisher-Yates shuffle seeded from the token and the global
+// seed, run for its first `k` steps (perm[0..k) is then a uniform k-subset in order of drawing).
+std::vector<std::uint32_t> seeded_permutation(std::size_t n, std::size_t k, const std::string& token, std::uint64_t seed) {
+  Sha256 h;
+  h.update(token);
+  h.update(&seed, sizeof seed);
+  const auto d = h.digest();
   std::uint64_t s = 0;
   for (int i = 0; i < 8; ++i) s = (s << 8) | d[std::size_t(i)];
   SplitMix64 rng{s};
-  // The same Fisher-Yates as annotation_mask, run to the end: rank[p] = position of point p.
-  std::vector<std::uint32_t> perm(n), rank(n);
+  std::vector<std::uint32_t> perm(n);
   for (std::size_t i = 0; i < n; ++i) perm[i] = std::uint32_t(i);
-  for (std::size_t i = 0; i + 1 < n; ++i) {
+  for (std::size_t i = 0; i < k && i + 1 < n; ++i) {
     const std::size_t j = i + std::size_t(rng.below(n - i));
     std::swap(perm[i], perm[j]);
   }
+  return perm;
+}
+}  // namespace
+
+std::vector<std::uint32_t> annotation_ranks(std::size_t n, const std::string& token, std::uint64_t seed) {
+  const auto perm = seeded_permutation(n, n, token, seed);
+  std::vector<std::uint32_t> rank(n);
   for (std::size_t i = 0; i < n; ++i) rank[perm[i]] = std::uint32_t(i);
   return rank;
 }
@@ -114,12 +121,16 @@ std::size_t annotated_count(std::size_t n, double ratio) {
 
 std::vector<std::uint8_t> annotation_mask(std::size_t n, double ratio, const std::string& token, std::uint64_t seed) {
   std::vector<std::uint8_t> mask(n, 0);
-  const std::size_t k = std::size_t(std::floor(ratio * double(n)));
+  const std::size_t k = annotated_count(n, ratio);
   if (k == 0) return mask;
   if (k >= n) {
     std::fill(mask.begin(), mask.end(), 1);
     return mask;
   }
+  const auto perm = seeded_permutation(n, k, token, seed);
+  for (std::size_t i = 0; i < k; ++i) mask[perm[i]] = 1;
+  return mask;
+}
   const auto d = [&] {
     Sha256 h;
     h.update(token);

@@ -1,0 +1,12 @@
+# Table 9 of the paper: self-supervision source (raw points vs non-ground points). Profile: paper.
+name: table9_paper
+title: "Table 9: self-supervision source (paper profile)"
+base: ../../experiments/paper/selfmotion_ng.yaml
+axes:
+  - variants:
+      - {label: "raw points", set: {method: raw_points}, reference: {static: 1.721, slow: 0.529, fast: 6.123}}
+      - {label: "SelfMotion-NG (non-ground points)", set: {method: selfmotion_ng}, reference: {static: 0.044, slow: 0.266, fast: 2.184}}
+seeds: [0, 1, 2]
+report:
+  columns: [static.mean, slow.mean, fast.mean]
+  baseline: "raw points"
