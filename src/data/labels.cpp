@@ -131,24 +131,5 @@ std::vector<std::uint8_t> annotation_mask(std::size_t n, double ratio, const std
   for (std::size_t i = 0; i < k; ++i) mask[perm[i]] = 1;
   return mask;
 }
-  const auto d = [&] {
-    Sha256 h;
-    h.update(token);
-    h.update(&seed, sizeof seed);
-    return h.digest();
-  }();
-  std::uint64_t s = 0;
-  for (int i = 0; i < 8; ++i) s = (s << 8) | d[std::size_t(i)];
-  SplitMix64 rng{s};
-  // Partial Fisher-Yates: the first k entries of a uniform permutation.
-  std::vector<std::uint32_t> perm(n);
-  for (std::size_t i = 0; i < n; ++i) perm[i] = std::uint32_t(i);
-  for (std::size_t i = 0; i < k; ++i) {
-    const std::size_t j = i + std::size_t(rng.below(n - i));
-    std::swap(perm[i], perm[j]);
-    mask[perm[i]] = 1;
-  }
-  return mask;
-}
 
 }  // namespace motionlab::data
