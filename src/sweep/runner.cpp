@@ -22,6 +22,7 @@
 #include "core/fs.hpp"
 #include "core/progress.hpp"
 #include "core/threads.hpp"
+#include "data/prepare.hpp"
 #include "store/store.hpp"
 
 namespace fs = std::filesystem;
@@ -33,10 +34,14 @@ namespace {
 
 fs::path run_dir(const Job& j) { return fs::path(j.experiment.config.runtime.runs_dir) / j.experiment.run_id; }
 
-bool folder_done(const fs::path& dir) {
+// Done = status "done" with metrics, trained on the data the job's config describes now.
+bool folder_done(const Job& j) {
+  const fs::path dir = run_dir(j);
   if (!fs::exists(dir / "metrics.json") || !fs::exists(dir / "status.json")) return false;
   try {
-    return json::parse(read_file(dir / "status.json")).value("state", "") == "done";
+    const json st = json::parse(read_file(dir / "status.json"));
+    const auto& d = j.experiment.config.data;
+    return st.value("state", "") == "done" && st.value("data_hash", "") == data::data_config_hash(d, d.dataset, d.version);
   } catch (...) {
     return false;
   }
@@ -57,7 +62,9 @@ std::vector<Job> register_jobs(const RunnerOptions& o, store::Store& db, SweepSp
                      j.experiment.canonical);
     // The run folder is the source of truth: a finished folder is imported, whatever the database says.
     const auto r = db.run(j.experiment.run_id);
-    if (folder_done(run_dir(j)) && r && r->state != "done") db.import_run(j.experiment.run_id, run_dir(j));
+    const bool done = folder_done(j);
+    if (done && r && r->state != "done") db.import_run(j.experiment.run_id, run_dir(j));
+    if (!done && r && r->state == "done") db.reset(j.experiment.run_id);  // stale or deleted folder
   }
   return jobs;
 }
@@ -189,7 +196,7 @@ RunnerSummary run(const RunnerOptions& opt) {
       if (!id) break;
       const Job& j = *by_id.at(*id);
       // A folder finished by an earlier (killed) sweep only needs importing.
-      if (!o.force && folder_done(run_dir(j))) {
+      if (!o.force && folder_done(j)) {
         local.import_run(*id, run_dir(j));
         bar.advance();
         continue;
@@ -215,7 +222,7 @@ RunnerSummary run(const RunnerOptions& opt) {
       hb.join();
       std::lock_guard<std::mutex> lk(mu);
       ++sum.ran;
-      if (rc == 0 && folder_done(run_dir(j))) {
+      if (rc == 0 && folder_done(j)) {
         local.import_run(*id, run_dir(j));
         bar.advance();
       } else if (rc == 3) {

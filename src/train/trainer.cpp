@@ -4,6 +4,7 @@
 #include <torch/torch.h>
 
 #include <chrono>
+#include <ctime>
 #include <csignal>
 #include <optional>
 #include <fstream>
@@ -400,7 +401,7 @@ bool run_stage(const Context& c, model::Network net, const StageSpec& st, const 
       const double value = loss.item<double>();
       if (!std::isfinite(value)) {
         if (bi + 1 < batches.size()) next.wait();
-        write_status(dir, {{"state", "diverged"}, {"stage", st.name}, {"epoch", epoch}, {"batch", bi},
+        write_status(dir, {{"state", "diverged"}, {"data_hash", c.hash}, {"stage", st.name}, {"epoch", epoch}, {"batch", bi},
                            {"reason", "non-finite loss (" + std::to_string(value) + ")"}});
         spdlog::error("{}: {} loss is not finite at epoch {} batch {}: run diverged", dir.string(), st.name, epoch, bi);
         return false;
@@ -567,16 +568,25 @@ RunResult train_run(const config::ResolvedExperiment& exp, const TrainOptions& o
   write_file_atomic(res.dir / "config.yaml", config::to_yaml(exp.full));
   write_file_atomic(res.dir / "config.json", json{{"run_id", exp.run_id}, {"group_id", exp.group_id}, {"canonical", exp.canonical},
                                                   {"full", exp.full}}.dump(2) + "\n");
-  if (fs::exists(res.dir / "metrics.json") && fs::exists(res.dir / "status.json")) {
+  if (fs::exists(res.dir / "status.json")) {
     const json st = json::parse(read_file(res.dir / "status.json"));
-    if (st.value("state", "") == "done") {
+    if (st.value("data_hash", std::string()) != c.hash) {
+      // The dataset or its cache changed under the same config: the old run no longer describes it.
+      // Keep it (renamed), start afresh.
+      const fs::path aside = res.dir.string() + ".stale-" + std::to_string(std::time(nullptr));
+      spdlog::warn("{}: trained on other data (hash {} vs {}); moved to {}", res.dir.string(),
+                   st.value("data_hash", "").substr(0, 12), c.hash.substr(0, 12), aside.string());
+      fs::rename(res.dir, aside);
+      fs::create_directories(res.dir);
+      write_file_atomic(res.dir / "config.yaml", config::to_yaml(exp.full));
+    } else if (st.value("state", "") == "done" && fs::exists(res.dir / "metrics.json")) {
       spdlog::info("{}: already done", res.dir.string());
       res.state = "done";
       res.metrics = json::parse(read_file(res.dir / "metrics.json"));
       return res;
     }
   }
-  write_status(res.dir, {{"state", "running"}, {"started", provenance().to_json()}});
+  write_status(res.dir, {{"state", "running"}, {"data_hash", c.hash}, {"started", provenance().to_json()}});
   assign_annotations(c, train_items);
   const auto t0 = std::chrono::steady_clock::now();
   json summary = json::object();
@@ -692,11 +702,12 @@ RunResult train_run(const config::ResolvedExperiment& exp, const TrainOptions& o
   metrics["split"] = "test";
   metrics["val"] = evaluate(c, *net, c.cache.split("val"));
   metrics["run_id"] = exp.run_id;
+  metrics["data_hash"] = c.hash;
   metrics["method"] = c.cfg.method;
   metrics["training"] = summary;
   metrics["train_seconds"] = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   write_file_atomic(res.dir / "metrics.json", metrics.dump(2) + "\n");
-  write_status(res.dir, {{"state", "done"}, {"provenance", provenance().to_json()}});
+  write_status(res.dir, {{"state", "done"}, {"data_hash", c.hash}, {"provenance", provenance().to_json()}});
   res.state = "done";
   res.metrics = metrics;
   return res;

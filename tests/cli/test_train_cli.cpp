@@ -147,3 +147,35 @@ TEST(CliTrain, BadInputIsRefusedBeforeTraining) {
   EXPECT_EQ(r.exit_code, 2);
   EXPECT_NE(r.err.find("another data config"), std::string::npos) << r.err;
 }
+
+TEST(CliTrain, RunOfOtherDataIsKeptAsideAndRetrained) {
+  TempDir d;
+  fs::copy(synth_fixture(), d / "ds", fs::copy_options::recursive);
+  auto args = [&] {
+    return std::vector<std::string>{"train", experiment("selfmotion_ng"), "data.dataset=" + (d / "ds").string(),
+                                    "runtime.cache_dir=" + (d / "cache").string(), "runtime.runs_dir=" + (d / "runs").string(),
+                                    "runtime.threads=2", "train.epochs=1"};
+  };
+  auto prep = [&] {
+    const auto p = run_motionlab({"data", "prepare", "--profile", "tiny", "--dataset", (d / "ds").string(),
+                                  "runtime.cache_dir=" + (d / "cache").string()});
+    ASSERT_EQ(p.exit_code, 0) << p.err;
+  };
+  prep();
+  ASSERT_EQ(run_motionlab(args()).exit_code, 0);
+  auto again = run_motionlab(args());
+  EXPECT_NE(again.err.find("already done"), std::string::npos) << again.err;
+  // The dataset changes under the same path and config: the old run is kept aside, a new one trained.
+  d.write("ds/synth.json", read_file(d / "ds/synth.json") + " ");
+  prep();
+  again = run_motionlab(args());
+  ASSERT_EQ(again.exit_code, 0) << again.err;
+  EXPECT_NE(again.err.find("trained on other data"), std::string::npos) << again.err;
+  int stale = 0, runs = 0;
+  for (const auto& e : fs::directory_iterator(d / "runs")) {
+    ++runs;
+    stale += e.path().string().find(".stale-") != std::string::npos;
+  }
+  EXPECT_EQ(runs, 2);
+  EXPECT_EQ(stale, 1);
+}

@@ -36,7 +36,10 @@ const Registry<SynthProfile>& synth_profiles() {
     cpu.scenes = 12;
     cpu.duration_s = 10.0;
     cpu.lidar.azimuth_steps = 600;
-    cpu.scene.moving_vehicles = 12, cpu.scene.cyclists = 5, cpu.scene.pedestrians = 14;
+    // Denser traffic than a typical city street: the CPU budget sees ~100x fewer samples than nuScenes,
+    // so moving objects must be common enough for the self-supervised signal to show within minutes.
+    cpu.scene.moving_vehicles = 26, cpu.scene.cyclists = 8, cpu.scene.pedestrians = 24, cpu.scene.parked_vehicles = 4,
+    cpu.scene.cones = 2;
     cpu.doc = "12 scenes x 10 s, 32 beams x 600 steps (0.6 deg; ~2400 sweeps, ~0.8 GB): the CPU ablations";
     r->add("cpu", cpu.doc, cpu);
     SynthProfile paper;
