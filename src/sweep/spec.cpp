@@ -277,14 +277,21 @@ std::vector<Job> expand(const SweepSpec& spec) {
     std::string label;
     for (const auto& l : r.label) label += (label.empty() ? "" : " / ") + l;
     if (label.empty()) label = "base";
-    for (auto seed : spec.seeds) {
+    // A row that sets `seed` itself is one job with that seed; the others repeat over `seeds`.
+    std::vector<std::int64_t> seeds = spec.seeds;
+    if (r.assignment.contains("seed")) {
+      if (!r.assignment["seed"].is_number_integer()) throw InputError(spec.file.string() + ": row '" + label + "': seed: expected an integer");
+      seeds = {r.assignment["seed"].get<std::int64_t>()};
+    }
+    for (auto seed : seeds) {
       Job j;
       j.row = row_index;
       j.label = label;
       j.seed = seed;
       j.assignment = r.assignment;
       j.reference = r.reference;
-      for (const auto& [k, v] : r.assignment.items()) j.overrides.push_back(k + "=" + yaml_value(v));
+      for (const auto& [k, v] : r.assignment.items())
+        if (k != "seed") j.overrides.push_back(k + "=" + yaml_value(v));
       j.overrides.push_back("seed=" + std::to_string(seed));
       try {
         j.experiment = config::resolve_experiment(spec.base, j.overrides);

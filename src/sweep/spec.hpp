@@ -1,7 +1,7 @@
 // Sweep specs: a base experiment and axes that expand to training jobs. Axes are `grid` (product),
 // `zip` (lists advanced together) and `variants` (named rows, each a set of overrides, optionally with the
 // paper's numbers); an axis may carry `when` (it applies only to rows matching); `exclude` drops rows;
-// `seeds` repeats every row. The order of rows is the order of the spec, which is the order of the report.
+// `seeds` repeats every row (a row that sets `seed` itself runs once with it). The order of rows is the order of the spec, which is the order of the report.
 #pragma once
 
 #include <filesystem>

@@ -62,6 +62,15 @@ exclude:
   for (const auto& j : jobs) EXPECT_FALSE(j.assignment["loss.phi"] == 0.02 && j.assignment["train.batch_size"] == 4);
 }
 
+TEST(SweepSpec, ARowThatSetsItsSeedRunsOnceWithIt) {
+  test::TempDir d;
+  d.write("s.yaml", spec_text("axes:\n  - variants:\n      - {label: a}\n      - {label: b, set: {seed: 5}}\nseeds: [0, 1]\n"));
+  const auto jobs = sweep::expand(sweep::read_sweep(d / "s.yaml"));
+  ASSERT_EQ(jobs.size(), 3u);
+  EXPECT_EQ(jobs[2].seed, 5);
+  EXPECT_EQ(jobs[2].experiment.config.seed, 5);
+}
+
 TEST(SweepSpec, MalformedSpecsNameTheFileLineAndKey) {
   test::TempDir d;
   const std::vector<std::pair<std::string, std::string>> cases{
