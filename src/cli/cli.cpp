@@ -58,6 +58,7 @@ int run_cli(const std::vector<std::string>& args) {
     init_logging(verbose ? "debug" : log_level);
     forward_torch_warnings();
     // LibTorch defaults to one thread here; every command starts from the explicit budget.
+    ThreadBudget::set_command_line(threads);
     ThreadBudget::resolve(threads).apply_to_torch();
     return action ? action() : int(ExitCode::kBadInput);
   } catch (const Error& e) {

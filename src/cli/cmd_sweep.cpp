@@ -1,6 +1,7 @@
 // `motionlab sweep plan|run|status SWEEP.yaml`, `motionlab report` and `motionlab demo` (synthetic data
 // -> prepare -> the demo sweep -> its report: the README's main command).
 #include <CLI/CLI.hpp>
+#include <spdlog/spdlog.h>
 #include <iostream>
 
 #include "cli/cli.hpp"
@@ -27,10 +28,20 @@ int run_sweep_run(const sweep::RunnerOptions& o) {
 
 struct ReportCmd {
   std::string db = "results/motionlab.sqlite", sweep, formats = "md,tex,html", out = "report";
+  bool no_figures = false;
 };
 
+// gnuplot for the figures, or empty (with a warning) when it is not installed.
+std::string figure_tool(bool wanted) {
+  if (!wanted) return "";
+  std::string g = report::find_gnuplot();
+  if (g.empty()) spdlog::warn("gnuplot not found: the report comes without figures (apt-get install gnuplot-nox)");
+  return g;
+}
+
 int run_report(const ReportCmd& o) {
-  for (const auto& p : report::write_reports(o.db, o.sweep, split(o.formats, ','), o.out)) std::cout << p.string() << "\n";
+  for (const auto& p : report::write_reports(o.db, o.sweep, split(o.formats, ','), o.out, figure_tool(!o.no_figures)))
+    std::cout << p.string() << "\n";
   return 0;
 }
 
@@ -78,7 +89,7 @@ int run_demo(const DemoCmd& o) {
   std::printf("      %d of %d runs done in %.0f s (CPU use %.0f%%)\n", rs.done, rs.total, rs.wall_s, 100 * rs.cpu_utilisation);
   // 4. The report.
   std::printf("[4/4] rendering the report\n");
-  const auto files = report::write_reports(o.db, spec.name, {"md", "tex", "html"}, o.out);
+  const auto files = report::write_reports(o.db, spec.name, {"md", "tex", "html"}, o.out, figure_tool(true));
   std::printf("report: %s\n", files.front().string().c_str());
   for (std::size_t i = 1; i < files.size(); ++i) std::printf("        %s\n", files[i].string().c_str());
   return rs.failed + rs.diverged > 0 ? 1 : 0;
@@ -126,6 +137,7 @@ void add_sweep_commands(CLI::App& app, Action& action) {
     r->add_option("--format", o->formats, "Comma-separated: md, tex, html")->capture_default_str();
     r->add_option("--out", o->out, "Output folder")->capture_default_str();
     r->add_option("--db", o->db, "Results database")->capture_default_str();
+    r->add_flag("--no-figures", o->no_figures, "Tables only (no gnuplot figures)");
     r->callback([&action, o] { action = [o] { return run_report(*o); }; });
   }
   {

@@ -14,10 +14,18 @@ int hardware_cores() {
   return n ? int(n) : 1;
 }
 
+namespace {
+int g_command_line_threads = 0;
+}
+
+void ThreadBudget::set_command_line(int threads) { g_command_line_threads = threads; }
+
 ThreadBudget ThreadBudget::resolve(int requested) {
   if (requested < 0) throw InputError("threads: expected a number >= 0, got " + std::to_string(requested));
   ThreadBudget b;
-  if (requested > 0) {
+  if (g_command_line_threads > 0) {
+    b.total = g_command_line_threads;  // the user's --threads wins over every config value
+  } else if (requested > 0) {
     b.total = requested;
   } else if (const char* env = std::getenv("MOTIONLAB_THREADS"); env && *env) {
     char* end = nullptr;

@@ -16,8 +16,11 @@ namespace motionlab {
 struct ThreadBudget {
   int total = 1;  // cores this process may use
 
-  // requested > 0: that many; 0: $MOTIONLAB_THREADS if set, else every core of the machine.
+  // The command line's --threads when given (it wins over every config value); else requested > 0: that
+  // many; 0: $MOTIONLAB_THREADS if set, else every core of the machine.
   static ThreadBudget resolve(int requested);
+  // Records the command line's --threads (0: not given).
+  static void set_command_line(int threads);
   // Sets torch's intra-op threads to `total` (and inter-op threads once per process). In thread_torch.cpp.
   void apply_to_torch() const;
 };

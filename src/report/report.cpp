@@ -209,6 +209,10 @@ std::string render_markdown(const Table& t) {
     o << "\n";
   }
   for (const auto& n : t.notes) o << "\n> " << n << "\n";
+  if (!t.figures.empty()) {
+    o << "\n## Figures\n";
+    for (const auto& f : t.figures) o << "\n" << f.title << "\n\n![" << f.name << "](" << f.png.generic_string() << ")\n";
+  }
   return o.str();
 }
 
@@ -295,12 +299,16 @@ std::string render_html(const Table& t) {
     o << "</svg></div>\n";
   }
   for (const auto& n : t.notes) o << "<p><em>" << html_escape(n) << "</em></p>\n";
+  if (!t.figures.empty()) {
+    o << "<h2>Figures</h2>\n";
+    for (const auto& f : t.figures) o << "<div class=\"figure\"><h3>" << html_escape(f.title) << "</h3>\n" << f.svg << "</div>\n";
+  }
   o << "</body></html>\n";
   return o.str();
 }
 
 std::vector<fs::path> write_reports(const fs::path& db_path, const std::string& sweep, const std::vector<std::string>& formats,
-                                    const fs::path& out) {
+                                    const fs::path& out, const std::string& gnuplot) {
   for (const auto& f : formats)
     if (f != "md" && f != "tex" && f != "html") throw InputError("--format: unknown format '" + f + "' (md, tex, html)");
   std::vector<std::string> names;
@@ -315,12 +323,14 @@ std::vector<fs::path> write_reports(const fs::path& db_path, const std::string& 
   std::vector<fs::path> written;
   fs::create_directories(out);
   for (const auto& n : names) {
-    const Table t = build_table(db_path, n);
+    Table t = build_table(db_path, n);
+    if (!gnuplot.empty()) t.figures = render_figures(db_path, t, out, gnuplot);
     for (const auto& f : formats) {
       const fs::path p = out / (n + "." + f);
       write_file_atomic(p, f == "md" ? render_markdown(t) : f == "tex" ? render_latex(t) : render_html(t));
       written.push_back(p);
     }
+    for (const auto& f : t.figures) written.push_back(out / f.png);
   }
   return written;
 }

@@ -9,6 +9,8 @@
 #include <string>
 #include <vector>
 
+#include "report/figures.hpp"
+
 namespace motionlab::report {
 
 struct Cell {
@@ -32,6 +34,7 @@ struct Table {
   std::vector<std::string> columns;  // metric names, e.g. static.mean, fg_acc
   std::vector<Row> rows;
   std::vector<std::string> notes;
+  std::vector<Figure> figures;  // rendered by render_figures; linked (md) or inlined (html)
 };
 
 // InputError when the database has no such sweep.
@@ -42,8 +45,10 @@ std::string render_latex(const Table& t);
 std::string render_html(const Table& t);
 
 // Writes <out>/<sweep>.{md,tex,html} for the given formats (every sweep when `sweep` is empty); returns
-// the files written.
+// the files written. With a gnuplot executable, the figures are rendered first (figures.hpp) and the
+// markdown links their PNGs, the HTML inlines their SVGs; with none, the tables come alone.
 std::vector<std::filesystem::path> write_reports(const std::filesystem::path& db, const std::string& sweep,
-                                                 const std::vector<std::string>& formats, const std::filesystem::path& out);
+                                                 const std::vector<std::string>& formats, const std::filesystem::path& out,
+                                                 const std::string& gnuplot = "");
 
 }  // namespace motionlab::report

@@ -86,6 +86,10 @@ CREATE VIEW group_metrics AS
          CASE WHEN COUNT(*) > 1 THEN ml_sqrt((SUM(m.value * m.value) - COUNT(*) * AVG(m.value) * AVG(m.value)) / (COUNT(*) - 1))
               ELSE 0 END AS std
   FROM metrics m JOIN runs r ON r.run_id = m.run_id WHERE r.state = 'done' GROUP BY r.group_id, m.split, m.name;
+)",
+    // 2: figure data of a run (the BEV motion field of one test sample), as JSON.
+    R"(
+CREATE TABLE figures (run_id TEXT NOT NULL, name TEXT NOT NULL, data_json TEXT NOT NULL, PRIMARY KEY (run_id, name));
 )"};
 
 }  // namespace
@@ -252,8 +256,13 @@ void Store::import_run(const std::string& run_id, const fs::path& dir) {
     while (std::getline(in, line))
       if (!line.empty()) curves.push_back(json::parse(line));
   }
+  std::string figure;
+  if (fs::exists(dir / "bev_figure.json")) figure = read_file(dir / "bev_figure.json");
   transaction([&] {
     Stmt(db_, "DELETE FROM metrics WHERE run_id = ?1").bind(1, run_id).step();
+    Stmt(db_, "DELETE FROM figures WHERE run_id = ?1").bind(1, run_id).step();
+    if (!figure.empty())
+      Stmt(db_, "INSERT INTO figures(run_id, name, data_json) VALUES (?1, 'bev', ?2)").bind(1, run_id).bind(2, figure).step();
     Stmt(db_, "DELETE FROM curves WHERE run_id = ?1").bind(1, run_id).step();
     auto put = [&](const std::string& split, const json& m) {
       auto one = [&](const std::string& name, double v) {

@@ -21,6 +21,7 @@
 #include "data/cache.hpp"
 #include "data/labels.hpp"
 #include "data/prepare.hpp"
+#include "eval/figure.hpp"
 #include "eval/metrics.hpp"
 #include "loss/motion_loss.hpp"
 #include "loss/registries.hpp"
@@ -477,11 +478,14 @@ void predict_fg_masks(Context& c, model::NetworkImpl& net, const std::vector<dat
   }
 }
 
-json evaluate(const Context& c, model::NetworkImpl& net, const std::vector<data::CacheEntry>& entries) {
+// Evaluates `entries`; with `figure`, also the BEV motion-field data of the sample with the most moving
+// cells (eval/figure.hpp).
+json evaluate(const Context& c, model::NetworkImpl& net, const std::vector<data::CacheEntry>& entries, json* figure = nullptr) {
   net.eval();
   torch::NoGradGuard ng;
   eval::Evaluator ev;
   const std::int64_t H = c.grid.size_x(), W = c.grid.size_y();
+  std::size_t best_moving = 0;
   for (const auto& e : entries) {
     const Sample s = load_sample(c, e, true);
     const auto out = net.forward(s.bev.unsqueeze(0));
@@ -494,6 +498,14 @@ json evaluate(const Context& c, model::NetworkImpl& net, const std::vector<data:
     es.category = s.cat.data(), es.non_empty = s.non_empty.data();
     if (fgbg.defined()) es.fgbg = fgbg.data_ptr<float>();
     ev.add(es);
+    if (figure) {
+      const std::size_t moving = eval::moving_cells(es);
+      if (figure->is_null() || moving > best_moving) {
+        best_moving = moving;
+        *figure = eval::bev_figure_data(es, e.name, c.grid.voxel[0], c.grid.x_range[0], c.grid.y_range[0]);
+        (*figure)["method"] = c.cfg.method;
+      }
+    }
   }
   json m = ev.result().to_json();
   m["samples"] = entries.size();
@@ -698,7 +710,9 @@ RunResult train_run(const config::ResolvedExperiment& exp, const TrainOptions& o
   }
   model::save_checkpoint(res.dir / "checkpoints" / "final.pt", *net, {{"run_id", exp.run_id}});
 
-  json metrics = evaluate(c, *net, c.cache.split("test"));
+  json figure;
+  json metrics = evaluate(c, *net, c.cache.split("test"), &figure);
+  if (!figure.is_null()) write_file_atomic(res.dir / "bev_figure.json", figure.dump() + "\n");
   metrics["split"] = "test";
   metrics["val"] = evaluate(c, *net, c.cache.split("val"));
   metrics["run_id"] = exp.run_id;
@@ -723,7 +737,9 @@ json evaluate_run(const fs::path& run_dir, const std::string& split, int threads
   const fs::path final_ckpt = run_dir / "checkpoints" / "final.pt";
   if (!fs::exists(final_ckpt)) throw InputError(run_dir.string() + ": no final checkpoint (training not finished)");
   auto loaded = model::load_checkpoint(final_ckpt, c.method.model);
-  json m = evaluate(c, *loaded.net, c.cache.split(split));
+  json figure;
+  json m = evaluate(c, *loaded.net, c.cache.split(split), &figure);
+  if (!figure.is_null() && split == "test") write_file_atomic(run_dir / "bev_figure.json", figure.dump() + "\n");
   m["split"] = split;
   return m;
 }

@@ -4,7 +4,9 @@
 
 #include <sqlite3.h>
 
+#include <algorithm>
 #include <cstdlib>
+#include <map>
 #include <set>
 
 #include "core/config/experiment.hpp"
@@ -160,9 +162,35 @@ fs::path fixed_db(const test::TempDir& d) {
                                                    {"bg_acc", 0.9}, {"fg_acc", vals[r][k][3]}, {"overall_acc", 0.9}}
                                         .dump());
       d.write(id + "/status.json", R"({"state": "done"})");
+      if (k == 0) {  // curves and a BEV figure for the first seed of each row (row 2: none)
+        std::string curves;
+        for (int e = 1; e <= 3; ++e)
+          curves += nlohmann::json{{"stage", "motion"}, {"epoch", e}, {"loss", 1.0 / (e + r)}, {"terms", {{"static", 0.1}}}}.dump() + "\n";
+        d.write(id + "/train.jsonl", curves);
+        if (r != 1) {
+          // 10 x 10 cells of which the even (i, j) carry arrows: 25 cells; GT FG moving on the left half,
+          // predicted FG moving on the top half, everything else still.
+          nlohmann::json cells = nlohmann::json::array();
+          for (int i = 8; i < 18; ++i)
+            for (int j = 8; j < 18; ++j) {
+              const bool gt_fg = i < 13, pred_fg = j < 13;
+              cells.push_back({i, j, gt_fg ? 1 : 0, pred_fg ? 1 : 0, gt_fg ? 120 : 0, gt_fg ? -40 : 0, pred_fg ? 90 : 0, 0});
+            }
+          d.write(id + "/bev_figure.json", nlohmann::json{{"sample", "tok" + std::to_string(r)}, {"H", 26}, {"W", 26}, {"cell_m", 0.25},
+                                                          {"x_min", -3.25}, {"y_min", -3.25}, {"border", 8}, {"cells", cells}}.dump());
+        }
+      }
       s.import_run(id, d / id);
     }
   return db;
+}
+
+// The lines of a datablock `name << EOD ... EOD` in a gnuplot script.
+int datablock_lines(const std::string& script, const std::string& name) {
+  const auto at = script.find(name + " << EOD\n");
+  if (at == std::string::npos) return -1;
+  const auto begin = at + name.size() + 8, end = script.find("EOD\n", begin);
+  return int(std::count(script.begin() + std::ptrdiff_t(begin), script.begin() + std::ptrdiff_t(end), '\n'));
 }
 
 void check_golden(const std::string& got, const std::string& name) {
@@ -207,4 +235,93 @@ TEST(Report, UnknownSweepOrFormatIsAnError) {
             std::string::npos);
   EXPECT_NE(test::input_error_of([&] { report::build_table(d / "missing.sqlite", "x"); }).find("no results database"),
             std::string::npos);
+}
+
+TEST(Report, FigureScriptsCarryTheRowsCurvesAndMotionFields) {
+  test::TempDir d;
+  const auto db = fixed_db(d);
+  const auto t = report::build_table(db, "fixed");
+  const auto scripts = report::figure_scripts(db, t);
+  std::map<std::string, std::string> by;
+  for (const auto& [n, sc] : scripts) by[n] = sc;
+  ASSERT_EQ(scripts.size(), 4u);  // bars, curves, bev_row1, bev_row3 (row 2 has no figure data)
+  ASSERT_TRUE(by.count("bars") && by.count("curves") && by.count("bev_row1") && by.count("bev_row3"));
+  // Bars: the three error columns (not fg_acc), one line per row: label, mean, std, paper, 0.
+  EXPECT_EQ(datablock_lines(by["bars"], "$bars0"), 3);
+  EXPECT_EQ(datablock_lines(by["bars"], "$bars3"), -1);
+  EXPECT_NE(by["bars"].find("\"(a)\" 0.55 0.0707107 0.524 0"), std::string::npos) << by["bars"];
+  EXPECT_NE(by["bars"].find("\"(h)\" 0.04 0 0.039 0"), std::string::npos);
+  // Curves: three epochs of every row's first seed.
+  for (int k = 0; k < 3; ++k) EXPECT_EQ(datablock_lines(by["curves"], "$c0_" + std::to_string(k)), 3);
+  // Motion field: 100 occupied cells; of the 25 arrow cells, GT FG moving in i < 13 (i = 8, 10, 12) -> 15,
+  // predicted FG moving in j < 13 -> 15; no BG motion.
+  const auto& bev = by["bev_row1"];
+  EXPECT_EQ(datablock_lines(bev, "$occ"), 100);
+  EXPECT_EQ(datablock_lines(bev, "$gt_fg"), 15);
+  EXPECT_EQ(datablock_lines(bev, "$pred_fg"), 15);
+  EXPECT_EQ(datablock_lines(bev, "$gt_bg"), 0);
+  EXPECT_NE(bev.find("-1.125 -1.125 1.2 -0.4"), std::string::npos);  // cell (8, 8): centre -3.25 + 8.5 * 0.25
+}
+
+TEST(Report, FiguresAreRenderedAsPngAndSvgAndLinkedFromTheReports) {
+  const std::string gnuplot = report::find_gnuplot();
+  if (gnuplot.empty()) GTEST_SKIP() << "gnuplot not installed";
+  test::TempDir d;
+  const auto db = fixed_db(d);
+  const auto files = report::write_reports(db, "fixed", {"md", "html"}, d / "out", gnuplot);
+  ASSERT_EQ(files.size(), 2u + 4u);
+  EXPECT_EQ(files[0].filename(), "fixed.md");
+  for (const char* n : {"bars", "curves", "bev_row1", "bev_row3"}) {
+    const fs::path png = d / "out" / "figures" / "fixed" / (std::string(n) + ".png");
+    ASSERT_TRUE(fs::exists(png)) << png;
+    const std::string bytes = read_file(png);
+    ASSERT_GT(bytes.size(), 1000u);
+    EXPECT_EQ(bytes.substr(0, 8), std::string("\x89PNG\r\n\x1a\n", 8));
+    const auto be32 = [&](std::size_t at) {
+      return (unsigned(std::uint8_t(bytes[at])) << 24) | (unsigned(std::uint8_t(bytes[at + 1])) << 16) |
+             (unsigned(std::uint8_t(bytes[at + 2])) << 8) | unsigned(std::uint8_t(bytes[at + 3]));
+    };
+    if (std::string(n).rfind("bev", 0) == 0) {
+      EXPECT_EQ(be32(16), 1200u);
+      EXPECT_EQ(be32(20), 620u);
+    }
+    EXPECT_TRUE(fs::exists(png.parent_path() / (std::string(n) + ".svg")));
+    EXPECT_TRUE(fs::exists(png.parent_path() / (std::string(n) + ".gp")));
+  }
+  const std::string md = read_file(d / "out" / "fixed.md"), html = read_file(d / "out" / "fixed.html");
+  EXPECT_NE(md.find("![bev_row1](figures/fixed/bev_row1.png)"), std::string::npos);
+  EXPECT_EQ(html.find("<?xml"), std::string::npos);  // inlined without the prolog
+  std::size_t svgs = 0;
+  for (auto at = html.find("<svg"); at != std::string::npos; at = html.find("<svg", at + 1)) ++svgs;
+  EXPECT_EQ(svgs, 4u + 4u);  // the table's own bar charts (one per column) and the four figures
+  // A failing gnuplot: an error naming the script, the earlier figures kept, no temporary folder left.
+  const auto before = read_file(d / "out" / "figures" / "fixed" / "bars.png");
+  try {
+    report::write_reports(db, "fixed", {"md"}, d / "out", "/bin/false");
+    ADD_FAILURE() << "no error";
+  } catch (const RuntimeFailure& e) {
+    EXPECT_NE(std::string(e.what()).find("bars.gp"), std::string::npos) << e.what();
+  }
+  EXPECT_EQ(read_file(d / "out" / "figures" / "fixed" / "bars.png"), before);
+  EXPECT_EQ(std::distance(fs::directory_iterator(d / "out" / "figures"), fs::directory_iterator{}), 1);
+}
+
+TEST(Store, AVersion1DatabaseIsMigratedKeepingItsRuns) {
+  test::TempDir d;
+  const fs::path db = d / "old.sqlite";
+  {
+    store::Store s(db);
+    s.upsert_sweep("s", nlohmann::json{{"name", "s"}});
+    s.add_sweep_run("s", "run0", "g", 0, "row", 0, nlohmann::json::object());
+    // Back to the version-1 schema: no figures table.
+    sqlite3_exec(s.handle(), "DROP TABLE figures; PRAGMA user_version = 1", nullptr, nullptr, nullptr);
+  }
+  store::Store s(db);
+  EXPECT_TRUE(s.run("run0"));
+  sqlite3_stmt* st = nullptr;
+  sqlite3_prepare_v2(s.handle(), "PRAGMA user_version", -1, &st, nullptr);
+  sqlite3_step(st);
+  EXPECT_EQ(sqlite3_column_int(st, 0), store::kSchemaVersion);
+  sqlite3_finalize(st);
+  EXPECT_EQ(sqlite3_exec(s.handle(), "SELECT COUNT(*) FROM figures", nullptr, nullptr, nullptr), SQLITE_OK);
 }

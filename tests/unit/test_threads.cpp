@@ -20,6 +20,16 @@ TEST(ThreadBudget, ResolvesExplicitEnvAndDefault) {
   EXPECT_THROW(ThreadBudget::resolve(-1), InputError);
 }
 
+TEST(ThreadBudget, TheCommandLineWinsOverConfigValues) {
+  // `motionlab --threads 1 train X.yaml` must train on one thread even when the config asks for 0 (all
+  // cores) or for 3.
+  ThreadBudget::set_command_line(1);
+  EXPECT_EQ(ThreadBudget::resolve(0).total, 1);
+  EXPECT_EQ(ThreadBudget::resolve(3).total, 1);
+  ThreadBudget::set_command_line(0);
+  EXPECT_EQ(ThreadBudget::resolve(3).total, 3);
+}
+
 TEST(ParallelFor, VisitsEveryIndexOnceAndRethrows) {
   std::vector<std::atomic<int>> hits(1000);
   parallel_for(hits.size(), 4, [&](std::size_t i) { hits[i]++; });

@@ -1,0 +1,155 @@
+// The evaluation protocol (spec section 9) against a literal re-statement of it on random samples, and
+// the data behind the BEV motion-field figure.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <random>
+
+#include "eval/figure.hpp"
+#include "eval/metrics.hpp"
+
+using namespace motionlab;
+
+namespace {
+
+// A random sample that owns its arrays: cells static, slow or fast, some invalid, some empty, logits
+// that sometimes say BG.
+struct OwnedSample {
+  int steps = 20, H = 24, W = 24;
+  std::vector<float> gt, valid, pred, fgbg, cat, non_empty;
+  explicit OwnedSample(unsigned seed, bool with_fgbg = true) {
+    std::mt19937 rng(seed);
+    std::uniform_real_distribution<float> u(0.f, 1.f);
+    const std::size_t HW = std::size_t(H) * std::size_t(W);
+    gt.assign(std::size_t(steps) * HW * 2, 0.f);
+    valid.assign(std::size_t(steps) * HW, 1.f);
+    pred.assign(2 * HW, 0.f);
+    cat.assign(HW * 5, 0.f);
+    non_empty.assign(HW, 0.f);
+    if (with_fgbg) fgbg.assign(2 * HW, 0.f);
+    for (std::size_t c = 0; c < HW; ++c) {
+      const float kind = u(rng);
+      const float speed = kind < 0.4f ? 0.f : kind < 0.6f ? 0.005f : kind < 0.8f ? 3.f * u(rng) : 5.f + 16.f * u(rng);
+      const float ang = 6.2832f * u(rng);
+      for (int n = 0; n < steps; ++n) {
+        gt[(std::size_t(n) * HW + c) * 2] = speed * float(n + 1) / float(steps) * std::cos(ang);
+        gt[(std::size_t(n) * HW + c) * 2 + 1] = speed * float(n + 1) / float(steps) * std::sin(ang);
+        if (u(rng) < 0.02f) valid[std::size_t(n) * HW + c] = 0.f;
+      }
+      pred[c] = 0.5f * gt[(std::size_t(steps - 1) * HW + c) * 2] + 0.3f * (u(rng) - 0.5f);
+      pred[HW + c] = 0.5f * gt[(std::size_t(steps - 1) * HW + c) * 2 + 1] + 0.3f * (u(rng) - 0.5f);
+      if (with_fgbg) fgbg[c] = u(rng), fgbg[HW + c] = u(rng);
+      non_empty[c] = u(rng) < 0.7f ? 1.f : 0.f;
+      const float r = u(rng);
+      if (r < 0.8f) cat[c * 5 + (speed > 0.f ? 1 + int(3 * u(rng)) : 0)] = 1.f;
+      else cat[c * 5] = 0.5f, cat[c * 5 + 1] = 0.5f;  // soft: not counted for accuracy
+    }
+  }
+  eval::EvalSample view() const {
+    eval::EvalSample s;
+    s.steps = steps, s.H = H, s.W = W;
+    s.gt_disp = gt.data(), s.valid = valid.data(), s.pred = pred.data(), s.category = cat.data(), s.non_empty = non_empty.data();
+    s.fgbg = fgbg.empty() ? nullptr : fgbg.data();
+    return s;
+  }
+};
+
+}  // namespace
+
+TEST(Evaluator, MatchesALiteralStatementOfTheProtocol) {
+  const OwnedSample a(1), b(2);
+  eval::Evaluator ev;
+  ev.add(a.view());
+  ev.add(b.view());
+  const auto m = ev.result();
+  // Oracle: loop over everything, no shared code with the evaluator.
+  std::vector<double> err[3];
+  long conf[2][2] = {{0, 0}, {0, 0}};
+  for (const OwnedSample* s : {&a, &b}) {
+    const int HW = s->H * s->W;
+    for (int i = 0; i < s->H; ++i)
+      for (int j = 0; j < s->W; ++j) {
+        if (i < 8 || j < 8 || i >= s->H - 8 || j >= s->W - 8) continue;
+        const int c = i * s->W + j;
+        const bool pred_fg = s->fgbg[HW + c] > s->fgbg[c];
+        if (s->non_empty[c] == 1.f) {
+          float mx = 0;
+          int arg = 0;
+          for (int k = 0; k < 5; ++k)
+            if (s->cat[c * 5 + k] > mx) mx = s->cat[c * 5 + k], arg = k;
+          if (mx == 1.f) ++conf[arg > 0][pred_fg];
+        }
+        if (s->valid[19 * HW + c] == 0.f) continue;
+        double maxstep = 0;
+        for (int n = 0; n < 20; ++n) maxstep = std::max(maxstep, std::hypot(double(s->gt[(n * HW + c) * 2]), double(s->gt[(n * HW + c) * 2 + 1])));
+        const double gx = s->gt[(19 * HW + c) * 2], gy = s->gt[(19 * HW + c) * 2 + 1], L = std::hypot(gx, gy);
+        const int g = maxstep <= 0.01 ? 0 : L < 5 ? 1 : L < 20 ? 2 : -1;
+        if (g < 0) continue;
+        double px = 2.0 * s->pred[c], py = 2.0 * s->pred[HW + c];
+        if (!pred_fg || std::hypot(px, py) <= 0.2) px = py = 0;
+        err[g].push_back(std::hypot(gx - px, gy - py));
+      }
+  }
+  for (int g = 0; g < 3; ++g) {
+    ASSERT_FALSE(err[g].empty());
+    EXPECT_EQ(m.groups[g].count, err[g].size()) << g;
+    double sum = 0;
+    for (double e : err[g]) sum += e;
+    EXPECT_NEAR(m.groups[g].mean, sum / double(err[g].size()), 1e-6) << g;
+    std::sort(err[g].begin(), err[g].end());
+    const std::size_t n = err[g].size();
+    const double med = n % 2 ? err[g][n / 2] : 0.5 * (err[g][n / 2 - 1] + err[g][n / 2]);
+    EXPECT_NEAR(m.groups[g].median, med, 1e-6) << g;
+  }
+  ASSERT_TRUE(m.has_accuracy);
+  EXPECT_NEAR(m.bg_acc, double(conf[0][0]) / double(conf[0][0] + conf[0][1]), 1e-12);
+  EXPECT_NEAR(m.fg_acc, double(conf[1][1]) / double(conf[1][0] + conf[1][1]), 1e-12);
+  EXPECT_NEAR(m.overall_acc, double(conf[0][0] + conf[1][1]) / double(conf[0][0] + conf[0][1] + conf[1][0] + conf[1][1]), 1e-12);
+}
+
+TEST(BevFigure, HoldsEveryNonEmptyRoiCellWithTheProtocolsPrediction) {
+  const OwnedSample a(3);
+  const auto s = a.view();
+  const auto f = eval::bev_figure_data(s, "sample-x", 0.25, -3.0, -3.0);
+  EXPECT_EQ(f["sample"], "sample-x");
+  EXPECT_EQ(f["x_min"].get<double>(), -3.0);
+  std::size_t expected = 0;
+  const int HW = s.H * s.W;
+  for (int i = 8; i < s.H - 8; ++i)
+    for (int j = 8; j < s.W - 8; ++j) expected += a.non_empty[std::size_t(i * s.W + j)] > 0;
+  ASSERT_EQ(f["cells"].size(), expected);
+  int zeroed = 0, kept = 0;
+  for (const auto& c : f["cells"]) {
+    const int i = c[0], j = c[1], cell = i * s.W + j;
+    EXPECT_TRUE(i >= 8 && j >= 8 && i < s.H - 8 && j < s.W - 8);
+    const bool fg = a.fgbg[std::size_t(HW + cell)] > a.fgbg[std::size_t(cell)];
+    EXPECT_EQ(c[3].get<int>(), fg ? 1 : 0);
+    const double px = 2.0 * a.pred[std::size_t(cell)], py = 2.0 * a.pred[std::size_t(HW + cell)];
+    if (!fg || std::hypot(px, py) <= 0.2) {
+      EXPECT_EQ(c[6].get<int>(), 0);
+      EXPECT_EQ(c[7].get<int>(), 0);
+      ++zeroed;
+    } else {
+      EXPECT_EQ(c[6].get<int>(), int(std::lround(100 * px)));
+      EXPECT_EQ(c[7].get<int>(), int(std::lround(100 * py)));
+      ++kept;
+    }
+    if (a.valid[std::size_t(19 * HW + cell)] > 0) EXPECT_EQ(c[4].get<int>(), int(std::lround(100 * a.gt[std::size_t((19 * HW + cell) * 2)])));
+  }
+  EXPECT_GT(zeroed, 0);
+  EXPECT_GT(kept, 0);
+  // Without a FG/BG head only the 0.2 m rule zeroes, and pred_fg is -1.
+  const OwnedSample nohead(3, false);
+  const auto g = eval::bev_figure_data(nohead.view(), "s", 0.25, -3.0, -3.0);
+  for (const auto& c : g["cells"]) EXPECT_EQ(c[3].get<int>(), -1);
+}
+
+TEST(BevFigure, TheSampleWithTheMostMovingCellsIsChosen) {
+  OwnedSample a(4);
+  const std::size_t before = eval::moving_cells(a.view());
+  EXPECT_GT(before, 0u);
+  // Stopping every cell leaves nothing moving.
+  std::fill(a.gt.begin(), a.gt.end(), 0.f);
+  EXPECT_EQ(eval::moving_cells(a.view()), 0u);
+}
