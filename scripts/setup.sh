@@ -15,7 +15,8 @@ PACKAGES=(
   libsimdjson-dev       # on-demand parsing of the large nuScenes tables (hundreds of MB)
   libcli11-dev          # command line
   libgtest-dev libgmock-dev libbenchmark-dev
-  libpng-dev gnuplot-nox
+  libpng-dev gnuplot-nox # report figures (PNG and SVG)
+  slurm-wlm munge       # `sweep submit|collect`; the tests start a private one-node cluster
 )
 
 missing=()

@@ -10,6 +10,18 @@ jobs="$(nproc)"
 
 cmake --preset release >/dev/null
 cmake --build --preset release -j "$jobs"
+
+# A private one-node SLURM cluster for the SLURM test (skipped without root or slurm-wlm).
+slurm_dir="$PWD/build/release/slurm-local"
+if [ "$(id -u)" -eq 0 ] && command -v slurmctld >/dev/null && command -v munged >/dev/null; then
+  if SLURM_CONF=$(bash scripts/slurm-local.sh start "$slurm_dir"); then
+    export SLURM_CONF
+    trap 'bash scripts/slurm-local.sh stop "$slurm_dir"' EXIT
+  else
+    echo "test: the local SLURM cluster did not start; the SLURM test will skip" >&2
+  fi
+fi
+
 ctest --preset release -j "$jobs"
 
 if [ "${MOTIONLAB_SKIP_ASAN:-0}" != "1" ]; then

@@ -46,7 +46,7 @@ int run_report(const ReportCmd& o) {
 }
 
 struct DemoCmd {
-  int jobs = 2;
+  int jobs = 1;  // one 2-thread job beats two 1-thread jobs on 2 cores (README, Threads)
   std::string out = "report", db = "results/motionlab.sqlite", spec;
 };
 
@@ -103,7 +103,7 @@ void add_runner_options(CLI::App* c, sweep::RunnerOptions& o) {
 }  // namespace
 
 void add_sweep_commands(CLI::App& app, Action& action) {
-  auto* s = app.add_subcommand("sweep", "Ablation sweeps: plan, run, status");
+  auto* s = app.add_subcommand("sweep", "Ablation sweeps: plan, run, status, submit and collect (SLURM)");
   s->require_subcommand(1);
   {
     auto o = std::make_shared<sweep::RunnerOptions>();
@@ -123,6 +123,41 @@ void add_sweep_commands(CLI::App& app, Action& action) {
     r->add_option("--max-attempts", o->max_attempts, "Attempts per run before it is marked failed")->capture_default_str();
     r->add_option("--stale-after", o->stale_s, "Seconds without heartbeat before a lease is taken over")->capture_default_str();
     r->callback([&action, o] { action = [o] { return run_sweep_run(*o); }; });
+  }
+  {
+    struct SubmitCmd {
+      sweep::RunnerOptions runner;
+      sweep::SubmitOptions submit;
+    };
+    auto o = std::make_shared<SubmitCmd>();
+    auto* sb = s->add_subcommand("submit", "SLURM: an sbatch array of `sweep run` workers that drain the pending runs");
+    add_runner_options(sb, o->runner);
+    sb->add_option("--workers", o->submit.workers, "Array tasks (0 = one per pending run, at most 32)")->capture_default_str();
+    sb->add_option("--cpus-per-task", o->submit.cpus_per_task, "Cores per worker (0 = this machine's)")->capture_default_str();
+    sb->add_option("--partition", o->submit.partition, "SLURM partition");
+    sb->add_option("--time", o->submit.time_limit, "Time limit per worker (SLURM format, e.g. 04:00:00)");
+    sb->add_option("--mem", o->submit.mem, "Memory per worker (e.g. 16G)");
+    sb->add_option("--sbatch-arg", o->submit.sbatch_args, "Extra #SBATCH line (repeatable), e.g. --gres=gpu:1");
+    sb->add_option("--out", o->submit.out_dir, "Folder for scripts and worker logs")->capture_default_str();
+    sb->add_flag("--dry-run", o->submit.dry_run, "Write the script, do not submit");
+    sb->add_option("--sbatch", o->submit.sbatch, "The sbatch command")->capture_default_str();
+    sb->add_flag("--rerun-failed", o->runner.rerun_failed, "Also rerun failed runs");
+    sb->add_option("--max-attempts", o->runner.max_attempts, "Attempts per run before it is marked failed")->capture_default_str();
+    sb->add_option("--stale-after", o->runner.stale_s, "Seconds without heartbeat before a lease is taken over")->capture_default_str();
+    sb->callback([&action, o] { action = [o] { sweep::submit(o->runner, o->submit, std::cout); return 0; }; });
+  }
+  {
+    auto o = std::make_shared<sweep::RunnerOptions>();
+    auto squeue = std::make_shared<std::string>("squeue");
+    auto* c = s->add_subcommand("collect", "Import finished runs, release runs of ended SLURM jobs, summarise");
+    add_runner_options(c, *o);
+    c->add_option("--squeue", *squeue, "The squeue command")->capture_default_str();
+    c->callback([&action, o, squeue] {
+      action = [o, squeue] {
+        const auto sum = sweep::collect(*o, std::cout, *squeue);
+        return sum.failed + sum.diverged > 0 ? 1 : 0;
+      };
+    });
   }
   {
     auto o = std::make_shared<sweep::RunnerOptions>();

@@ -90,6 +90,11 @@ CREATE VIEW group_metrics AS
     // 2: figure data of a run (the BEV motion field of one test sample), as JSON.
     R"(
 CREATE TABLE figures (run_id TEXT NOT NULL, name TEXT NOT NULL, data_json TEXT NOT NULL, PRIMARY KEY (run_id, name));
+)",
+    // 3: SLURM submissions of a sweep (`sweep submit`): the array job and its worker count.
+    R"(
+CREATE TABLE submissions (sweep TEXT NOT NULL, job_id TEXT NOT NULL, script TEXT NOT NULL, workers INTEGER NOT NULL,
+  submitted REAL NOT NULL, PRIMARY KEY (sweep, job_id));
 )"};
 
 }  // namespace
@@ -298,6 +303,21 @@ void Store::import_run(const std::string& run_id, const fs::path& dir) {
         .bind(6, prov.value("libtorch", "")).bind(7, prov.value("host", "")).bind(8, prov.dump())
         .bind(9, metrics.value("data_hash", "")).step();
   });
+}
+
+void Store::add_submission(const std::string& sweep, const std::string& job_id, const std::string& script, int workers) {
+  transaction([&] {
+    Stmt(db_, "INSERT OR REPLACE INTO submissions(sweep, job_id, script, workers, submitted) VALUES (?1, ?2, ?3, ?4, ?5)")
+        .bind(1, sweep).bind(2, job_id).bind(3, script).bind(4, workers).bind(5, now_seconds()).step();
+  });
+}
+
+std::vector<Submission> Store::submissions(const std::string& sweep) {
+  Stmt s(db_, "SELECT job_id, script, workers, submitted FROM submissions WHERE sweep = ?1 ORDER BY submitted");
+  s.bind(1, sweep);
+  std::vector<Submission> out;
+  while (s.step()) out.push_back({s.text(0), s.text(1), s.integer(2), s.real(3)});
+  return out;
 }
 
 std::vector<GroupStat> Store::group_stats(const std::string& split) {

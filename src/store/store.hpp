@@ -15,7 +15,7 @@ struct sqlite3;
 
 namespace motionlab::store {
 
-constexpr int kSchemaVersion = 2;
+constexpr int kSchemaVersion = 3;
 
 struct RunRow {
   std::string run_id, group_id, state, reason, lease_owner, config_json;
@@ -27,6 +27,12 @@ struct GroupStat {
   std::string group_id, split, metric;
   int n = 0;
   double mean = 0, std = 0;
+};
+
+struct Submission {
+  std::string job_id, script;
+  int workers = 0;
+  double submitted = 0;
 };
 
 class Store {
@@ -57,6 +63,10 @@ class Store {
 
   // Imports a finished run folder (metrics.json, train.jsonl, status.json, provenance): idempotent.
   void import_run(const std::string& run_id, const std::filesystem::path& run_dir);
+
+  // SLURM array jobs submitted for a sweep (`sweep submit`).
+  void add_submission(const std::string& sweep, const std::string& job_id, const std::string& script, int workers);
+  std::vector<Submission> submissions(const std::string& sweep);
 
   std::vector<GroupStat> group_stats(const std::string& split);
   nlohmann::json sweep_spec(const std::string& name);

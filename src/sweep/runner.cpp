@@ -15,6 +15,9 @@
 #include <condition_variable>
 #include <iostream>
 #include <map>
+#include <set>
+#include <sstream>
+#include <ctime>
 #include <mutex>
 #include <thread>
 
@@ -47,10 +50,67 @@ bool folder_done(const Job& j) {
   }
 }
 
+// host:pid, plus the SLURM job id when the runner is a SLURM worker (`sweep collect` reads it back).
 std::string owner_id() {
   char host[256] = {0};
   ::gethostname(host, sizeof host - 1);
-  return std::string(host) + ":" + std::to_string(::getpid());
+  std::string id = std::string(host) + ":" + std::to_string(::getpid());
+  if (const char* job = std::getenv("SLURM_JOB_ID"); job && *job) id += std::string(" slurm=") + job;
+  return id;
+}
+
+// The SLURM job id in a lease owner ("host:pid slurm=123/0"), or empty.
+std::string slurm_job_of(const std::string& owner) {
+  const auto at = owner.find(" slurm=");
+  if (at == std::string::npos) return "";
+  std::string id = owner.substr(at + 7);
+  const auto slash = id.find('/');
+  if (slash != std::string::npos) id = id.substr(0, slash);
+  return id;
+}
+
+// Runs argv, returns (exit code, stdout). RuntimeFailure when it cannot be started.
+std::pair<int, std::string> capture(const std::vector<std::string>& args) {
+  int fds[2];
+  if (::pipe(fds) != 0) throw RuntimeFailure("pipe failed");
+  const pid_t pid = ::fork();
+  if (pid < 0) throw RuntimeFailure("fork failed");
+  if (pid == 0) {
+    ::dup2(fds[1], 1);
+    ::close(fds[0]);
+    ::close(fds[1]);
+    std::vector<char*> argv;
+    for (const auto& a : args) argv.push_back(const_cast<char*>(a.c_str()));
+    argv.push_back(nullptr);
+    ::execvp(argv[0], argv.data());
+    _exit(127);
+  }
+  ::close(fds[1]);
+  std::string out;
+  char buf[4096];
+  for (ssize_t n; (n = ::read(fds[0], buf, sizeof buf)) != 0;) {
+    if (n < 0) {
+      if (errno == EINTR) continue;
+      break;
+    }
+    out.append(buf, std::size_t(n));
+  }
+  ::close(fds[0]);
+  int st = 0;
+  while (::waitpid(pid, &st, 0) < 0 && errno == EINTR) {
+  }
+  const int rc = WIFEXITED(st) ? WEXITSTATUS(st) : 128 + (WIFSIGNALED(st) ? WTERMSIG(st) : 0);
+  if (rc == 127) throw RuntimeFailure("cannot run '" + args[0] + "' (not installed or not on PATH)");
+  return {rc, out};
+}
+
+std::string shell_quote(const std::string& s) {
+  std::string o = "'";
+  for (char c : s) {
+    if (c == '\'') o += "'\\''";
+    else o += c;
+  }
+  return o + "'";
 }
 
 std::vector<Job> register_jobs(const RunnerOptions& o, store::Store& db, SweepSpec& spec) {
@@ -259,6 +319,111 @@ RunnerSummary run(const RunnerOptions& opt) {
     sum.failed += s == "failed";
     sum.diverged += s == "diverged";
   }
+  return sum;
+}
+
+SubmitResult submit(const RunnerOptions& o, const SubmitOptions& so, std::ostream& out) {
+  store::Store db(o.db);
+  SweepSpec spec;
+  const auto jobs = register_jobs(o, db, spec);
+  SubmitResult res;
+  for (const auto& j : jobs) {
+    const auto r = db.run(j.experiment.run_id);
+    const std::string st = r ? r->state : "pending";
+    if (st == "pending" || (o.rerun_failed && st == "failed")) ++res.pending;
+  }
+  if (res.pending == 0) {
+    out << spec.name << ": nothing to submit (" << jobs.size() << " runs, none pending)\n";
+    return res;
+  }
+  res.workers = so.workers > 0 ? std::min(so.workers, res.pending) : std::min(res.pending, 32);
+  const int cpus = so.cpus_per_task > 0 ? so.cpus_per_task : hardware_cores();
+  char stamp[32];
+  const std::time_t now = std::time(nullptr);
+  std::strftime(stamp, sizeof stamp, "%Y%m%d-%H%M%S", std::gmtime(&now));
+  const fs::path dir = fs::absolute(so.out_dir) / (spec.name + "-" + stamp);
+  fs::create_directories(dir);
+  const fs::path exe = o.executable.empty() ? fs::read_symlink("/proc/self/exe") : fs::absolute(o.executable);
+  std::ostringstream sh;
+  sh << "#!/bin/bash\n"
+     << "# motionlab sweep " << spec.name << ": " << res.workers << " workers drain " << res.pending
+     << " pending runs (written by `motionlab sweep submit`)\n"
+     << "#SBATCH --job-name=" << "motionlab-" << spec.name << "\n"
+     << "#SBATCH --array=0-" << res.workers - 1 << "\n"
+     << "#SBATCH --ntasks=1\n"
+     << "#SBATCH --cpus-per-task=" << cpus << "\n"
+     << "#SBATCH --chdir=" << fs::current_path().string() << "\n"
+     << "#SBATCH --output=" << (dir / "worker-%A_%a.log").string() << "\n";
+  if (!so.partition.empty()) sh << "#SBATCH --partition=" << so.partition << "\n";
+  if (!so.time_limit.empty()) sh << "#SBATCH --time=" << so.time_limit << "\n";
+  if (!so.mem.empty()) sh << "#SBATCH --mem=" << so.mem << "\n";
+  for (const auto& a : so.sbatch_args) sh << "#SBATCH " << a << "\n";
+  sh << "set -euo pipefail\n"
+     << "exec " << shell_quote(exe.string()) << " sweep run " << shell_quote(fs::absolute(o.spec).string()) << " --db "
+     << shell_quote(fs::absolute(o.db).string()) << " --jobs 1 --threads-per-job \"${SLURM_CPUS_PER_TASK:-" << cpus << "}\""
+     << " --max-attempts " << o.max_attempts << " --stale-after " << o.stale_s << (o.rerun_failed ? " --rerun-failed" : "")
+     << "\n";
+  res.script = dir / "submit.sh";
+  write_file_atomic(res.script, sh.str());
+  fs::permissions(res.script, fs::perms::owner_exec | fs::perms::group_exec, fs::perm_options::add);
+  if (so.dry_run) {
+    out << "dry run: " << res.script.string() << " (" << res.workers << " workers for " << res.pending
+        << " pending runs; submit with: sbatch " << res.script.string() << ")\n";
+    return res;
+  }
+  const auto [rc, text] = capture({so.sbatch, "--parsable", res.script.string()});
+  if (rc != 0) throw RuntimeFailure(so.sbatch + " failed (exit " + std::to_string(rc) + ") on " + res.script.string());
+  res.job_id = text.substr(0, text.find_first_of(";\n"));
+  if (res.job_id.empty()) throw RuntimeFailure(so.sbatch + " printed no job id for " + res.script.string());
+  db.add_submission(spec.name, res.job_id, res.script.string(), res.workers);
+  out << "submitted SLURM array job " << res.job_id << ": " << res.workers << " workers for " << res.pending
+      << " pending runs; logs in " << dir.string() << "; follow with: motionlab sweep collect " << o.spec.string() << "\n";
+  return res;
+}
+
+CollectSummary collect(const RunnerOptions& o, std::ostream& out, const std::string& squeue) {
+  store::Store db(o.db);
+  SweepSpec spec;
+  const auto jobs = register_jobs(o, db, spec);  // imports finished folders
+  const auto subs = db.submissions(spec.name);
+  // The jobs SLURM still knows (array tasks are listed with their own job ids and as <array>_<task>).
+  std::set<std::string> active;
+  bool queue_known = false;
+  try {
+    const auto [rc, text] = capture({squeue, "-h", "-o", "%A %F %i"});
+    if (rc == 0) {
+      queue_known = true;
+      std::istringstream in(text);
+      for (std::string tok; in >> tok;) active.insert(tok);
+    }
+  } catch (const RuntimeFailure&) {
+    // no SLURM client here: leases are left to --stale-after
+  }
+  CollectSummary sum;
+  sum.total = int(jobs.size());
+  for (const auto& s : subs) sum.active_jobs += active.count(s.job_id) ? 1 : 0;
+  for (const auto& r : db.sweep_runs(spec.name)) {
+    if (r.state != "running") continue;
+    const std::string job = slurm_job_of(r.lease_owner);
+    if (job.empty() || !queue_known || active.count(job)) continue;
+    db.set_state(r.run_id, "pending", "SLURM job " + job + " ended before the run finished (lease " + r.lease_owner + ")");
+    ++sum.released;
+  }
+  for (const auto& j : jobs) {
+    const auto r = db.run(j.experiment.run_id);
+    const std::string st = r ? r->state : "pending";
+    sum.done += st == "done", sum.running += st == "running", sum.pending += st == "pending";
+    sum.failed += st == "failed", sum.diverged += st == "diverged";
+  }
+  out << spec.name << ": " << sum.done << " of " << sum.total << " done, " << sum.running << " running, " << sum.pending
+      << " pending, " << sum.failed << " failed, " << sum.diverged << " diverged";
+  if (sum.released) out << "; " << sum.released << " released (their SLURM job ended)";
+  out << "\n";
+  for (const auto& s : subs)
+    out << "  SLURM job " << s.job_id << " (" << s.workers << " workers): "
+        << (!queue_known ? "queue unknown (no squeue)" : active.count(s.job_id) ? "in the queue" : "finished") << "\n";
+  if (sum.pending > 0 && sum.active_jobs == 0)
+    out << "  " << sum.pending << " runs wait for workers: motionlab sweep submit " << o.spec.string() << "\n";
   return sum;
 }
 

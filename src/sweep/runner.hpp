@@ -6,6 +6,7 @@
 
 #include <filesystem>
 #include <string>
+#include <vector>
 
 #include "sweep/spec.hpp"
 
@@ -26,6 +27,35 @@ struct RunnerSummary {
   int total = 0, done = 0, failed = 0, diverged = 0, ran = 0, skipped = 0;
   double wall_s = 0, cpu_utilisation = 0;  // children's CPU time / (wall x cores used)
 };
+
+// SLURM: `sweep submit` writes an sbatch array script whose tasks are `sweep run --jobs 1` workers on the
+// same spec and database (each claims runs until none is left, so the lease machinery keeps every run
+// single), submits it and records the array job; `sweep collect` imports finished run folders, releases
+// the runs whose worker's SLURM job has ended (time limit, node failure, scancel) and summarises.
+struct SubmitOptions {
+  int workers = 0;        // array tasks (0: one per pending run, at most 32)
+  int cpus_per_task = 0;  // 0: this machine's cores
+  std::string partition, time_limit, mem;
+  std::vector<std::string> sbatch_args;  // extra #SBATCH lines, e.g. "--gres=gpu:1"
+  bool dry_run = false;                  // write the script, do not submit
+  std::filesystem::path out_dir = "results/slurm";
+  std::string sbatch = "sbatch";
+};
+
+struct SubmitResult {
+  std::filesystem::path script;
+  std::string job_id;  // empty for a dry run or when nothing is pending
+  int workers = 0, pending = 0;
+};
+
+SubmitResult submit(const RunnerOptions& runner, const SubmitOptions& options, std::ostream& out);
+
+struct CollectSummary {
+  int total = 0, done = 0, running = 0, pending = 0, failed = 0, diverged = 0, released = 0, active_jobs = 0;
+};
+
+// `squeue` is the command listing the queue's job ids (one per line).
+CollectSummary collect(const RunnerOptions& runner, std::ostream& out, const std::string& squeue = "squeue");
 
 // Registers the sweep and its jobs in the store and prints the plan (state of every job); no work done.
 void plan(const RunnerOptions& options, std::ostream& out);

@@ -315,7 +315,19 @@ struct StageSpec {
   std::function<Batch(const std::vector<data::CacheEntry>&, int)> make;
   std::function<torch::Tensor(model::NetworkImpl&, Batch&, int, std::map<std::string, double>&, StageTimes&)> step;
   std::vector<data::CacheEntry> items;
+  // Model selection (spec Q23): a validation score computed after each of the last `select_last` epochs;
+  // the best epoch's weights (<stage>_best.pt) end the stage instead of the last ones.
+  std::function<double(model::NetworkImpl&)> select;
+  int select_last = 0;
 };
+
+// Copies the weights (parameters and buffers) of `from` into `to`.
+void copy_weights(model::NetworkImpl& from, model::NetworkImpl& to) {
+  torch::NoGradGuard ng;
+  auto src = model::state_dict(from);
+  auto dst = model::state_dict(to);
+  for (std::size_t i = 0; i < dst.size(); ++i) dst[i].second.copy_(src[i].second);
+}
 
 bool run_stage(const Context& c, model::Network net, const StageSpec& st, const fs::path& dir, bool progress,
                json* summary) {
@@ -323,15 +335,20 @@ bool run_stage(const Context& c, model::Network net, const StageSpec& st, const 
   fs::create_directories(dir / "checkpoints");
   torch::optim::Adam opt(net->parameters(), torch::optim::AdamOptions(c.cfg.train.lr).betas({0.9, 0.999}).eps(1e-8));
   int start = 1;
+  const fs::path best_ckpt = dir / "checkpoints" / (st.name + "_best.pt");
+  double best_score = -1;
+  int best_epoch = 0;
   if (fs::exists(ckpt)) {
     auto loaded = model::load_checkpoint(ckpt, net->name());
-    torch::NoGradGuard ng;
-    auto src = model::state_dict(*loaded.net);
-    auto dst = model::state_dict(*net);
-    for (std::size_t i = 0; i < dst.size(); ++i) dst[i].second.copy_(src[i].second);
+    copy_weights(*loaded.net, *net);
     model::load_optimizer_state(ckpt, opt);
     start = loaded.meta.value("epoch", 0) + 1;
     spdlog::info("{}: resuming {} from epoch {}", dir.string(), st.name, start);
+    if (st.select && fs::exists(best_ckpt)) {
+      const auto best = model::load_checkpoint(best_ckpt, net->name());
+      best_score = best.meta.value("select_score", -1.0);
+      best_epoch = best.meta.value("epoch", 0);
+    }
   }
   const fs::path log = dir / "train.jsonl";
   // Epochs logged by a killed attempt after its last checkpoint are redone: drop their lines.
@@ -432,14 +449,28 @@ bool run_stage(const Context& c, model::Network net, const StageSpec& st, const 
     const double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - e0).count();
     json terms = json::object();
     for (const auto& [k, v] : sums) terms[k] = v / std::max(1, counted);
-    append_line(log, {{"stage", st.name}, {"epoch", epoch}, {"lr", lr}, {"loss", loss_sum / std::max(1, counted)},
-                      {"terms", terms}, {"seconds", secs}, {"samples_per_s", double(st.items.size()) / secs},
-                      {"times", times.to_json()}});
+    json line = {{"stage", st.name}, {"epoch", epoch}, {"lr", lr}, {"loss", loss_sum / std::max(1, counted)},
+                 {"terms", terms}, {"seconds", secs}, {"samples_per_s", double(st.items.size()) / secs},
+                 {"times", times.to_json()}};
+    if (st.select && epoch > st.epochs - st.select_last) {
+      const double score = st.select(*net);
+      line["select_score"] = score;
+      if (score > best_score) {
+        best_score = score, best_epoch = epoch;
+        model::save_checkpoint(best_ckpt, *net, {{"epoch", epoch}, {"stage", st.name}, {"select_score", score}});
+      }
+    }
+    append_line(log, line);
     total.data += times.data, total.forward += times.forward, total.loss += times.loss, total.backward += times.backward,
         total.step += times.step;
     total_samples += st.items.size();
     total_s += secs;
     model::save_checkpoint(ckpt, *net, {{"epoch", epoch}, {"stage", st.name}}, &opt);
+  }
+  if (st.select && fs::exists(best_ckpt)) {
+    const auto best = model::load_checkpoint(best_ckpt, net->name());
+    copy_weights(*best.net, *net);
+    spdlog::info("{}: {} ends with epoch {} (best validation score {:.4f})", dir.string(), st.name, best_epoch, best_score);
   }
   if (summary) {
     (*summary)[st.name] = {{"epochs", st.epochs}, {"items", st.items.size()},
@@ -476,6 +507,32 @@ void predict_fg_masks(Context& c, model::NetworkImpl& net, const std::vector<dat
     }
     c.predicted_fg[e.name] = std::move(masks);
   }
+}
+
+// PreSegNet's validation score for model selection: FG accuracy + overall accuracy of the FG/BG map of
+// each val sample's current keyframe, by the evaluator's cell rule (non-empty ROI cells, hard categories).
+double presegnet_val_score(const Context& c, model::NetworkImpl& net, const std::vector<data::CacheEntry>& entries) {
+  net.eval();
+  torch::NoGradGuard ng;
+  eval::Evaluator ev;
+  const std::int64_t H = c.grid.size_x(), W = c.grid.size_y(), C = c.grid.size_z();
+  std::vector<float> zeros(std::size_t(2 * H * W), 0.0f);
+  for (const auto& e : entries) {
+    const Sample s = load_sample(c, e, true);
+    const Frame& f = s.frames[kCur];
+    const auto occ = data::voxelize(f.xyz.data(), f.size(), c.grid);
+    auto bev = torch::empty({1, 1, H, W, C}, torch::kFloat32);
+    float* p = bev.data_ptr<float>();
+    for (std::size_t i = 0; i < occ.size(); ++i) p[i] = float(occ[i]);
+    const auto fgbg = net.forward(bev).fgbg[0].contiguous();
+    eval::EvalSample es;
+    es.steps = s.steps, es.H = int(H), es.W = int(W);
+    es.gt_disp = s.gt_disp.data(), es.valid = s.valid.data(), es.pred = zeros.data();
+    es.category = s.cat.data(), es.non_empty = s.non_empty.data(), es.fgbg = fgbg.data_ptr<float>();
+    ev.add(es);
+  }
+  const auto m = ev.result();
+  return m.fg_acc + m.overall_acc;
 }
 
 // Evaluates `entries`; with `figure`, also the BEV motion-field data of the sample with the most moving
@@ -666,9 +723,18 @@ RunResult train_run(const config::ResolvedExperiment& exp, const TrainOptions& o
       terms["cls"] = l.item<double>();
       return l;
     };
+    // Model selection by the validation FG + overall accuracy over the last 10 epochs (spec Q23).
+    const auto val_items = c.cache.split("val");
+    st.select_last = 10;
+    st.select = [&c, val_items](model::NetworkImpl& net) { return presegnet_val_score(c, net, val_items); };
     if (!run_stage(c, seg_net, st, res.dir, opt.progress, &summary)) {
       res.state = "diverged";
       return res;
+    }
+    if (summary.contains("presegnet")) {
+      const auto b = model::load_checkpoint(res.dir / "checkpoints" / "presegnet_best.pt", "presegnet");
+      summary["presegnet"]["selected_epoch"] = b.meta.value("epoch", 0);
+      summary["presegnet"]["select_score"] = b.meta.value("select_score", 0.0);
     }
     predict_fg_masks(c, *seg_net, train_items);
   }

@@ -144,3 +144,121 @@ TEST(CliSweep, BadSpecsAndDatabasesAreRefused) {
   EXPECT_EQ(r.exit_code, 2);
   EXPECT_NE(r.err.find("schema version 99 is newer"), std::string::npos) << r.err;
 }
+
+TEST(CliSweep, SubmitWritesAWorkerArrayAndCollectReleasesRunsOfEndedJobs) {
+  TempDir d;
+  write_spec(d);
+  const fs::path db = d / "r.sqlite";
+  // A dry run writes the script and submits nothing.
+  auto p = run_motionlab(sweep_args(d, "submit", {"--dry-run", "--workers", "2", "--cpus-per-task", "1", "--partition", "debug",
+                                                   "--time", "00:10:00", "--sbatch-arg=--mem-per-cpu=2G", "--out", (d / "slurm").string()}));
+  ASSERT_EQ(p.exit_code, 0) << p.err;
+  fs::path script;
+  for (const auto& e : fs::recursive_directory_iterator(d / "slurm"))
+    if (e.path().filename() == "submit.sh") script = e.path();
+  ASSERT_FALSE(script.empty());
+  const std::string sh = read_file(script);
+  for (const char* line : {"#SBATCH --array=0-1\n", "#SBATCH --cpus-per-task=1\n", "#SBATCH --partition=debug\n",
+                           "#SBATCH --time=00:10:00\n", "#SBATCH --mem-per-cpu=2G\n", " sweep run ", " --jobs 1 "})
+    EXPECT_NE(sh.find(line), std::string::npos) << line << "\n" << sh;
+  EXPECT_EQ(query_int(db, "SELECT COUNT(*) FROM submissions"), 0);
+
+  // A submission through sbatch (a stand-in that records its arguments and answers like `sbatch --parsable`).
+  d.write("sbatch", "#!/bin/sh\necho \"$@\" > " + (d / "sbatch.args").string() + "\necho '4242;cluster'\n");
+  d.write("squeue-empty", "#!/bin/sh\nexit 0\n");
+  d.write("squeue-running", "#!/bin/sh\necho '4243 4242 4242_0'\n");
+  for (const char* f : {"sbatch", "squeue-empty", "squeue-running"}) fs::permissions(d / f, fs::perms::owner_all);
+  p = run_motionlab(sweep_args(d, "submit", {"--sbatch", (d / "sbatch").string(), "--out", (d / "slurm").string()}));
+  ASSERT_EQ(p.exit_code, 0) << p.err;
+  EXPECT_NE(p.out.find("submitted SLURM array job 4242: 3 workers for 3 pending runs"), std::string::npos) << p.out;
+  EXPECT_NE(read_file(d / "sbatch.args").find("--parsable"), std::string::npos);
+  EXPECT_EQ(query_int(db, "SELECT COUNT(*) FROM submissions WHERE job_id = '4242' AND workers = 3"), 1);
+
+  // A worker (array task 4243) holds a run on another node; while SLURM lists it, collect leaves it alone.
+  sqlite3* h = nullptr;
+  sqlite3_open(db.c_str(), &h);
+  sqlite3_exec(h, "UPDATE runs SET state = 'running', lease_owner = 'node7:99 slurm=4243/0', heartbeat = 1e12 WHERE rowid = 1",
+               nullptr, nullptr, nullptr);
+  sqlite3_close(h);
+  p = run_motionlab(sweep_args(d, "collect", {"--squeue", (d / "squeue-running").string()}));
+  ASSERT_EQ(p.exit_code, 0) << p.err;
+  EXPECT_NE(p.out.find("0 of 3 done, 1 running, 2 pending"), std::string::npos) << p.out;
+  EXPECT_NE(p.out.find("SLURM job 4242 (3 workers): in the queue"), std::string::npos) << p.out;
+  // Once the job has left the queue (time limit, scancel), the run goes back to pending with the reason.
+  p = run_motionlab(sweep_args(d, "collect", {"--squeue", (d / "squeue-empty").string()}));
+  ASSERT_EQ(p.exit_code, 0) << p.err;
+  EXPECT_NE(p.out.find("0 of 3 done, 0 running, 3 pending, 0 failed, 0 diverged; 1 released"), std::string::npos) << p.out;
+  EXPECT_EQ(query_int(db, "SELECT COUNT(*) FROM runs WHERE reason LIKE 'SLURM job 4243 ended%'"), 1);
+
+  // The script itself is a worker: run as an array task would run it, it trains every pending run.
+  const auto w = run_process({"env", "SLURM_JOB_ID=4250", "SLURM_CPUS_PER_TASK=1", "bash", script.string()}, d.path());
+  ASSERT_EQ(w.exit_code, 0) << w.err;
+  p = run_motionlab(sweep_args(d, "collect", {"--squeue", (d / "squeue-empty").string()}));
+  EXPECT_NE(p.out.find("3 of 3 done"), std::string::npos) << p.out;
+  expect_each_run_trained_once(d);
+}
+
+namespace {
+
+bool slurm_cluster_up() {
+  if (!std::getenv("SLURM_CONF")) return false;
+  const auto r = run_process({"sinfo", "-h", "-o", "%T"});
+  return r.exit_code == 0 && (r.out.find("idle") != std::string::npos || r.out.find("mix") != std::string::npos);
+}
+
+// Waits until SLURM no longer lists the job (array tasks included).
+bool wait_job_gone(const std::string& job, double timeout_s) {
+  const auto t0 = std::chrono::steady_clock::now();
+  while (std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count() < timeout_s) {
+    const auto q = run_process({"squeue", "-h", "-o", "%F", "-j", job});
+    if (q.exit_code != 0 || q.out.find(job) == std::string::npos) return true;
+    std::this_thread::sleep_for(std::chrono::milliseconds(500));
+  }
+  return false;
+}
+
+std::string submitted_job(const std::string& out) {
+  const std::string key = "submitted SLURM array job ";
+  const auto at = out.find(key);
+  if (at == std::string::npos) return "";
+  return out.substr(at + key.size(), out.find(':', at) - at - key.size());
+}
+
+}  // namespace
+
+// On a real SLURM cluster (scripts/test.sh starts a one-node one with scripts/slurm-local.sh when it runs
+// as root with slurm-wlm installed): two workers drain the sweep, each run once; a job cancelled in the
+// middle of a run leaves a lease that `collect` releases, and a second submission finishes the work.
+TEST(CliSweep, OnARealSlurmClusterWorkersDrainTheSweepAndCancelledRunsComeBack) {
+  if (!slurm_cluster_up()) GTEST_SKIP() << "no SLURM cluster (SLURM_CONF unset or sinfo fails)";
+  TempDir d;
+  write_spec(d);
+  // First submission: cancelled as soon as a run is being trained.
+  auto p = run_motionlab(sweep_args(d, "submit", {"--workers", "1", "--cpus-per-task", "1", "--out", (d / "slurm").string()}), d.path());
+  ASSERT_EQ(p.exit_code, 0) << p.err;
+  const std::string job1 = submitted_job(p.out);
+  ASSERT_FALSE(job1.empty()) << p.out;
+  const auto t0 = std::chrono::steady_clock::now();
+  while (query_int(d / "r.sqlite", "SELECT COUNT(*) FROM runs WHERE state = 'running'") < 1 &&
+         std::chrono::steady_clock::now() - t0 < std::chrono::seconds(120))
+    std::this_thread::sleep_for(std::chrono::milliseconds(200));
+  ASSERT_EQ(run_process({"scancel", "--signal=KILL", "--full", job1}).exit_code, 0);
+  ASSERT_TRUE(wait_job_gone(job1, 60));
+  p = run_motionlab(sweep_args(d, "collect"), d.path());
+  ASSERT_EQ(p.exit_code, 0) << p.err;
+  const int done_before = query_int(d / "r.sqlite", "SELECT COUNT(*) FROM runs WHERE state = 'done'");
+  EXPECT_LT(done_before, 3) << p.out;
+  EXPECT_EQ(query_int(d / "r.sqlite", "SELECT COUNT(*) FROM runs WHERE state = 'running'"), 0) << p.out;
+  // Second submission: two workers finish what is left.
+  p = run_motionlab(sweep_args(d, "submit", {"--workers", "2", "--cpus-per-task", "1", "--out", (d / "slurm").string()}), d.path());
+  ASSERT_EQ(p.exit_code, 0) << p.err;
+  const std::string job2 = submitted_job(p.out);
+  ASSERT_FALSE(job2.empty()) << p.out;
+  ASSERT_TRUE(wait_job_gone(job2, 300));
+  p = run_motionlab(sweep_args(d, "collect"), d.path());
+  EXPECT_NE(p.out.find("3 of 3 done"), std::string::npos) << p.out;
+  EXPECT_NE(p.out.find("SLURM job " + job2 + " (2 workers): finished"), std::string::npos) << p.out;
+  // Every run trained to the end exactly once (the cancelled one resumed from its checkpoint and dropped
+  // the log lines of the epoch it redid), and every checkpoint loads.
+  expect_each_run_trained_once(d);
+}

@@ -3,6 +3,8 @@
 // configs and caches are refused before any training.
 #include <gtest/gtest.h>
 
+#include <sstream>
+
 #include <nlohmann/json.hpp>
 
 #include "core/fs.hpp"
@@ -68,12 +70,31 @@ void train_method(const std::string& method, bool accuracy) {
 TEST(CliTrain, WeakMotionFbTrainsBothStagesAndEvaluates) {
   TempDir d;
   prepare(d);
-  const auto r = run_motionlab(tiny_args(d, "weakmotion_fb"));
+  const auto r = run_motionlab(tiny_args(d, "weakmotion_fb", {"train.stage1_epochs=3"}));
   ASSERT_EQ(r.exit_code, 0) << r.err;
   const auto run = only_run(d);
   expect_metrics(run, true);
   EXPECT_TRUE(fs::exists(run / "checkpoints/presegnet_last.pt"));
   EXPECT_NE(read_file(run / "train.jsonl").find("\"stage\":\"presegnet\""), std::string::npos);
+  // PreSegNet model selection (spec Q23): every stage-1 epoch is scored on val; the best one is kept.
+  int best_epoch = 0;
+  double best = -1;
+  std::istringstream lines(read_file(run / "train.jsonl"));
+  for (std::string line; std::getline(lines, line);) {
+    const auto j = nlohmann::json::parse(line);
+    if (j["stage"] != "presegnet") continue;
+    ASSERT_TRUE(j.contains("select_score")) << line;
+    if (j["select_score"].get<double>() > best) best = j["select_score"].get<double>(), best_epoch = j["epoch"].get<int>();
+  }
+  EXPECT_GE(best, 0.0);
+  EXPECT_TRUE(fs::exists(run / "checkpoints/presegnet_best.pt"));
+  const auto summary = nlohmann::json::parse(read_file(run / "metrics.json"))["training"]["presegnet"];
+  EXPECT_EQ(summary["selected_epoch"].get<int>(), best_epoch);
+  EXPECT_DOUBLE_EQ(summary["select_score"].get<double>(), best);
+  // The motion-field figure data of the test sample with the most moving cells.
+  const auto fig = nlohmann::json::parse(read_file(run / "bev_figure.json"));
+  EXPECT_GT(fig["cells"].size(), 100u);
+  EXPECT_EQ(fig["method"], "weakmotion_fb");
   // eval RUN_DIR reproduces the test metrics of the run.
   const auto before = nlohmann::json::parse(read_file(run / "metrics.json"));
   const auto e = run_motionlab({"eval", run.string(), "--split", "test", "--threads", "2"});

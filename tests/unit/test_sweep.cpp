@@ -314,7 +314,7 @@ TEST(Store, AVersion1DatabaseIsMigratedKeepingItsRuns) {
     s.upsert_sweep("s", nlohmann::json{{"name", "s"}});
     s.add_sweep_run("s", "run0", "g", 0, "row", 0, nlohmann::json::object());
     // Back to the version-1 schema: no figures table.
-    sqlite3_exec(s.handle(), "DROP TABLE figures; PRAGMA user_version = 1", nullptr, nullptr, nullptr);
+    sqlite3_exec(s.handle(), "DROP TABLE figures; DROP TABLE submissions; PRAGMA user_version = 1", nullptr, nullptr, nullptr);
   }
   store::Store s(db);
   EXPECT_TRUE(s.run("run0"));
@@ -324,4 +324,5 @@ TEST(Store, AVersion1DatabaseIsMigratedKeepingItsRuns) {
   EXPECT_EQ(sqlite3_column_int(st, 0), store::kSchemaVersion);
   sqlite3_finalize(st);
   EXPECT_EQ(sqlite3_exec(s.handle(), "SELECT COUNT(*) FROM figures", nullptr, nullptr, nullptr), SQLITE_OK);
+  EXPECT_EQ(sqlite3_exec(s.handle(), "SELECT COUNT(*) FROM submissions", nullptr, nullptr, nullptr), SQLITE_OK);
 }
