@@ -84,17 +84,27 @@ std::string wrap(const std::string& name, const std::string& data, const std::st
     << ".svg\n";
   o << data;
   o << "do for [fmt in \"png svg\"] {\n"
-    << "  if (fmt eq \"png\") { set terminal pngcairo size " << w << "," << h << " font \"sans,10\" background rgb \"white\" }\n"
-    << "  if (fmt eq \"svg\") { set terminal svg size " << w << "," << h << " font \"sans,11\" background rgb \"white\" }\n"
+    << "  if (fmt eq \"png\") { set terminal pngcairo noenhanced size " << w << "," << h << " font \"sans,10\" background rgb \"white\" }\n"
+    << "  if (fmt eq \"svg\") { set terminal svg noenhanced size " << w << "," << h << " font \"sans,11\" background rgb \"white\" }\n"
     << "  set output \"" << name << ".\" . fmt\n"
     << plot << "  set output\n}\n";
   return o.str();
 }
 
 std::string bars_script(const Table& t) {
+  // Error columns with at least one value; a series without any value is left out (gnuplot refuses a
+  // histogram with no valid point).
   std::vector<std::size_t> cols;
-  for (std::size_t k = 0; k < t.columns.size(); ++k)
-    if (is_error_metric(t.columns[k])) cols.push_back(k);
+  std::vector<bool> ours, paper;
+  bool long_labels = false;
+  for (const auto& r : t.rows) long_labels = long_labels || short_label(r.label).size() > 5;
+  for (std::size_t k = 0; k < t.columns.size(); ++k) {
+    if (!is_error_metric(t.columns[k])) continue;
+    bool o = false, p = false;
+    for (const auto& r : t.rows) o = o || r.cells[k].n > 0, p = p || r.cells[k].has_paper;
+    if (!o && !p) continue;
+    cols.push_back(k), ours.push_back(o), paper.push_back(p);
+  }
   if (cols.empty() || t.rows.empty()) return "";
   std::ostringstream data, plot;
   for (std::size_t c = 0; c < cols.size(); ++c) {
@@ -109,11 +119,15 @@ std::string bars_script(const Table& t) {
   plot << "  set multiplot layout 1," << cols.size() << " title " << quoted(t.title + " (" + t.split + ")") << "\n"
        << "  set style data histograms\n  set style histogram errorbars gap 1 lw 1\n"
        << "  set style fill solid 0.85 border -1\n  set boxwidth 0.9\n  set grid ytics\n  set yrange [0:*]\n"
-       << "  set xtics rotate by -35 nomirror\n  set key top right\n  set ylabel \"mean error (m)\"\n";
+       << (long_labels ? "  set xtics rotate by -35 nomirror scale 0\n" : "  set xtics nomirror scale 0\n")
+       << "  set key top right\n  set ylabel \"mean error (m)\"\n";
   for (std::size_t c = 0; c < cols.size(); ++c) {
-    std::string head = t.columns[cols[c]];
-    plot << "  set title " << quoted(head) << "\n"
-         << "  plot $bars" << c << " using 2:3:xtic(1) title \"motionlab\" lc rgb \"#4878a8\", '' using 4:5 title \"paper\" lc rgb \"#bbbbbb\"\n";
+    const std::string block = "$bars" + std::to_string(c);
+    plot << "  set title " << quoted(t.columns[cols[c]]) << "\n  plot ";
+    if (ours[c]) plot << block << " using 2:3:xtic(1) title \"motionlab\" lc rgb \"#4878a8\"";
+    if (ours[c] && paper[c]) plot << ", ";
+    if (paper[c]) plot << block << " using 4:5" << (ours[c] ? "" : ":xtic(1)") << " title \"paper\" lc rgb \"#bbbbbb\"";
+    plot << "\n";
   }
   plot << "  unset multiplot\n";
   const int w = std::max(600, int(cols.size()) * std::max(300, int(t.rows.size()) * 60));
@@ -164,41 +178,54 @@ std::string curves_script(sqlite3* h, const std::vector<RowRuns>& rows) {
 std::string bev_script(const std::string& name, const std::string& label, const json& f) {
   const double cell = f.value("cell_m", 0.25), x0 = f.value("x_min", -32.0), y0 = f.value("y_min", -32.0);
   const int H = f.value("H", 256), W = f.value("W", 256);
-  std::ostringstream occ, arrows[2][2];  // [panel gt/pred][bg/fg]
+  // Per panel (GT, prediction): non-empty cells as squares, light red where that panel says FG, grey
+  // elsewhere; arrows of the moving cells (every second cell in each direction), red FG, blue BG.
+  std::ostringstream occ[2][2], arrows[2][2];  // [panel gt/pred][bg/fg]
   std::size_t n = 0;
   bool has_pred_fg = false;
   for (const auto& c : f.at("cells")) {
     const int i = c[0], j = c[1], gt_fg = c[2], pred_fg = c[3];
     const double x = x0 + (i + 0.5) * cell, y = y0 + (j + 0.5) * cell;
-    occ << num(x) << " " << num(y) << "\n";
+    occ[0][gt_fg == 1] << num(x) << " " << num(y) << "\n";
+    occ[1][pred_fg == 1] << num(x) << " " << num(y) << "\n";
     ++n;
     has_pred_fg = has_pred_fg || pred_fg >= 0;
-    if (i % 2 || j % 2) continue;  // every second cell in each direction carries an arrow
+    if (i % 2 || j % 2) continue;
     const double g[2] = {int(c[4]) / 100.0, int(c[5]) / 100.0}, p[2] = {int(c[6]) / 100.0, int(c[7]) / 100.0};
     if (g[0] != 0 || g[1] != 0) arrows[0][gt_fg == 1] << num(x) << " " << num(y) << " " << num(g[0]) << " " << num(g[1]) << "\n";
     if (p[0] != 0 || p[1] != 0) arrows[1][pred_fg != 0] << num(x) << " " << num(y) << " " << num(p[0]) << " " << num(p[1]) << "\n";
   }
   if (n == 0) return "";
   std::ostringstream d, plot;
-  d << "$occ << EOD\n" << occ.str() << "EOD\n";
   const char* names[2][2] = {{"$gt_bg", "$gt_fg"}, {"$pred_bg", "$pred_fg"}};
+  const char* cells[2][2] = {{"$gt_bg_cells", "$gt_fg_cells"}, {"$pred_bg_cells", "$pred_fg_cells"}};
+  d << "$occ << EOD\n" << occ[0][0].str() << occ[0][1].str() << "EOD\n";
   for (int p = 0; p < 2; ++p)
-    for (int k = 0; k < 2; ++k) d << names[p][k] << " << EOD\n" << arrows[p][k].str() << "EOD\n";
+    for (int k = 0; k < 2; ++k) {
+      d << names[p][k] << " << EOD\n" << arrows[p][k].str() << "EOD\n";
+      d << cells[p][k] << " << EOD\n" << occ[p][k].str() << "EOD\n";
+    }
   const std::string sample = f.value("sample", "");
+  const std::string half = num(cell / 2);
   plot << "  set multiplot layout 1,2 title " << quoted(label + " - test sample " + sample + " (arrows: 1 s displacement)") << "\n"
        << "  set size ratio -1\n  set xrange [" << num(x0 + 8 * cell) << ":" << num(x0 + (H - 8) * cell) << "]\n"
        << "  set yrange [" << num(y0 + 8 * cell) << ":" << num(y0 + (W - 8) * cell) << "]\n"
-       << "  set xlabel \"x (m)\"\n  set ylabel \"y (m)\"\n  set key top left opaque\n";
+       << "  set xlabel \"x (m)\"\n  set ylabel \"y (m)\"\n  set key top left opaque box\n  set style fill solid 1.0 noborder\n";
   for (int p = 0; p < 2; ++p) {
     const bool colour = p == 0 || has_pred_fg;
     plot << "  set title " << quoted(p == 0 ? "ground truth (FG/BG from boxes)" : colour ? "prediction (predicted FG/BG)" : "prediction (no FG/BG head)")
-         << "\n  plot $occ using 1:2 with dots lc rgb \"#b0b0b0\" title \"non-empty cell\"";
-    const std::string fg = arrows[p][1].str(), bg = arrows[p][0].str();
-    if (!fg.empty())
-      plot << ", " << names[p][1] << " using 1:2:3:4 with vectors head size 0.35,20 filled lw 1.2 lc rgb \"" << (colour ? "#d62728" : "#333333")
-           << "\" title " << quoted(colour ? "FG" : "motion");
-    if (!bg.empty())
-      plot << ", " << names[p][0] << " using 1:2:3:4 with vectors head size 0.35,20 filled lw 1.2 lc rgb \"#1f77b4\" title \"BG\"";
+         << "\n  plot ";
+    std::vector<std::string> parts;
+    if (!occ[p][0].str().empty())
+      parts.push_back(std::string(cells[p][0]) + " using 1:2:(" + half + "):(" + half + ") with boxxy lc rgb \"#d9d9d9\" title \"BG cell\"");
+    if (!occ[p][1].str().empty())
+      parts.push_back(std::string(cells[p][1]) + " using 1:2:(" + half + "):(" + half + ") with boxxy lc rgb \"#f4b6b6\" title \"FG cell\"");
+    if (!arrows[p][1].str().empty())
+      parts.push_back(std::string(names[p][1]) + " using 1:2:3:4 with vectors head size 0.35,20 filled lw 1.2 lc rgb \"" +
+                      (colour ? "#d62728" : "#333333") + "\" title " + quoted(colour ? "FG motion" : "motion"));
+    if (!arrows[p][0].str().empty())
+      parts.push_back(std::string(names[p][0]) + " using 1:2:3:4 with vectors head size 0.35,20 filled lw 1.2 lc rgb \"#1f77b4\" title \"BG motion\"");
+    for (std::size_t q = 0; q < parts.size(); ++q) plot << (q ? ", " : "") << parts[q];
     plot << "\n";
   }
   plot << "  unset multiplot\n";
