@@ -8,4 +8,8 @@ namespace motionlab {
 // 15% of the RCCD loss time went to the kernel before this).
 void tune_allocator();
 
+// In a forked child before exec: stdout and stderr into `log` (appended or truncated), stdin from
+// /dev/null. Async-signal-safe calls only.
+void redirect_child_stdio(const char* log, bool append);
+
 }  // namespace motionlab

@@ -13,6 +13,7 @@
 
 #include "core/error.hpp"
 #include "core/fs.hpp"
+#include "core/process.hpp"
 #include "report/report.hpp"
 #include "store/store.hpp"
 
@@ -239,14 +240,7 @@ void run_gnuplot(const std::string& gnuplot, const fs::path& dir, const std::str
   if (pid < 0) throw RuntimeFailure("fork failed");
   if (pid == 0) {
     if (::chdir(dir.c_str()) != 0) _exit(126);
-    const int fd = ::open(log.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-    if (fd >= 0) {
-      ::dup2(fd, 1);
-      ::dup2(fd, 2);
-      ::close(fd);
-    }
-    const int devnull = ::open("/dev/null", O_RDONLY);
-    if (devnull >= 0) ::dup2(devnull, 0);
+    redirect_child_stdio(log.c_str(), false);
     ::execlp(gnuplot.c_str(), gnuplot.c_str(), script.c_str(), static_cast<char*>(nullptr));
     _exit(127);
   }
