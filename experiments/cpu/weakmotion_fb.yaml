@@ -3,9 +3,11 @@
 # synthetic cpu data at 30 short epochs, 0.005 left the FG/BG head biased to FG (BG accuracy 72 %) and the
 # background moving; probes of FB (100 %): (alpha, phi) = (0.005, 0.005) static/slow/fast 0.284/1.172/5.209,
 # BG 72 %; (0.02, 0.02) 0.241/1.020/5.643, BG 79 %; (0.05, 0.2) 0.105/0.637/4.761, BG 87 %; (0.1, 1.0)
-# 0.026/0.659/6.494, BG 98 %. (0.1, 0.2) keeps the head calibrated without damping the fast motion.
+# 0.026/0.659/6.494, BG 98 %; (0.1, 0.2) 0.058/1.340/7.762, BG 96 %. One seed each: the differences in the
+# motion errors are within the seed noise (noise_floor.yaml); (0.1, 1.0) has the calibrated head and the
+# still background.
 base: ../profiles/cpu.yaml
 method: weakmotion_fb
 model: {name: weakmotionnet}
-loss: {preset: rccd_smooth, phi: 0.2, alpha_bg: 0.1}
+loss: {preset: rccd_smooth, phi: 1.0, alpha_bg: 0.1}
 data: {annotation_ratio: 0.01, annotation_mode: per_frame}
