@@ -1,16 +1,16 @@
 # The demo sweep (`motionlab demo`): Table 6 rows (a), (d), (g), (h) of the paper on the synthetic `cpu`
-# dataset, shortened to fit the 15-minute demo on 2 cores. WeakMotion-FB supervision without the
+# dataset, shortened to fit the 15-minute demo on 2 cores (8 runs of about 80 s). WeakMotion-FB supervision without the
 # segmentation head, as the paper's rows (a)-(h); the demo uses the full FG masks (100 %) so that no
 # PreSegNet stage is needed (sweeps/cpu/table6.yaml is the 1 % version with every row).
 name: demo
-title: "Demo: RCCD ablation (Table 6 rows a, d, g, h), synthetic cpu profile, 10 epochs"
+title: "Demo: RCCD ablation (Table 6 rows a, d, g, h), synthetic cpu profile, 6 epochs, 2 seeds"
 base: ../experiments/cpu/weakmotion_fb.yaml
 overrides:
   model.name: selfmotionnet
   data.annotation_ratio: 1.0
-  train.epochs: 10
-  train.milestones: [6, 8]
-  loss.conf_warmup_epochs: 3
+  train.epochs: 6
+  train.milestones: [4, 5]
+  loss.conf_warmup_epochs: 2
 axes:
   - variants:
       - label: "(a) Chamfer-L2 (baseline)"
@@ -25,11 +25,11 @@ axes:
       - label: "(h) RCCD + smooth"
         set: {loss.preset: rccd_smooth}
         reference: {static: 0.039, slow: 0.236, fast: 1.134}
-seeds: [0]
+seeds: [0, 1]
 report:
   columns: [static.mean, slow.mean, fast.mean]
   baseline: "(a) Chamfer-L2 (baseline)"
   split: test
   notes:
-    - "Synthetic data at the cpu profile (128 x 128 grid, half-width network, 10 epochs): compare the relative changes with the paper's, not the absolute errors."
+    - "Synthetic data at the cpu profile (128 x 128 grid, half-width network, 6 epochs, 2 seeds): compare the relative changes with the paper's, not the absolute errors."
     - "Paper values: Table 6 (nuScenes, WeakMotion-FB with 1 % masks, 80 epochs)."
