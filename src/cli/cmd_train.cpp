@@ -54,7 +54,25 @@ struct EvalRunOptions {
 
 int run_eval_run(const EvalRunOptions& o) {
   const auto m = train::evaluate_run(o.run_dir, o.split, o.threads, o.cache);
-  write_file_atomic(std::filesystem::path(o.run_dir) / "metrics.json", m.dump(2) + "\n");
+  // The run's metrics.json keeps what training wrote (the other split, timings, provenance): the test
+  // metrics sit at the top level, every other split under its name.
+  const auto file = std::filesystem::path(o.run_dir) / "metrics.json";
+  nlohmann::json out = m;
+  if (std::filesystem::exists(file)) {
+    try {
+      out = nlohmann::json::parse(read_file(file));
+      if (o.split == "test") {
+        for (const auto& [k, v] : m.items()) out[k] = v;
+      } else {
+        nlohmann::json sub = m;
+        sub.erase("split");
+        out[o.split] = sub;
+      }
+    } catch (const nlohmann::json::exception&) {
+      out = m;  // an unreadable file is replaced
+    }
+  }
+  write_file_atomic(file, out.dump(2) + "\n");
   std::printf("%s (%s):\n", o.run_dir.c_str(), o.split.c_str());
   print_metrics(m);
   return 0;

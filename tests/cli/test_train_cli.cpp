@@ -103,6 +103,14 @@ TEST(CliTrain, WeakMotionFbTrainsBothStagesAndEvaluates) {
   EXPECT_EQ(after["static"], before["static"]);
   EXPECT_EQ(after["fast"], before["fast"]);
   EXPECT_EQ(after["bg_acc"], before["bg_acc"]);
+  // What training wrote besides the test metrics survives, and --split val lands under "val".
+  EXPECT_EQ(after["training"], before["training"]);
+  EXPECT_EQ(after["train_seconds"], before["train_seconds"]);
+  const auto v = run_motionlab({"eval", run.string(), "--split", "val", "--threads", "2"});
+  ASSERT_EQ(v.exit_code, 0) << v.err;
+  const auto with_val = nlohmann::json::parse(read_file(run / "metrics.json"));
+  EXPECT_EQ(with_val["val"]["static"], before["val"]["static"]);
+  EXPECT_EQ(with_val["static"], before["static"]);
 }
 
 TEST(CliTrain, WeakMotionFbWithFullLabelsSkipsPreSegNet) {
