@@ -6,6 +6,7 @@
 #include <unistd.h>
 
 #include <cmath>
+#include <cstdint>
 #include <cstdlib>
 #include <map>
 #include <nlohmann/json.hpp>
@@ -259,6 +260,25 @@ void run_gnuplot(const std::string& gnuplot, const fs::path& dir, const std::str
 
 }  // namespace
 
+std::string base64(const std::string& in) {
+  static const char* const k = "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
+  std::string out;
+  out.reserve((in.size() + 2) / 3 * 4);
+  std::size_t i = 0;
+  for (; i + 2 < in.size(); i += 3) {
+    const unsigned v = (unsigned(std::uint8_t(in[i])) << 16) | (unsigned(std::uint8_t(in[i + 1])) << 8) | std::uint8_t(in[i + 2]);
+    out += k[v >> 18], out += k[(v >> 12) & 63], out += k[(v >> 6) & 63], out += k[v & 63];
+  }
+  if (i + 1 == in.size()) {
+    const unsigned v = unsigned(std::uint8_t(in[i])) << 16;
+    out += k[v >> 18], out += k[(v >> 12) & 63], out += "==";
+  } else if (i + 2 == in.size()) {
+    const unsigned v = (unsigned(std::uint8_t(in[i])) << 16) | (unsigned(std::uint8_t(in[i + 1])) << 8);
+    out += k[v >> 18], out += k[(v >> 12) & 63], out += k[(v >> 6) & 63], out += '=';
+  }
+  return out;
+}
+
 std::string find_gnuplot() {
   if (const char* e = std::getenv("MOTIONLAB_GNUPLOT")) {
     const std::string v = e;
@@ -324,6 +344,7 @@ std::vector<Figure> render_figures(const fs::path& db, const Table& t, const fs:
       const auto at = svg.find("<svg");
       f.svg = at == std::string::npos ? svg : svg.substr(at);
       if (!fs::exists(tmp / (name + ".png"))) throw RuntimeFailure("gnuplot made no " + (tmp / (name + ".png")).string());
+      if (f.svg.size() > kInlineSvgLimit) f.png_base64 = base64(read_file(tmp / (name + ".png")));
       figs.push_back(std::move(f));
     }
   } catch (...) {

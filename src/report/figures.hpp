@@ -18,7 +18,13 @@ struct Figure {
   std::string name, title;       // name: file stem (bars, curves, bev_row0, ...)
   std::filesystem::path png;     // relative to the report folder
   std::string svg;               // the SVG document without its XML prolog, for inlining into HTML
+  std::string png_base64;        // the PNG, inlined instead when the SVG is large (thousands of cells)
 };
+
+// SVGs above this size are inlined into the HTML as their PNG (a BEV field is ~0.7 MB of SVG, 0.1 MB of PNG).
+constexpr std::size_t kInlineSvgLimit = 200 * 1024;
+
+std::string base64(const std::string& bytes);
 
 // The gnuplot executable found on PATH ($MOTIONLAB_GNUPLOT overrides), or empty.
 std::string find_gnuplot();

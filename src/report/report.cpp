@@ -301,7 +301,12 @@ std::string render_html(const Table& t) {
   for (const auto& n : t.notes) o << "<p><em>" << html_escape(n) << "</em></p>\n";
   if (!t.figures.empty()) {
     o << "<h2>Figures</h2>\n";
-    for (const auto& f : t.figures) o << "<div class=\"figure\"><h3>" << html_escape(f.title) << "</h3>\n" << f.svg << "</div>\n";
+    for (const auto& f : t.figures) {
+      o << "<div class=\"figure\"><h3>" << html_escape(f.title) << "</h3>\n";
+      if (!f.png_base64.empty()) o << "<img alt=\"" << html_escape(f.name) << "\" src=\"data:image/png;base64," << f.png_base64 << "\">";
+      else o << f.svg;
+      o << "</div>\n";
+    }
   }
   o << "</body></html>\n";
   return o.str();

@@ -326,3 +326,14 @@ TEST(Store, AVersion1DatabaseIsMigratedKeepingItsRuns) {
   EXPECT_EQ(sqlite3_exec(s.handle(), "SELECT COUNT(*) FROM figures", nullptr, nullptr, nullptr), SQLITE_OK);
   EXPECT_EQ(sqlite3_exec(s.handle(), "SELECT COUNT(*) FROM submissions", nullptr, nullptr, nullptr), SQLITE_OK);
 }
+
+TEST(Report, Base64MatchesTheRfcVectors) {
+  EXPECT_EQ(report::base64(""), "");
+  EXPECT_EQ(report::base64("f"), "Zg==");
+  EXPECT_EQ(report::base64("fo"), "Zm8=");
+  EXPECT_EQ(report::base64("foo"), "Zm9v");
+  EXPECT_EQ(report::base64("foob"), "Zm9vYg==");
+  EXPECT_EQ(report::base64("fooba"), "Zm9vYmE=");
+  EXPECT_EQ(report::base64("foobar"), "Zm9vYmFy");
+  EXPECT_EQ(report::base64(std::string("\xff\x00\x10", 3)), "/wAQ");
+}
