@@ -5,10 +5,13 @@
 # BG 72 %; (0.02, 0.02) 0.241/1.020/5.643, BG 79 %; (0.05, 0.2) 0.105/0.637/4.761, BG 87 %; (0.1, 1.0)
 # 0.026/0.659/6.494, BG 98 %; (0.1, 0.2) 0.058/1.340/7.762, BG 96 %. One seed each: the differences in the
 # motion errors are within the seed noise (noise_floor.yaml); (0.1, 1.0) has the calibrated head and the
-# still background.
+# still background. phi stays at the public code's 0.005 here: the CCD combination weights the BG term by
+# the BG cell count (97 % of the non-empty cells) and the FG term by the FG cell count, so its BG weight is
+# already ~30x that of the FB sum; with phi 1.0 the cpu run collapsed to zero motion (static 0.000, slow
+# and fast equal to the zero predictor's, 2ef43064bb3e).
 base: ../profiles/cpu.yaml
 method: weakmotion_cvpr
 model: {name: weakmotionnet}
-loss: {preset: ccd_cvpr, phi: 1.0, alpha_bg: 0.1}
+loss: {preset: ccd_cvpr, phi: 0.005, alpha_bg: 0.1}
 train: {beta1: 1.0, beta2: 1.0}
 data: {annotation_ratio: 0.01, annotation_mode: per_frame}

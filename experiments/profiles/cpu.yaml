@@ -16,7 +16,12 @@ train:
   batch_size: 4
   lr: 0.001
   milestones: [15, 22, 27]
-  stage1_epochs: 10
+  stage1_epochs: 8
   stage1_batch_size: 16
+  # The synthetic cpu dataset has 416 training samples (26 scenes); each epoch draws a fresh 128 of them
+  # (PreSegNet: 320 of the 1248 labelled keyframes), so a job costs what 30 epochs of 128 samples cost
+  # while seeing 3x more scenes. PreSegNet's validation score peaks by epoch 3-5 here.
+  samples_per_epoch: 128
+  stage1_samples_per_epoch: 320
 loss:
   conf_warmup_epochs: 5

@@ -16,5 +16,7 @@ train:
   milestones: [1]
   stage1_epochs: 1
   stage1_batch_size: 4
+  samples_per_epoch: 0
+  stage1_samples_per_epoch: 0
 loss:
   conf_warmup_epochs: 1

@@ -8,6 +8,7 @@
 
 #include "core/error.hpp"
 #include "core/fs.hpp"
+#include "report/stats.hpp"
 #include "store/store.hpp"
 
 namespace fs = std::filesystem;
@@ -16,6 +17,8 @@ using nlohmann::json;
 namespace motionlab::report {
 
 namespace {
+
+constexpr double kSignificance = 0.05;  // a change with p >= this is marked "n.s."
 
 bool higher_is_better(const std::string& metric) { return metric.find("acc") != std::string::npos; }
 
@@ -50,7 +53,7 @@ std::string pm(const Cell& c, const std::string& metric) {
 std::string delta(const Cell& c) {
   if (!c.has_delta) return "";
   char b[32];
-  std::snprintf(b, sizeof b, " (%+.0f%%)", 100 * c.delta);
+  std::snprintf(b, sizeof b, c.has_p && !(c.p < kSignificance) ? " (%+.0f%%, n.s.)" : " (%+.0f%%)", 100 * c.delta);
   std::string s = b;
   const auto pos = s.find('-');
   if (pos != std::string::npos) s.replace(pos, 1, "\u2212");
@@ -180,6 +183,10 @@ Table build_table(const fs::path& db_path, const std::string& sweep) {
       if (base && &t.rows[i] != base && base->cells[k].n > 0 && !hib && base->cells[k].mean > 0) {
         c.has_delta = true;
         c.delta = (c.mean - base->cells[k].mean) / base->cells[k].mean;
+        if (c.n >= 2 && base->cells[k].n >= 2) {
+          c.has_p = true;
+          c.p = welch_t_test(c.mean, c.std, c.n, base->cells[k].mean, base->cells[k].std, base->cells[k].n).p;
+        }
       }
       if (best < 0 || (hib ? c.mean > t.rows[std::size_t(best)].cells[k].mean : c.mean < t.rows[std::size_t(best)].cells[k].mean))
         best = int(i);
@@ -193,7 +200,8 @@ std::string render_markdown(const Table& t) {
   std::ostringstream o;
   o << "# " << t.title << "\n\n";
   o << "Split: " << t.split << ". Mean ± std over seeds (n runs); errors in metres at 1 s; the paper's value beside each; "
-    << "relative change to the baseline row in brackets; best value per column in bold.\n\n";
+    << "relative change to the baseline row in brackets (n.s.: not significant, Welch's t-test over the seeds, p >= 0.05); "
+    << "best value per column in bold.\n\n";
   o << "| Row | n |";
   for (const auto& c : t.columns) o << " " << header_of(c) << " | paper |";
   o << "\n|---|---|";
@@ -240,7 +248,8 @@ std::string render_latex(const Table& t) {
     o << " \\\\\n";
   }
   o << "\\bottomrule\n\\end{tabular}\n\\caption{" << tex_escape(t.title)
-    << ". Mean $\\pm$ std over seeds; relative change to the baseline in brackets; best in bold.}\n\\end{table}\n";
+    << ". Mean $\\pm$ std over seeds; relative change to the baseline in brackets (n.s.: not significant, Welch's "
+       "$t$-test over the seeds, $p \\geq 0.05$); best in bold.}\n\\end{table}\n";
   return o.str();
 }
 
@@ -252,7 +261,7 @@ std::string render_html(const Table& t) {
     << ".best{font-weight:bold}.chart{margin-top:2em}</style></head><body>\n";
   o << "<h1>" << html_escape(t.title) << "</h1>\n<p>Split: " << html_escape(t.split)
     << ". Mean &plusmn; std over seeds; errors in metres at 1 s; paper values in grey; relative change to the baseline "
-       "in brackets; best per column in bold.</p>\n<table><tr><th>Row</th><th>n</th>";
+       "in brackets (n.s.: not significant, Welch's t-test over the seeds, p &ge; 0.05); best per column in bold.</p>\n<table><tr><th>Row</th><th>n</th>";
   for (const auto& c : t.columns) o << "<th>" << html_escape(header_of(c)) << "</th><th class=\"paper\">paper</th>";
   o << "</tr>\n";
   for (const auto& r : t.rows) {

@@ -20,6 +20,8 @@ struct Cell {
   double paper = 0;
   bool has_delta = false;
   double delta = 0;  // relative change to the baseline row
+  bool has_p = false;  // both this row and the baseline have >= 2 seeds
+  double p = 1;        // Welch's t-test of this row's seeds against the baseline's (two-sided)
   bool best = false;
 };
 

@@ -312,6 +312,7 @@ struct StageTimes {
 struct StageSpec {
   std::string name;  // "presegnet" | "motion"
   int epochs, batch_size;
+  int per_epoch = 0;  // items drawn per epoch (a fresh subset each epoch); 0 = all
   std::function<Batch(const std::vector<data::CacheEntry>&, int)> make;
   std::function<torch::Tensor(model::NetworkImpl&, Batch&, int, std::map<std::string, double>&, StageTimes&)> step;
   std::vector<data::CacheEntry> items;
@@ -388,6 +389,7 @@ bool run_stage(const Context& c, model::Network net, const StageSpec& st, const 
     std::iota(order.begin(), order.end(), 0);
     std::mt19937_64 rng(mix(std::uint64_t(c.cfg.seed), std::uint64_t(epoch) + (st.name == "presegnet" ? 1000000 : 0)));
     std::shuffle(order.begin(), order.end(), rng);
+    if (st.per_epoch > 0 && std::size_t(st.per_epoch) < order.size()) order.resize(std::size_t(st.per_epoch));
     std::vector<std::vector<data::CacheEntry>> batches;
     for (std::size_t i = 0; i < order.size(); i += std::size_t(st.batch_size)) {
       std::vector<data::CacheEntry> b;
@@ -450,7 +452,7 @@ bool run_stage(const Context& c, model::Network net, const StageSpec& st, const 
     json terms = json::object();
     for (const auto& [k, v] : sums) terms[k] = v / std::max(1, counted);
     json line = {{"stage", st.name}, {"epoch", epoch}, {"lr", lr}, {"loss", loss_sum / std::max(1, counted)},
-                 {"terms", terms}, {"seconds", secs}, {"samples_per_s", double(st.items.size()) / secs},
+                 {"terms", terms}, {"items", order.size()}, {"seconds", secs}, {"samples_per_s", double(order.size()) / secs},
                  {"times", times.to_json()}};
     if (st.select && epoch > st.epochs - st.select_last) {
       const double score = st.select(*net);
@@ -463,7 +465,7 @@ bool run_stage(const Context& c, model::Network net, const StageSpec& st, const 
     append_line(log, line);
     total.data += times.data, total.forward += times.forward, total.loss += times.loss, total.backward += times.backward,
         total.step += times.step;
-    total_samples += st.items.size();
+    total_samples += order.size();
     total_s += secs;
     model::save_checkpoint(ckpt, *net, {{"epoch", epoch}, {"stage", st.name}}, &opt);
   }
@@ -473,7 +475,7 @@ bool run_stage(const Context& c, model::Network net, const StageSpec& st, const 
     spdlog::info("{}: {} ends with epoch {} (best validation score {:.4f})", dir.string(), st.name, best_epoch, best_score);
   }
   if (summary) {
-    (*summary)[st.name] = {{"epochs", st.epochs}, {"items", st.items.size()},
+    (*summary)[st.name] = {{"epochs", st.epochs}, {"items", st.items.size()}, {"items_per_epoch", total_samples / std::size_t(std::max(1, st.epochs - start + 1))},
                            {"samples_per_s", total_s > 0 ? double(total_samples) / total_s : 0.0},
                            {"seconds", total_s}, {"times", total.to_json()}};
   }
@@ -483,29 +485,62 @@ bool run_stage(const Context& c, model::Network net, const StageSpec& st, const 
 // FG/BG of every in-range point of the three keyframes of every training sample, by PreSegNet in eval
 // mode (or train mode, the reference quirk) on each frame's own BEV in the current frame's coordinates.
 void predict_fg_masks(Context& c, model::NetworkImpl& net, const std::vector<data::CacheEntry>& items) {
-  if (c.cfg.train.presegnet_bn_train_mode) net.train();
+  const bool bn_train = c.cfg.train.presegnet_bn_train_mode;
+  if (bn_train) net.train();
   else net.eval();
   torch::NoGradGuard ng;
+  if (items.empty()) return;
   const std::int64_t H = c.grid.size_x(), W = c.grid.size_y(), C = c.grid.size_z();
-  for (const auto& e : items) {
-    const Sample s = load_sample(c, e, false);
-    std::array<std::vector<std::uint8_t>, 3> masks;
+  struct Loaded {
+    Sample s;
+    std::vector<int> frames;  // present, non-empty keyframes
+    torch::Tensor bev;        // (frames, 1, H, W, C)
+  };
+  // Loading and voxelising the next sample overlaps the forward pass of this one.
+  auto load = [&c, H, W, C](const data::CacheEntry& e) {
+    Loaded l{load_sample(c, e, false), {}, {}};
+    std::vector<torch::Tensor> bevs;
     for (int k = 0; k < 3; ++k) {
-      const Frame& f = s.frames[k];
+      const Frame& f = l.s.frames[k];
       if (!f.present || f.size() == 0) continue;
       const auto occ = data::voxelize(f.xyz.data(), f.size(), c.grid);
-      auto bev = torch::empty({1, 1, H, W, C}, torch::kFloat32);
+      auto bev = torch::empty({1, H, W, C}, torch::kFloat32);
       float* p = bev.data_ptr<float>();
       for (std::size_t i = 0; i < occ.size(); ++i) p[i] = float(occ[i]);
-      const auto out = net.forward(bev).fgbg[0];  // (2, H, W)
-      const auto fg = (out[1] > out[0]).to(torch::kUInt8).contiguous();
-      const auto* fp = fg.data_ptr<std::uint8_t>();
-      masks[std::size_t(k)].resize(f.size());
-      for (std::size_t i = 0; i < f.size(); ++i) {
-        masks[std::size_t(k)][i] = fp[c.grid.cell_x(f.xyz[3 * i]) * W + c.grid.cell_y(f.xyz[3 * i + 1])];
+      bevs.push_back(bev);
+      l.frames.push_back(k);
+    }
+    if (!bevs.empty()) l.bev = torch::stack(bevs);
+    return l;
+  };
+  std::future<Loaded> next = std::async(std::launch::async, load, items[0]);
+  for (std::size_t n = 0; n < items.size(); ++n) {
+    Loaded l = next.get();
+    if (n + 1 < items.size()) next = std::async(std::launch::async, load, items[n + 1]);
+    std::array<std::vector<std::uint8_t>, 3> masks;
+    if (!l.frames.empty()) {
+      // The three keyframes in one batch (eval-mode BatchNorm makes that exact); with the train-mode quirk
+      // each frame alone, so that its batch statistics are its own as in the reference.
+      torch::Tensor fgbg;  // (frames, 2, H, W)
+      if (bn_train) {
+        std::vector<torch::Tensor> outs;
+        for (std::int64_t q = 0; q < l.bev.size(0); ++q) outs.push_back(net.forward(l.bev.narrow(0, q, 1)).fgbg);
+        fgbg = torch::cat(outs);
+      } else {
+        fgbg = net.forward(l.bev).fgbg;
+      }
+      const auto fg = (fgbg.select(1, 1) > fgbg.select(1, 0)).to(torch::kUInt8).contiguous();  // (frames, H, W)
+      for (std::size_t q = 0; q < l.frames.size(); ++q) {
+        const int k = l.frames[q];
+        const Frame& f = l.s.frames[k];
+        const auto* fp = fg.data_ptr<std::uint8_t>() + std::int64_t(q) * H * W;
+        masks[std::size_t(k)].resize(f.size());
+        for (std::size_t i = 0; i < f.size(); ++i) {
+          masks[std::size_t(k)][i] = fp[c.grid.cell_x(f.xyz[3 * i]) * W + c.grid.cell_y(f.xyz[3 * i + 1])];
+        }
       }
     }
-    c.predicted_fg[e.name] = std::move(masks);
+    c.predicted_fg[items[n].name] = std::move(masks);
   }
 }
 
@@ -669,6 +704,7 @@ RunResult train_run(const config::ResolvedExperiment& exp, const TrainOptions& o
     st.name = "presegnet";
     st.epochs = c.cfg.train.stage1_epochs;
     st.batch_size = c.cfg.train.stage1_batch_size;
+    st.per_epoch = c.cfg.train.stage1_samples_per_epoch;
     // Items: (sample, frame) pairs whose keyframe carries labels; the name encodes the frame.
     for (const auto& e : train_items) {
       const auto f = data::CacheFile::open(e.file, c.hash, false);
@@ -749,6 +785,7 @@ RunResult train_run(const config::ResolvedExperiment& exp, const TrainOptions& o
   st.name = "motion";
   st.epochs = c.cfg.train.epochs;
   st.batch_size = c.cfg.train.batch_size;
+  st.per_epoch = c.cfg.train.samples_per_epoch;
   st.items = train_items;
   st.make = [&c](const std::vector<data::CacheEntry>& e, int epoch) { return make_batch(c, e, epoch); };
   const bool self_only = c.method.name == "selfmotion_ng";

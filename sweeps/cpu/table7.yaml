@@ -6,7 +6,7 @@ base: ../../experiments/cpu/weakmotion_fb.yaml
 axes:
   - variants:
       - {label: "raw points", set: {method: raw_points}, reference: {}}
-      - {label: "non-ground points (WeakMotion-NG)", set: {method: weakmotion_ng}, reference: {}}
+      - {label: "non-ground points (WeakMotion-NG)", set: {method: weakmotion_ng, loss.phi: 0.005}, reference: {}}
       - {label: "predicted FG points (WeakMotion-FB)", set: {method: weakmotion_fb}, reference: {}}
   - zip: {data.annotation_ratio: [0.01, 0.001], data.annotation_mode: [per_frame, one_frame_per_sequence]}
 seeds: [0, 1, 2]

@@ -116,9 +116,18 @@ TEST(CliTrain, WeakMotionFbTrainsBothStagesAndEvaluates) {
 TEST(CliTrain, WeakMotionFbWithFullLabelsSkipsPreSegNet) {
   TempDir d;
   prepare(d);
-  const auto r = run_motionlab(tiny_args(d, "weakmotion_fb", {"data.annotation_ratio=1.0"}));
+  const auto r = run_motionlab(tiny_args(d, "weakmotion_fb", {"data.annotation_ratio=1.0", "train.samples_per_epoch=2"}));
   ASSERT_EQ(r.exit_code, 0) << r.err;
-  EXPECT_FALSE(fs::exists(only_run(d) / "checkpoints/presegnet_last.pt"));
+  const auto run = only_run(d);
+  EXPECT_FALSE(fs::exists(run / "checkpoints/presegnet_last.pt"));
+  // train.samples_per_epoch: each epoch trains on a subset of that size, drawn afresh from the whole split.
+  const auto summary = nlohmann::json::parse(read_file(run / "metrics.json"))["training"]["motion"];
+  EXPECT_GT(summary["items"].get<int>(), 2);
+  EXPECT_EQ(summary["items_per_epoch"].get<int>(), 2);
+  std::istringstream lines(read_file(run / "train.jsonl"));
+  int epochs = 0;
+  for (std::string line; std::getline(lines, line); ++epochs) EXPECT_EQ(nlohmann::json::parse(line)["items"], 2) << line;
+  EXPECT_EQ(epochs, 2);
 }
 
 TEST(CliTrain, WeakMotionNgTrains) { train_method("weakmotion_ng", true); }

@@ -13,6 +13,7 @@
 #include "core/error.hpp"
 #include "core/fs.hpp"
 #include "report/report.hpp"
+#include "report/stats.hpp"
 #include "store/store.hpp"
 #include "support/testing.hpp"
 #include "sweep/spec.hpp"
@@ -210,6 +211,13 @@ TEST(Report, TablesMatchTheGoldenFiles) {
   EXPECT_NEAR(t.rows[0].cells[0].mean, 0.55, 1e-12);
   EXPECT_NEAR(t.rows[0].cells[0].std, std::sqrt(0.005), 1e-12);
   EXPECT_NEAR(t.rows[1].cells[0].delta, (0.09 - 0.55) / 0.55, 1e-12);
+  // Welch's t-test of each row's seeds against the baseline's: two seeds leave ~1 degree of freedom, so even
+  // the -84 % static change is not significant at 5 % (t = 9.0, p = 0.06) and is marked "n.s.".
+  EXPECT_FALSE(t.rows[0].cells[0].has_p);
+  ASSERT_TRUE(t.rows[1].cells[0].has_p);
+  EXPECT_NEAR(t.rows[1].cells[0].p, report::welch_t_test(0.09, std::sqrt(0.0002), 2, 0.55, std::sqrt(0.005), 2).p, 1e-12);
+  EXPECT_GT(t.rows[1].cells[0].p, 0.05);
+  EXPECT_LT(t.rows[1].cells[0].p, 0.10);
   EXPECT_TRUE(t.rows[2].cells[0].best);
   EXPECT_TRUE(t.rows[2].cells[3].best);  // accuracy: the highest is best
   check_golden(report::render_markdown(t), "fixed.md");

@@ -92,6 +92,8 @@ struct TrainConfig {
   double beta2 = 5.0;
   int stage1_epochs = 40;      // PreSegNet (WeakMotion-FB with partial labels)
   int stage1_batch_size = 32;
+  int samples_per_epoch = 0;         // 0 = every training sample each epoch
+  int stage1_samples_per_epoch = 0;  // PreSegNet keyframes per epoch; 0 = all
   bool presegnet_bn_train_mode = false;
 
   template <class V>
@@ -105,6 +107,10 @@ struct TrainConfig {
     v("beta2", beta2, Rule().at_least(0).doc("weight of the motion loss"));
     v("stage1_epochs", stage1_epochs, Rule().between(1, 10000).doc("PreSegNet epochs (stage 1 of WeakMotion-FB)"));
     v("stage1_batch_size", stage1_batch_size, Rule().between(1, 4096).doc("PreSegNet batch size"));
+    v("samples_per_epoch", samples_per_epoch,
+      Rule().at_least(0).doc("training samples drawn (without replacement) per epoch; 0 = the whole split"));
+    v("stage1_samples_per_epoch", stage1_samples_per_epoch,
+      Rule().at_least(0).doc("labelled keyframes drawn per PreSegNet epoch; 0 = all"));
     v("presegnet_bn_train_mode", presegnet_bn_train_mode,
       Rule().doc("predict the stage-2 FG masks with BatchNorm in train mode (the reference quirk)"));
   }

@@ -33,14 +33,17 @@ const Registry<SynthProfile>& synth_profiles() {
     r->add("tiny", tiny.doc, tiny);
     SynthProfile cpu;
     cpu.name = "cpu";
-    cpu.scenes = 12;
+    // 40 scenes: train 26 / val 4 / test 10. The test split's size sets how many moving objects the slow and
+    // fast errors average over (3 test scenes gave 210 slow cells, and a seed-to-seed std of 16 %); the cpu
+    // experiment profile draws 128 training samples per epoch from the 416, so a job's cost does not grow.
+    cpu.scenes = 40;
     cpu.duration_s = 10.0;
     cpu.lidar.azimuth_steps = 600;
     // Denser traffic than a typical city street: the CPU budget sees ~100x fewer samples than nuScenes,
     // so moving objects must be common enough for the self-supervised signal to show within minutes.
     cpu.scene.moving_vehicles = 26, cpu.scene.cyclists = 8, cpu.scene.pedestrians = 24, cpu.scene.parked_vehicles = 4,
     cpu.scene.cones = 2;
-    cpu.doc = "12 scenes x 10 s, 32 beams x 600 steps (0.6 deg; ~2400 sweeps, ~0.8 GB): the CPU ablations";
+    cpu.doc = "40 scenes x 10 s, 32 beams x 600 steps (0.6 deg; ~8000 sweeps, ~2.7 GB): the CPU ablations";
     r->add("cpu", cpu.doc, cpu);
     SynthProfile paper;
     paper.name = "paper";
