@@ -1,5 +1,5 @@
 # The demo sweep (`motionlab demo`): Table 6 rows (a), (d), (g), (h) of the paper on the synthetic `cpu`
-# dataset, shortened to fit the 15-minute demo on 2 cores (8 runs of about 80 s). WeakMotion-FB supervision without the
+# dataset, shortened to fit the 15-minute demo on 2 cores (8 runs of about 71 s). WeakMotion-FB supervision without the
 # segmentation head, as the paper's rows (a)-(h); the demo uses the full FG masks (100 %) so that no
 # PreSegNet stage is needed (sweeps/cpu/table6.yaml is the 1 % version with every row).
 name: demo
