@@ -23,6 +23,13 @@ void print_metrics(const nlohmann::json& m) {
     std::printf("  %-6s n=%-7lld mean %.4f  median %.4f\n", g, (long long)m[g]["count"].get<std::int64_t>(),
                 m[g]["mean"].get<double>(), m[g]["median"].get<double>());
   }
+  if (m.contains("static_sources")) {
+    const auto& src = m["static_sources"];
+    std::printf("  static error from background cells %.4f (%.2f%% moved), from still objects %.4f (%lld cells, %.1f%% moved)\n",
+                src["bg"]["share_of_static_mean"].get<double>(), 100 * src["bg"]["moved_fraction"].get<double>(),
+                src["fg"]["share_of_static_mean"].get<double>(), (long long)src["fg"]["count"].get<std::int64_t>(),
+                100 * src["fg"]["moved_fraction"].get<double>());
+  }
   if (m.contains("bg_acc")) {
     std::printf("  FG/BG accuracy: BG %.1f%%  FG %.1f%%  overall %.1f%%\n", 100 * m["bg_acc"].get<double>(),
                 100 * m["fg_acc"].get<double>(), 100 * m["overall_acc"].get<double>());

@@ -51,7 +51,16 @@ void Evaluator::add(const EvalSample& s) {
       const bool bg = s.fgbg && !(s.fgbg[HW + c] > s.fgbg[c]);
       if (bg || std::hypot(double(dx), double(dy)) <= opt_.zero_below) dx = dy = 0.0f;
       zero_sum_[group] += L;
-      errors_[group].push_back(std::hypot(double(g[0]) - double(dx), double(g[1]) - double(dy)));
+      const double err = std::hypot(double(g[0]) - double(dx), double(g[1]) - double(dy));
+      errors_[group].push_back(err);
+      if (group == 0 && s.category) {
+        const float* cat = &s.category[c * 5];
+        auto& src = static_sources_[std::max_element(cat, cat + 5) - cat == 0 ? 0 : 1];
+        ++src.count;
+        if (dx != 0.0f || dy != 0.0f) ++src.moved;
+        src.error_sum += err;
+        any_category_ = true;
+      }
     }
   }
 }
@@ -65,6 +74,9 @@ Metrics Evaluator::result() const {
     m.groups[k].median = median_of(e);
     m.zero_motion_mean[k] = e.empty() ? 0.0 : zero_sum_[k] / double(e.size());
   }
+  m.has_static_sources = any_category_;
+  m.static_sources[0] = static_sources_[0];
+  m.static_sources[1] = static_sources_[1];
   if (any_fgbg_) {
     m.has_accuracy = true;
     m.bg_total = confusion_[0][0] + confusion_[0][1];
@@ -84,6 +96,19 @@ nlohmann::json Metrics::to_json() const {
     j[names[k]] = {{"count", groups[k].count}, {"mean", groups[k].mean}, {"median", groups[k].median}};
   }
   j["zero_motion"] = {{"static", zero_motion_mean[0]}, {"slow", zero_motion_mean[1]}, {"fast", zero_motion_mean[2]}};
+  if (has_static_sources) {
+    // Each source's share of the static mean: sum of its errors over all static cells.
+    const double n = double(groups[0].count);
+    const char* src_names[2] = {"bg", "fg"};
+    for (int k = 0; k < 2; ++k) {
+      const auto& s = static_sources[k];
+      j["static_sources"][src_names[k]] = {
+          {"count", s.count},
+          {"moved_fraction", s.count ? double(s.moved) / double(s.count) : 0.0},
+          {"mean", s.count ? s.error_sum / double(s.count) : 0.0},
+          {"share_of_static_mean", n > 0 ? s.error_sum / n : 0.0}};
+    }
+  }
   if (has_accuracy) {
     j["bg_acc"] = bg_acc;
     j["fg_acc"] = fg_acc;

@@ -34,8 +34,17 @@ struct GroupStats {
   double mean = 0, median = 0;
 };
 
+// Where the static error comes from: static cells split by their GT category (argmax; 0 = BG), with the
+// share of cells whose prediction survived the zeroing ("moved") and their mean error.
+struct StaticSource {
+  std::size_t count = 0, moved = 0;
+  double error_sum = 0;
+};
+
 struct Metrics {
   GroupStats groups[3];  // static, slow, fast
+  bool has_static_sources = false;
+  StaticSource static_sources[2];  // [0] BG-category cells, [1] FG-category cells (parked objects)
   double zero_motion_mean[3] = {0, 0, 0};  // the same cells scored for a predictor of zero motion
   bool has_accuracy = false;
   double bg_acc = 0, fg_acc = 0, overall_acc = 0;
@@ -54,6 +63,8 @@ class Evaluator {
   EvalOptions opt_;
   std::vector<double> errors_[3];
   double zero_sum_[3] = {0, 0, 0};  // errors of the zero-motion predictor, for reference
+  StaticSource static_sources_[2];
+  bool any_category_ = false;
   std::uint64_t confusion_[2][2] = {{0, 0}, {0, 0}};  // [gt][pred], 0 = BG
   bool any_fgbg_ = false;
   std::size_t samples_ = 0;

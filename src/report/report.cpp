@@ -26,7 +26,8 @@ std::string header_of(const std::string& c) {
   static const std::map<std::string, std::string> names{
       {"static.mean", "Static mean"}, {"static.median", "Static median"}, {"slow.mean", "Slow mean"},
       {"slow.median", "Slow median"}, {"fast.mean", "Fast mean"},         {"fast.median", "Fast median"},
-      {"bg_acc", "BG acc"},           {"fg_acc", "FG acc"},               {"overall_acc", "Overall acc"}};
+      {"bg_acc", "BG acc"},           {"fg_acc", "FG acc"},               {"overall_acc", "Overall acc"},
+      {"static_bg", "Static from BG cells"}, {"static_fg", "Static from still objects"}};
   auto it = names.find(c);
   return it == names.end() ? c : it->second;
 }

@@ -282,6 +282,14 @@ void Store::import_run(const std::string& run_id, const fs::path& dir) {
       }
       for (const char* a : {"bg_acc", "fg_acc", "overall_acc"})
         if (m.contains(a)) one(a, m[a].get<double>());
+      // The static mean split into background-category and object-category cells (eval/metrics.hpp).
+      if (m.contains("static_sources")) {
+        for (const char* k : {"bg", "fg"}) {
+          const auto& src = m["static_sources"][k];
+          one(std::string("static_") + k, src.value("share_of_static_mean", 0.0));
+          one(std::string("static_") + k + ".moved", src.value("moved_fraction", 0.0));
+        }
+      }
     };
     put(metrics.value("split", "test"), metrics);
     if (metrics.contains("val")) put("val", metrics["val"]);

@@ -153,3 +153,56 @@ TEST(BevFigure, TheSampleWithTheMostMovingCellsIsChosen) {
   std::fill(a.gt.begin(), a.gt.end(), 0.f);
   EXPECT_EQ(eval::moving_cells(a.view()), 0u);
 }
+
+// The static error split by GT category: background cells the head let move, and parked objects.
+TEST(Evaluator, SplitsTheStaticErrorIntoBackgroundAndObjectCells) {
+  const int steps = 20, H = 20, W = 20;  // ROI: rows and columns 8..11
+  const std::size_t HW = std::size_t(H) * std::size_t(W);
+  std::vector<float> gt(std::size_t(steps) * HW * 2, 0.f), valid(std::size_t(steps) * HW, 0.f), pred(2 * HW, 0.f),
+      fgbg(2 * HW, 0.f), cat(HW * 5, 0.f), non_empty(HW, 1.f);
+  auto cell = [&](int i, int j, float px, float py, bool head_fg, std::vector<float> category) {
+    const std::size_t c = std::size_t(i) * std::size_t(W) + std::size_t(j);
+    for (int n = 0; n < steps; ++n) valid[std::size_t(n) * HW + c] = 1.f;
+    pred[c] = px, pred[HW + c] = py;
+    fgbg[c] = head_fg ? 0.f : 1.f, fgbg[HW + c] = head_fg ? 1.f : 0.f;
+    for (int k = 0; k < 5; ++k) cat[c * 5 + std::size_t(k)] = category[std::size_t(k)];
+    return c;
+  };
+  cell(8, 8, 0.5f, 0.f, true, {1, 0, 0, 0, 0});        // BG called FG, 1 m/s at 1 s: moved, error 1
+  cell(8, 9, 0.05f, 0.f, true, {1, 0, 0, 0, 0});       // 0.1 m at 1 s: zeroed by the 0.2 m rule
+  cell(8, 10, 3.f, 3.f, false, {1, 0, 0, 0, 0});       // head says BG: zeroed
+  cell(9, 8, 0.3f, 0.4f, true, {0, 1, 0, 0, 0});       // parked car moving 1 m/s: error 1
+  cell(9, 9, 0.f, 0.f, true, {0.3f, 0.7f, 0, 0, 0});   // soft category, argmax vehicle: still
+  const std::size_t moving = cell(10, 10, 1.f, 0.f, true, {0, 1, 0, 0, 0});
+  for (int n = 0; n < steps; ++n) gt[(std::size_t(n) * HW + moving) * 2] = 2.f * float(n + 1) / float(steps);
+  eval::EvalSample s;
+  s.steps = steps, s.H = H, s.W = W;
+  s.gt_disp = gt.data(), s.valid = valid.data(), s.pred = pred.data(), s.fgbg = fgbg.data();
+  s.category = cat.data(), s.non_empty = non_empty.data();
+  eval::Evaluator ev;
+  ev.add(s);
+  const auto m = ev.result();
+  ASSERT_EQ(m.groups[0].count, 5u);
+  EXPECT_NEAR(m.groups[0].mean, 2.0 / 5.0, 1e-6);
+  ASSERT_TRUE(m.has_static_sources);
+  EXPECT_EQ(m.static_sources[0].count, 3u);
+  EXPECT_EQ(m.static_sources[0].moved, 1u);
+  EXPECT_NEAR(m.static_sources[0].error_sum, 1.0, 1e-6);
+  EXPECT_EQ(m.static_sources[1].count, 2u);
+  EXPECT_EQ(m.static_sources[1].moved, 1u);
+  EXPECT_NEAR(m.static_sources[1].error_sum, 1.0, 1e-6);
+  const auto j = m.to_json();
+  EXPECT_NEAR(j["static_sources"]["bg"]["mean"].get<double>(), 1.0 / 3.0, 1e-6);
+  EXPECT_NEAR(j["static_sources"]["bg"]["moved_fraction"].get<double>(), 1.0 / 3.0, 1e-12);
+  EXPECT_NEAR(j["static_sources"]["fg"]["mean"].get<double>(), 0.5, 1e-6);
+  // The two shares add up to the static mean.
+  EXPECT_NEAR(j["static_sources"]["bg"]["share_of_static_mean"].get<double>() +
+                  j["static_sources"]["fg"]["share_of_static_mean"].get<double>(),
+              m.groups[0].mean, 1e-9);
+  // Without a category map (predictions scored alone) there is no split.
+  s.category = nullptr, s.fgbg = nullptr, s.non_empty = nullptr;
+  eval::Evaluator bare;
+  bare.add(s);
+  EXPECT_FALSE(bare.result().has_static_sources);
+  EXPECT_FALSE(bare.result().to_json().contains("static_sources"));
+}
