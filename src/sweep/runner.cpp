@@ -114,7 +114,9 @@ std::string shell_quote(const std::string& s) {
   return o + "'";
 }
 
-std::vector<Job> register_jobs(const RunnerOptions& o, store::Store& db, SweepSpec& spec) {
+// reimport: import every finished folder again (`collect`), so that a run re-evaluated with `eval RUN_DIR`
+// (or scored by a newer evaluator) reaches the reports.
+std::vector<Job> register_jobs(const RunnerOptions& o, store::Store& db, SweepSpec& spec, bool reimport = false) {
   spec = read_sweep(o.spec);
   auto jobs = expand(spec);
   db.upsert_sweep(spec.name, spec.to_json());
@@ -124,7 +126,7 @@ std::vector<Job> register_jobs(const RunnerOptions& o, store::Store& db, SweepSp
     // The run folder is the source of truth: a finished folder is imported, whatever the database says.
     const auto r = db.run(j.experiment.run_id);
     const bool done = folder_done(j);
-    if (done && r && r->state != "done") db.import_run(j.experiment.run_id, run_dir(j));
+    if (done && r && (r->state != "done" || reimport)) db.import_run(j.experiment.run_id, run_dir(j));
     if (!done && r && r->state == "done") db.reset(j.experiment.run_id);  // stale or deleted folder
   }
   return jobs;
@@ -378,20 +380,26 @@ SubmitResult submit(const RunnerOptions& o, const SubmitOptions& so, std::ostrea
 CollectSummary collect(const RunnerOptions& o, std::ostream& out, const std::string& squeue) {
   store::Store db(o.db);
   SweepSpec spec;
-  const auto jobs = register_jobs(o, db, spec);  // imports finished folders
+  const auto jobs = register_jobs(o, db, spec, true);  // imports finished folders, again if already done
   const auto subs = db.submissions(spec.name);
   // The jobs SLURM still knows (array tasks are listed with their own job ids and as <array>_<task>).
+  // squeue is asked only when something here came from SLURM.
+  bool slurm_involved = !subs.empty();
+  for (const auto& r : db.sweep_runs(spec.name))
+    if (r.state == "running" && !slurm_job_of(r.lease_owner).empty()) slurm_involved = true;
   std::set<std::string> active;
   bool queue_known = false;
-  try {
-    const auto [rc, text] = capture({squeue, "-h", "-o", "%A %F %i"});
-    if (rc == 0) {
-      queue_known = true;
-      std::istringstream in(text);
-      for (std::string tok; in >> tok;) active.insert(tok);
+  if (slurm_involved) {
+    try {
+      const auto [rc, text] = capture({squeue, "-h", "-o", "%A %F %i"});
+      if (rc == 0) {
+        queue_known = true;
+        std::istringstream in(text);
+        for (std::string tok; in >> tok;) active.insert(tok);
+      }
+    } catch (const RuntimeFailure&) {
+      // no SLURM client here: leases are left to --stale-after
     }
-  } catch (const RuntimeFailure&) {
-    // no SLURM client here: leases are left to --stale-after
   }
   CollectSummary sum;
   sum.total = int(jobs.size());

@@ -10,6 +10,8 @@
 #include <random>
 #include <thread>
 
+#include <nlohmann/json.hpp>
+
 #include "core/fs.hpp"
 #include "support/testing.hpp"
 
@@ -93,6 +95,19 @@ TEST(CliSweep, PlanRunSkipAndReport) {
   EXPECT_NE(md.find("0.5240"), std::string::npos);  // the paper's number beside ours
   EXPECT_TRUE(fs::exists(d / "report/tiny.html"));
   EXPECT_TRUE(fs::exists(d / "report/tiny.tex"));
+  // A finished run re-scored in its folder (as `eval RUN_DIR` does) reaches the store on `collect`; with
+  // no SLURM submission, collect does not ask squeue.
+  const fs::path one = fs::directory_iterator(d / "runs")->path();
+  auto m = nlohmann::json::parse(read_file(one / "metrics.json"));
+  m["static"]["mean"] = 7.25;
+  write_file_atomic(one / "metrics.json", m.dump());
+  d.write("squeue-marker", "#!/bin/sh\ntouch " + (d / "squeue-was-called").string() + "\nexit 0\n");
+  fs::permissions(d / "squeue-marker", fs::perms::owner_all);
+  const auto col = run_motionlab(sweep_args(d, "collect", {"--squeue", (d / "squeue-marker").string()}));
+  ASSERT_EQ(col.exit_code, 0) << col.err;
+  EXPECT_NE(col.out.find("3 of 3 done"), std::string::npos) << col.out;
+  EXPECT_FALSE(fs::exists(d / "squeue-was-called"));
+  EXPECT_EQ(query_int(d / "r.sqlite", "SELECT COUNT(*) FROM metrics WHERE split = 'test' AND name = 'static.mean' AND value = 7.25"), 1);
   expect_each_run_trained_once(d);
 }
 
