@@ -1,5 +1,4 @@
 // `motionlab model summary|import|run`: layer tables, import of reference checkpoints, inference on npy.
-#include <ATen/autocast_mode.h>
 
 #include <CLI/CLI.hpp>
 #include <filesystem>
@@ -118,17 +117,7 @@ int run_model_run(const ModelRunOptions& opt) {
   fast.fold_bn = opt.fold_bn;
   loaded.net->set_fast_path(fast);
   c10::InferenceMode guard;
-  if (opt.bf16) {
-    at::autocast::set_autocast_cpu_dtype(at::kBFloat16);
-    at::autocast::set_cpu_enabled(true);
-  }
-  model::NetOutput out = loaded.net->forward(bev);
-  if (opt.bf16) {
-    at::autocast::set_cpu_enabled(false);
-    at::autocast::clear_cache();
-    if (out.disp.defined()) out.disp = out.disp.to(torch::kFloat32);
-    if (out.fgbg.defined()) out.fgbg = out.fgbg.to(torch::kFloat32);
-  }
+  const model::NetOutput out = model::forward_in_precision(*loaded.net, bev, opt.bf16);
   fs::create_directories(opt.out);
   if (out.disp.defined()) write_npy_tensor(fs::path(opt.out) / "disp.npy", out.disp.squeeze(0));
   if (out.fgbg.defined()) write_npy_tensor(fs::path(opt.out) / "fgbg.npy", out.fgbg.squeeze(0));

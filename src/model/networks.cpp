@@ -1,5 +1,7 @@
 #include "model/networks.hpp"
 
+#include <ATen/autocast_mode.h>
+
 #include <cmath>
 
 #include "core/error.hpp"
@@ -280,6 +282,31 @@ std::int64_t parameter_count(const torch::nn::Module& m) {
   std::int64_t n = 0;
   for (const auto& p : m.parameters()) n += p.numel();
   return n;
+}
+
+NetOutput forward_in_precision(NetworkImpl& net, const torch::Tensor& bev, bool bf16) {
+  if (!bf16) return net.forward(bev);
+  struct Autocast {  // restores the caller's autocast state, also when forward throws
+    bool was_on = at::autocast::is_cpu_enabled();
+    at::ScalarType was_type = at::autocast::get_autocast_cpu_dtype();
+    Autocast() {
+      at::autocast::set_autocast_cpu_dtype(at::kBFloat16);
+      at::autocast::set_cpu_enabled(true);
+    }
+    ~Autocast() {
+      at::autocast::set_cpu_enabled(was_on);
+      at::autocast::set_autocast_cpu_dtype(was_type);
+      if (!was_on) at::autocast::clear_cache();  // the cached bf16 weight copies: stale after an optimizer step
+    }
+  };
+  NetOutput out;
+  {
+    Autocast guard;
+    out = net.forward(bev);
+  }
+  if (out.disp.defined()) out.disp = out.disp.to(torch::kFloat32);
+  if (out.fgbg.defined()) out.fgbg = out.fgbg.to(torch::kFloat32);
+  return out;
 }
 
 }  // namespace motionlab::model

@@ -120,6 +120,11 @@ class NetworkImpl : public torch::nn::Module {
 };
 using Network = std::shared_ptr<NetworkImpl>;
 
+// One forward pass with the convolutions (and matrix products) autocast to bfloat16 when `bf16`: the
+// training option train.precision = bf16 and `model run --bf16`. Parameters, BatchNorm statistics and
+// gradients stay fp32; the outputs come back as fp32. Without `bf16` it is net.forward(bev).
+NetOutput forward_in_precision(NetworkImpl& net, const torch::Tensor& bev, bool bf16);
+
 class PreSegNetImpl : public NetworkImpl {
  public:
   explicit PreSegNetImpl(ModelOptions o);

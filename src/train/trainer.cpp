@@ -102,6 +102,11 @@ struct Context {
   std::map<std::string, std::array<std::vector<std::uint8_t>, 3>> predicted_fg;  // PreSegNet masks
 };
 
+// One forward pass in the run's precision (train.precision; outputs fp32).
+model::NetOutput forward(const Context& c, model::NetworkImpl& net, const torch::Tensor& x) {
+  return model::forward_in_precision(net, x, c.cfg.train.precision == "bf16");
+}
+
 Sample load_sample(const Context& c, const data::CacheEntry& e, bool with_gt) {
   const auto f = data::CacheFile::open(e.file, c.hash, true);
   Sample s;
@@ -524,10 +529,10 @@ void predict_fg_masks(Context& c, model::NetworkImpl& net, const std::vector<dat
       torch::Tensor fgbg;  // (frames, 2, H, W)
       if (bn_train) {
         std::vector<torch::Tensor> outs;
-        for (std::int64_t q = 0; q < l.bev.size(0); ++q) outs.push_back(net.forward(l.bev.narrow(0, q, 1)).fgbg);
+        for (std::int64_t q = 0; q < l.bev.size(0); ++q) outs.push_back(forward(c, net, l.bev.narrow(0, q, 1)).fgbg);
         fgbg = torch::cat(outs);
       } else {
-        fgbg = net.forward(l.bev).fgbg;
+        fgbg = forward(c, net, l.bev).fgbg;
       }
       const auto fg = (fgbg.select(1, 1) > fgbg.select(1, 0)).to(torch::kUInt8).contiguous();  // (frames, H, W)
       for (std::size_t q = 0; q < l.frames.size(); ++q) {
@@ -559,7 +564,7 @@ double presegnet_val_score(const Context& c, model::NetworkImpl& net, const std:
     auto bev = torch::empty({1, 1, H, W, C}, torch::kFloat32);
     float* p = bev.data_ptr<float>();
     for (std::size_t i = 0; i < occ.size(); ++i) p[i] = float(occ[i]);
-    const auto fgbg = net.forward(bev).fgbg[0].contiguous();
+    const auto fgbg = forward(c, net, bev).fgbg[0].contiguous();
     eval::EvalSample es;
     es.steps = s.steps, es.H = int(H), es.W = int(W);
     es.gt_disp = s.gt_disp.data(), es.valid = s.valid.data(), es.pred = zeros.data();
@@ -580,7 +585,7 @@ json evaluate(const Context& c, model::NetworkImpl& net, const std::vector<data:
   std::size_t best_moving = 0;
   for (const auto& e : entries) {
     const Sample s = load_sample(c, e, true);
-    const auto out = net.forward(s.bev.unsqueeze(0));
+    const auto out = forward(c, net, s.bev.unsqueeze(0));
     const auto disp = out.disp[0].contiguous();
     torch::Tensor fgbg;
     if (out.fgbg.defined()) fgbg = out.fgbg[0].contiguous();
@@ -751,7 +756,7 @@ RunResult train_run(const config::ResolvedExperiment& exp, const TrainOptions& o
     };
     st.step = [&c](model::NetworkImpl& net, Batch& b, int, std::map<std::string, double>& terms, StageTimes& t) {
       const auto f0 = std::chrono::steady_clock::now();
-      const auto out = net.forward(b.bev);
+      const auto out = forward(c, net, b.bev);
       const auto f1 = std::chrono::steady_clock::now();
       auto l = loss::fgbg_seg_loss(out.fgbg, b.seg, c.cfg.loss.alpha_bg, c.grid);
       t.forward += std::chrono::duration<double>(f1 - f0).count();
@@ -792,7 +797,7 @@ RunResult train_run(const config::ResolvedExperiment& exp, const TrainOptions& o
   st.step = [&c, mopt, self_only](model::NetworkImpl& net, Batch& b, int epoch, std::map<std::string, double>& terms,
                                   StageTimes& t) {
     const auto f0 = std::chrono::steady_clock::now();
-    const auto out = net.forward(b.bev);
+    const auto out = forward(c, net, b.bev);
     const auto f1 = std::chrono::steady_clock::now();
     auto ml = loss::motion_loss(out.disp, b.motion, mopt, c.grid, epoch, c.threads);
     torch::Tensor total = self_only ? ml.total : c.cfg.train.beta2 * ml.total;

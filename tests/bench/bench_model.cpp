@@ -1,9 +1,14 @@
 // Model speed on the paper profile (5 x 256 x 256 x 13, batch 1): one training step (forward + backward +
-// Adam) and eval-mode inference, fp32 and the variants (bf16 autocast, channels-last).
+// Adam) and eval-mode inference, fp32 and the variants (bf16 autocast, channels-last); and the cpu
+// profile's training step (4 x 5 x 128 x 128 x 13, half width) in fp32 and bf16 (train.precision), and one
+// full-resolution 3x3 convolution of that step (20 x C x 128 x 128 -> 16) forward + backward, NCHW or
+// channels-last, fp32 or bf16, with or without the input gradient.
+// PROFILE_TRACE=PREFIX writes a Chrome trace of one cpu-profile training step to PREFIX_fp32.json / _bf16.json.
 // Run: build/release/tests/bench_model
 #include <ATen/autocast_mode.h>
 #include <benchmark/benchmark.h>
 #include <torch/torch.h>
+#include <torch/csrc/autograd/profiler_legacy.h>
 
 #include <iostream>
 
@@ -24,21 +29,49 @@ torch::Tensor paper_input() {
   return (torch::rand({1, 5, 256, 256, 13}) < 0.05).to(torch::kFloat32);
 }
 
-void train_step(benchmark::State& state, model::FastPath fast = {}) {
-  auto net = paper_net();
+// The cpu profile's motion step: 128 x 128 grid, half width, batch 4.
+model::Network cpu_net() {
+  torch::manual_seed(0);
+  model::ModelOptions o;
+  o.width = 0.5;
+  o.grid_h = o.grid_w = 128;
+  return model::make_network("weakmotionnet", o);
+}
+
+torch::Tensor cpu_input() {
+  torch::manual_seed(1);
+  return (torch::rand({4, 5, 128, 128, 13}) < 0.05).to(torch::kFloat32);
+}
+
+void train_step(benchmark::State& state, model::FastPath fast = {}, bool cpu_profile = false, bool bf16 = false) {
+  auto net = cpu_profile ? cpu_net() : paper_net();
   net->set_fast_path(fast);
   net->train();
   torch::optim::Adam opt(net->parameters(), torch::optim::AdamOptions(5e-4));
-  const torch::Tensor x = paper_input();
-  {  // warm-up: oneDNN builds its kernels on the first call
+  const torch::Tensor x = cpu_profile ? cpu_input() : paper_input();
+  auto step = [&] {
+    if (bf16) {
+      at::autocast::set_autocast_cpu_dtype(at::kBFloat16);
+      at::autocast::set_cpu_enabled(true);
+    }
     const auto out = net->forward(x);
-    (out.disp.abs().mean() + out.fgbg.pow(2).mean()).backward();
+    if (bf16) {
+      at::autocast::set_cpu_enabled(false);
+      at::autocast::clear_cache();
+    }
+    const torch::Tensor loss =
+        out.disp.to(torch::kFloat32).abs().mean() + out.fgbg.to(torch::kFloat32).pow(2).mean();
+    loss.backward();
+    return loss;
+  };
+  step();  // warm-up: oneDNN builds its kernels on the first call
+  if (const char* tr = std::getenv("PROFILE_TRACE")) {
+    torch::autograd::profiler::RecordProfile guard(std::string(tr) + (bf16 ? "_bf16" : "_fp32") + ".json");
+    opt.zero_grad(); step(); opt.step();
   }
   for (auto _ : state) {
     opt.zero_grad();
-    const auto out = net->forward(x);
-    const torch::Tensor loss = out.disp.abs().mean() + out.fgbg.pow(2).mean();
-    loss.backward();
+    const torch::Tensor loss = step();
     opt.step();
     benchmark::DoNotOptimize(loss.data_ptr());
   }
@@ -78,6 +111,21 @@ void inference(benchmark::State& state, Variant v, model::FastPath fast = {}) {
     state.counters["max_abs_diff_disp"] = (ref.to(torch::kFloat32) - base_disp).abs().max().item<double>();
 }
 
+void conv_step(benchmark::State& state, bool cl, bool bf16, bool input_grad, int cin) {
+  torch::manual_seed(0);
+  auto conv = torch::nn::Conv2d(torch::nn::Conv2dOptions(cin, 16, 3).padding(1));
+  auto x = torch::rand({20, cin, 128, 128});
+  if (cl) x = x.contiguous(at::MemoryFormat::ChannelsLast);
+  if (bf16) {
+    x = x.to(torch::kBFloat16);
+    conv->to(torch::kBFloat16);
+  }
+  x.set_requires_grad(input_grad);
+  for (auto _ : state) {
+    auto y = conv->forward(x);
+    y.sum().backward();
+  }
+}
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -109,6 +157,28 @@ int main(int argc, char** argv) {
   benchmark::RegisterBenchmark("BM_TrainStep/paper_channels_last", [](benchmark::State& s) {
     train_step(s, {false, true, false});
   })->Unit(benchmark::kMillisecond)->Iterations(4);
+  benchmark::RegisterBenchmark("BM_TrainStep/cpu", [](benchmark::State& s) { train_step(s, {}, true); })
+      ->Unit(benchmark::kMillisecond)->Iterations(6);
+  benchmark::RegisterBenchmark("BM_TrainStep/cpu_bf16", [](benchmark::State& s) { train_step(s, {}, true, true); })
+      ->Unit(benchmark::kMillisecond)->Iterations(6);
+  benchmark::RegisterBenchmark("BM_TrainStep/cpu_channels_last", [](benchmark::State& s) {
+    train_step(s, {false, true, false}, true, false);
+  })->Unit(benchmark::kMillisecond)->Iterations(6);
+  benchmark::RegisterBenchmark("BM_TrainStep/cpu_reference", [](benchmark::State& s) {
+    train_step(s, {false, false, false}, true, false);
+  })->Unit(benchmark::kMillisecond)->Iterations(6);
+  benchmark::RegisterBenchmark("BM_TrainStep/cpu_channels_last_bf16", [](benchmark::State& s) {
+    train_step(s, {false, true, false}, true, true);
+  })->Unit(benchmark::kMillisecond)->Iterations(6);
+  for (int cin : {13, 16})
+    for (bool cl : {false, true})
+      for (bool bf : {false, true})
+        for (bool ig : {false, true}) {
+          const std::string name = "BM_ConvStep/cin" + std::to_string(cin) + (cl ? "_channels_last" : "") +
+                                   (bf ? "_bf16" : "") + (ig ? "_input_grad" : "");
+          benchmark::RegisterBenchmark(name.c_str(), [=](benchmark::State& s) { conv_step(s, cl, bf, ig, cin); })
+              ->Unit(benchmark::kMillisecond)->Iterations(5);
+        }
   benchmark::Initialize(&argc, argv);
   if (benchmark::ReportUnrecognizedArguments(argc, argv)) return 1;
   benchmark::RunSpecifiedBenchmarks();

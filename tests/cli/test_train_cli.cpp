@@ -3,6 +3,8 @@
 // configs and caches are refused before any training.
 #include <gtest/gtest.h>
 
+#include <cmath>
+#include <iterator>
 #include <sstream>
 
 #include <nlohmann/json.hpp>
@@ -134,6 +136,33 @@ TEST(CliTrain, WeakMotionNgTrains) { train_method("weakmotion_ng", true); }
 TEST(CliTrain, SelfMotionNgTrains) { train_method("selfmotion_ng", false); }
 TEST(CliTrain, RawPointsTrains) { train_method("raw_points", true); }
 TEST(CliTrain, WeakMotionCvprTrains) { train_method("weakmotion_cvpr", true); }
+
+TEST(CliTrain, Bf16PrecisionTrainsEveryStageInItsOwnRun) {
+  TempDir d;
+  prepare(d);
+  const std::vector<std::string> extra{"train.stage1_epochs=2", "train.epochs=2", "train.milestones=[1]"};
+  auto bf16 = extra;
+  bf16.push_back("train.precision=bf16");
+  auto r = run_motionlab(tiny_args(d, "weakmotion_fb", bf16));
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const auto run = only_run(d);
+  expect_metrics(run, true);
+  EXPECT_NE(read_file(run / "config.yaml").find("precision: \"bf16\""), std::string::npos);
+  std::istringstream lines(read_file(run / "train.jsonl"));
+  int n = 0;
+  for (std::string line; std::getline(lines, line); ++n) {
+    const auto j = nlohmann::json::parse(line);
+    EXPECT_TRUE(std::isfinite(j["loss"].get<double>())) << line;
+  }
+  EXPECT_EQ(n, 4);  // 2 PreSegNet + 2 motion epochs
+  // The precision changes what is computed: the fp32 run of the same config is another run.
+  r = run_motionlab(tiny_args(d, "weakmotion_fb", extra));
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_EQ(std::distance(fs::directory_iterator(d / "runs"), fs::directory_iterator()), 2);
+  r = run_motionlab(tiny_args(d, "weakmotion_fb", {"train.precision=fp16"}));
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find("train.precision"), std::string::npos) << r.err;
+}
 
 TEST(CliTrain, KilledRunResumesToTheSameMetrics) {
   TempDir a, b;

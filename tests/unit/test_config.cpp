@@ -95,6 +95,22 @@ TEST(ConfigIds, CanonicalYamlReadsBackToTheSameId) {
   EXPECT_EQ(a.full, b.full);
 }
 
+TEST(ConfigIds, KeysAddedLaterKeepTheRunIdsOfEarlierResults) {
+  // The recorded results (sweeps/cpu/methods.yaml, table1.yaml, ...: WeakMotion-FB (100 %), cpu profile,
+  // seed 0) keep their run id when keys are added: a key added later is left out of the canonical form
+  // at its old behaviour.
+  const auto exp = std::filesystem::path(MOTIONLAB_SOURCE_DIR) / "experiments/cpu/weakmotion_fb.yaml";
+  const auto fp32 = resolve_experiment(exp, {"data.annotation_ratio=1.0"});
+  EXPECT_EQ(fp32.run_id, "90c0b6473370883a64b026dc09f7614fb74292d164ee4bdfe99b585cbd08a4b2");
+  EXPECT_FALSE(fp32.canonical["train"].contains("precision"));
+  EXPECT_EQ(fp32.full["train"]["precision"], "fp32");
+  const auto bf16 = resolve_experiment(exp, {"data.annotation_ratio=1.0", "train.precision=bf16"});
+  EXPECT_EQ(bf16.canonical["train"]["precision"], "bf16");
+  EXPECT_NE(bf16.run_id, fp32.run_id);
+  EXPECT_NE(bf16.group_id, fp32.group_id);
+  EXPECT_EQ(resolve_experiment(exp, {"data.annotation_ratio=1.0", "train.precision=fp32"}).run_id, fp32.run_id);
+}
+
 TEST(ConfigErrors, NameFileLineAndKey) {
   TempDir d;
   d.write("x.yaml", "method: raw_points\ntrain:\n  epochs: 3\n  epoch: 4\n");

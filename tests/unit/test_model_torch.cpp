@@ -1,6 +1,7 @@
 // The networks: reference key names and shapes, parameter counts, shapes per profile, gradients, seeding,
 // BatchNorm modes, checkpoint round trips, and the golden reference checkpoint.
 #include <gtest/gtest.h>
+#include <ATen/autocast_mode.h>
 #include <torch/torch.h>
 
 #include <fstream>
@@ -266,4 +267,60 @@ TEST(FastPath, Temporal2dTrainsLikeTheConv3d) {
   c->set_fast_path(FastPath{false, false, true});
   c->train();
   EXPECT_THROW(c->forward(x), RuntimeFailure);
+}
+
+TEST(Bf16, ReferenceOutputsStayCloseAndTheAutocastStateIsRestored) {
+  const auto dir = test::shared_dir() / "golden/reference-ckpt-seed1";
+  const torch::Tensor bev = read_npy_tensor(dir / "bev.npy").to(torch::kFloat32).unsqueeze(0);
+  const torch::Tensor want = read_npy_tensor(dir / "disp.npy"), want_fg = read_npy_tensor(dir / "fgbg.npy");
+  auto net = make_network("weakmotionnet", ModelOptions{});
+  import_reference_state(dir / "weakmotionnet.pth", *net);
+  net->eval();
+  c10::InferenceMode im;
+  const auto out = forward_in_precision(*net, bev, true);
+  ASSERT_EQ(out.disp.scalar_type(), torch::kFloat32);
+  ASSERT_EQ(out.fgbg.scalar_type(), torch::kFloat32);
+  // It really ran in bfloat16 (8 mantissa bits): the outputs move, but by little against their scale.
+  const double scale = want.abs().max().item<double>(), diff = (out.disp[0] - want).abs().max().item<double>();
+  EXPECT_GT(diff, 1e-6);
+  EXPECT_LT(diff, 0.05 * scale) << "scale " << scale;
+  EXPECT_LT((out.fgbg[0] - want_fg).abs().max().item<double>(), 0.05 * want_fg.abs().max().item<double>());
+  const auto agree = ((out.fgbg[0].argmax(0) == want_fg.argmax(0)).to(torch::kFloat32)).mean().item<double>();
+  EXPECT_GT(agree, 0.99);
+  EXPECT_FALSE(at::autocast::is_cpu_enabled());
+  EXPECT_EQ((forward_in_precision(*net, bev, false).disp[0] - want).abs().max().item<double>(),
+            (net->forward(bev).disp[0] - want).abs().max().item<double>());
+}
+
+TEST(Bf16, TrainsAsFarAsFp32) {
+  // Fitting a fixed batch (a motion target and FG/BG labels) with Adam: bf16 autocast makes the loss
+  // fall as far as fp32 does. (Single gradients are noisy in bf16: on this tiny random-init network the
+  // fp32 and bf16 gradients of the backbone agree only to a cosine of ~0.7, so the check is on training.)
+  const torch::Tensor x = input(tiny(), 5, 2);
+  torch::manual_seed(7);
+  const torch::Tensor target = torch::randn({2, 2, 32, 32}), fg_target = torch::randint(0, 2, {2, 32, 32});
+  std::map<bool, std::pair<double, double>> first_last;
+  for (const bool bf16 : {false, true}) {
+    torch::manual_seed(5);
+    auto n = make_network("weakmotionnet", tiny());
+    n->train();
+    torch::optim::Adam opt(n->parameters(), torch::optim::AdamOptions(1e-2));
+    for (int step = 0; step < 40; ++step) {
+      opt.zero_grad();
+      const auto out = forward_in_precision(*n, x, bf16);
+      const auto loss = (out.disp - target).pow(2).mean() + torch::nn::functional::cross_entropy(out.fgbg, fg_target);
+      loss.backward();
+      if (bf16) {
+        for (const auto& p : n->parameters()) ASSERT_EQ(p.grad().scalar_type(), torch::kFloat32);  // fp32 master copy
+      }
+      opt.step();
+      (step == 0 ? first_last[bf16].first : first_last[bf16].second) = loss.item<double>();
+    }
+  }
+  const auto [f0, f1] = first_last[false];
+  const auto [b0, b1] = first_last[true];
+  EXPECT_NEAR(b0, f0, 0.02 * f0);
+  EXPECT_LT(f1, 0.5 * f0);
+  EXPECT_LT(b1, 0.5 * b0);
+  EXPECT_LT(std::abs(b1 - f1), 0.15 * (f0 - f1)) << "fp32 " << f0 << " -> " << f1 << ", bf16 " << b0 << " -> " << b1;
 }

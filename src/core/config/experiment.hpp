@@ -95,6 +95,7 @@ struct TrainConfig {
   int samples_per_epoch = 0;         // 0 = every training sample each epoch
   int stage1_samples_per_epoch = 0;  // PreSegNet keyframes per epoch; 0 = all
   bool presegnet_bn_train_mode = false;
+  std::string precision = "fp32";  // fp32 | bf16 (autocast of the convolutions in every forward pass)
 
   template <class V>
   void visit(V& v) {
@@ -113,6 +114,10 @@ struct TrainConfig {
       Rule().at_least(0).doc("labelled keyframes drawn per PreSegNet epoch; 0 = all"));
     v("presegnet_bn_train_mode", presegnet_bn_train_mode,
       Rule().doc("predict the stage-2 FG masks with BatchNorm in train mode (the reference quirk)"));
+    v("precision", precision,
+      Rule().one_of({"fp32", "bf16"}).added_later("fp32")
+          .doc("fp32, or bf16: the convolutions autocast to bfloat16 in training and evaluation (losses, "
+               "BatchNorm statistics and the optimizer stay fp32); ~1.45x faster training steps on AVX512-BF16"));
   }
 };
 

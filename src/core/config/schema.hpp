@@ -29,6 +29,9 @@ struct Rule {
   std::optional<std::size_t> size;
   bool increasing = false;  // sequences: strictly increasing
   bool runtime = false;     // runtime-only: not part of the canonical form or the run id
+  // A key added after results exist: left out of the canonical form while it holds this value (the
+  // behaviour from before the key existed), so that the run ids of earlier results stay valid.
+  std::optional<nlohmann::json> omit_at;
   std::string help;
 
   Rule& at_least(double v) { lo = v; lo_open = false; return *this; }
@@ -40,6 +43,7 @@ struct Rule {
   Rule& length(std::size_t n) { size = n; return *this; }
   Rule& strictly_increasing() { increasing = true; return *this; }
   Rule& runtime_only() { runtime = true; return *this; }
+  Rule& added_later(nlohmann::json old_behaviour) { omit_at = std::move(old_behaviour); return *this; }
   Rule& doc(std::string h) { help = std::move(h); return *this; }
 
   std::string range_text(const std::string& noun = "a number") const;  // "a number >= 1", "an integer in [1, 9]"
@@ -182,7 +186,7 @@ void read_value(const Node& n, const std::string& key, T& out, const Rule& r) {
   }
 }
 
-// Writes the fields to JSON. Canonical mode drops runtime-only fields.
+// Writes the fields to JSON. Canonical mode drops runtime-only fields and added-later ones at their old value.
 class JsonWriter {
  public:
   JsonWriter(nlohmann::json& out, bool canonical) : out_(out), canonical_(canonical) {}
@@ -190,7 +194,9 @@ class JsonWriter {
   template <class T>
   JsonWriter& operator()(const char* key, const T& value, const Rule& rule = Rule()) {
     if (canonical_ && rule.runtime) return *this;
-    out_[key] = to_json(value);
+    nlohmann::json j = to_json(value);
+    if (canonical_ && rule.omit_at && j == *rule.omit_at) return *this;
+    out_[key] = std::move(j);
     return *this;
   }
 
