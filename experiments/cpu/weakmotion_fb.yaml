@@ -3,7 +3,8 @@
 # synthetic cpu data at 30 short epochs, 0.005 left the FG/BG head biased to FG (BG accuracy 72 %) and the
 # background moving; probes of FB (100 %): (alpha, phi) = (0.005, 0.005) static/slow/fast 0.284/1.172/5.209,
 # BG 72 %; (0.02, 0.02) 0.241/1.020/5.643, BG 79 %; (0.05, 0.2) 0.105/0.637/4.761, BG 87 %; (0.1, 1.0)
-# 0.026/0.659/6.494, BG 98 %; (0.1, 0.2) 0.058/1.340/7.762, BG 96 %. One seed each: the differences in the
+# 0.026/0.659/6.494, BG 98 %; (0.1, 0.2) 0.058/1.340/7.762, BG 96 %; on the 40-scene data, (0.3, 1.0)
+# 0.0401/1.488/3.258, BG 98.2 %, FG 72 % against (0.1, 1.0) 0.0327/1.499/3.351, BG 97.8 %, FG 87.7 %. One seed each: the differences in the
 # motion errors are within the seed noise (noise_floor.yaml); (0.1, 1.0) has the calibrated head and the
 # still background.
 base: ../profiles/cpu.yaml

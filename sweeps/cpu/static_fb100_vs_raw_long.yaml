@@ -1,6 +1,6 @@
 # Issue 6: the static comparison of static_fb100_vs_raw.yaml at a 3.25x longer schedule (every training sample
-# each epoch). Seed 0 (session 5): FB (100 %) 0.0200 against raw points 0.0271, the paper's order; each job
-# takes ~21 min here, twice the cpu budget.
+# each epoch); each job takes ~21 min here, twice the cpu budget. 3 seeds: FB (100 %) 0.0209 +- 0.0023, raw
+# points 0.0203 +- 0.0146 (0.0271 / 0.0035 / 0.0303: above FB where raw learns motion, below where it does not).
 name: static_fb100_vs_raw_long_cpu
 title: "WeakMotion-FB (100 %) against raw points at all 416 training samples per epoch (3.25x the cpu schedule; ~21 min a job)"
 base: ../../experiments/cpu/weakmotion_fb.yaml
