@@ -7,5 +7,7 @@
 base: ../profiles/cpu.yaml
 method: raw_points
 model: {name: weakmotionnet}
-loss: {preset: rccd_smooth, phi: 0.005, alpha_bg: 0.1}
+# phi (the BG static weight) does not act on raw points (no point is BG to them); it is FB's 1.0 so that this
+# config and the methods sweep (built on weakmotion_fb.yaml) name the same run.
+loss: {preset: rccd_smooth, phi: 1.0, alpha_bg: 0.1}
 data: {annotation_ratio: 0.01, annotation_mode: per_frame}

@@ -30,6 +30,16 @@ void print_metrics(const nlohmann::json& m) {
                 src["fg"]["share_of_static_mean"].get<double>(), (long long)src["fg"]["count"].get<std::int64_t>(),
                 100 * src["fg"]["moved_fraction"].get<double>());
   }
+  if (m.contains("diagnostics")) {
+    const auto& d = m["diagnostics"];
+    auto line = [&](const char* key, const char* what) {
+      if (!d.contains(key)) return;
+      std::printf("  %s: static %.4f  slow %.4f  fast %.4f\n", what, d[key]["static"].get<double>(),
+                  d[key]["slow"].get<double>(), d[key]["fast"].get<double>());
+    };
+    line("oracle_fgbg", "diagnostic, BG zeroed by the GT categories");
+    line("no_zeroing", "diagnostic, no BG zeroing (the motion head alone)");
+  }
   if (m.contains("bg_acc")) {
     std::printf("  FG/BG accuracy: BG %.1f%%  FG %.1f%%  overall %.1f%%\n", 100 * m["bg_acc"].get<double>(),
                 100 * m["fg_acc"].get<double>(), 100 * m["overall_acc"].get<double>());

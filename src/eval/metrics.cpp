@@ -18,6 +18,7 @@ double median_of(std::vector<double> v) {
 
 void Evaluator::add(const EvalSample& s) {
   ++samples_;
+  if (!s.category) oracle_all_ = false;
   const std::size_t HW = std::size_t(s.H) * std::size_t(s.W);
   const int last = s.steps - 1;  // the +1 s slot
   for (int i = opt_.border; i < s.H - opt_.border; ++i) {
@@ -48,10 +49,18 @@ void Evaluator::add(const EvalSample& s) {
       else if (L < opt_.fast_to) group = 2;
       else continue;
       float dx = float(opt_.extrapolate) * s.pred[c], dy = float(opt_.extrapolate) * s.pred[HW + c];
+      if (std::hypot(double(dx), double(dy)) <= opt_.zero_below) dx = dy = 0.0f;
+      // The diagnostics: no background zeroing, and zeroing by the GT category (argmax, 0 = BG).
+      const double err_unzeroed = std::hypot(double(g[0]) - double(dx), double(g[1]) - double(dy));
+      unzeroed_sum_[group] += err_unzeroed;
+      if (s.category) {
+        const float* cat = &s.category[c * 5];
+        oracle_sum_[group] += std::max_element(cat, cat + 5) - cat == 0 ? L : err_unzeroed;
+      }
       const bool bg = s.fgbg && !(s.fgbg[HW + c] > s.fgbg[c]);
-      if (bg || std::hypot(double(dx), double(dy)) <= opt_.zero_below) dx = dy = 0.0f;
+      if (bg) dx = dy = 0.0f;
       zero_sum_[group] += L;
-      const double err = std::hypot(double(g[0]) - double(dx), double(g[1]) - double(dy));
+      const double err = bg ? L : err_unzeroed;
       errors_[group].push_back(err);
       if (group == 0 && s.category) {
         const float* cat = &s.category[c * 5];
@@ -73,7 +82,11 @@ Metrics Evaluator::result() const {
     m.groups[k].mean = e.empty() ? 0.0 : std::accumulate(e.begin(), e.end(), 0.0) / double(e.size());
     m.groups[k].median = median_of(e);
     m.zero_motion_mean[k] = e.empty() ? 0.0 : zero_sum_[k] / double(e.size());
+    m.no_zeroing.mean[k] = e.empty() ? 0.0 : unzeroed_sum_[k] / double(e.size());
+    m.oracle_fgbg.mean[k] = e.empty() ? 0.0 : oracle_sum_[k] / double(e.size());
   }
+  m.no_zeroing.present = samples_ > 0;
+  m.oracle_fgbg.present = samples_ > 0 && oracle_all_;
   m.has_static_sources = any_category_;
   m.static_sources[0] = static_sources_[0];
   m.static_sources[1] = static_sources_[1];
@@ -96,6 +109,11 @@ nlohmann::json Metrics::to_json() const {
     j[names[k]] = {{"count", groups[k].count}, {"mean", groups[k].mean}, {"median", groups[k].median}};
   }
   j["zero_motion"] = {{"static", zero_motion_mean[0]}, {"slow", zero_motion_mean[1]}, {"fast", zero_motion_mean[2]}};
+  auto diagnostic = [&](const char* name, const Diagnostic& d) {
+    if (d.present) j["diagnostics"][name] = {{"static", d.mean[0]}, {"slow", d.mean[1]}, {"fast", d.mean[2]}};
+  };
+  diagnostic("oracle_fgbg", oracle_fgbg);
+  diagnostic("no_zeroing", no_zeroing);
   if (has_static_sources) {
     // Each source's share of the static mean: sum of its errors over all static cells.
     const double n = double(groups[0].count);

@@ -41,8 +41,18 @@ struct StaticSource {
   double error_sum = 0;
 };
 
+// Diagnostics beside the protocol, from the same cells: the mean errors when the background is zeroed by
+// the GT categories instead of the predicted FG/BG map (an oracle head), and when it is not zeroed at all
+// (the motion head alone; the 0.2 m rule still applies). They separate what the motion supervision does
+// to static cells from what the segmentation head hides or exposes.
+struct Diagnostic {
+  bool present = false;
+  double mean[3] = {0, 0, 0};  // static, slow, fast
+};
+
 struct Metrics {
   GroupStats groups[3];  // static, slow, fast
+  Diagnostic oracle_fgbg, no_zeroing;
   bool has_static_sources = false;
   StaticSource static_sources[2];  // [0] BG-category cells, [1] FG-category cells (parked objects)
   double zero_motion_mean[3] = {0, 0, 0};  // the same cells scored for a predictor of zero motion
@@ -63,6 +73,8 @@ class Evaluator {
   EvalOptions opt_;
   std::vector<double> errors_[3];
   double zero_sum_[3] = {0, 0, 0};  // errors of the zero-motion predictor, for reference
+  double oracle_sum_[3] = {0, 0, 0}, unzeroed_sum_[3] = {0, 0, 0};  // the diagnostics' error sums
+  bool oracle_all_ = true;  // every sample had a category map
   StaticSource static_sources_[2];
   bool any_category_ = false;
   std::uint64_t confusion_[2][2] = {{0, 0}, {0, 0}};  // [gt][pred], 0 = BG

@@ -27,7 +27,10 @@ std::string header_of(const std::string& c) {
       {"static.mean", "Static mean"}, {"static.median", "Static median"}, {"slow.mean", "Slow mean"},
       {"slow.median", "Slow median"}, {"fast.mean", "Fast mean"},         {"fast.median", "Fast median"},
       {"bg_acc", "BG acc"},           {"fg_acc", "FG acc"},               {"overall_acc", "Overall acc"},
-      {"static_bg", "Static from BG cells"}, {"static_fg", "Static from still objects"}};
+      {"static_bg", "Static from BG cells"}, {"static_fg", "Static from still objects"},
+      {"oracle_fgbg.static", "Static, GT FG/BG"}, {"oracle_fgbg.slow", "Slow, GT FG/BG"},
+      {"oracle_fgbg.fast", "Fast, GT FG/BG"}, {"no_zeroing.static", "Static, no BG zeroing"},
+      {"no_zeroing.slow", "Slow, no BG zeroing"}, {"no_zeroing.fast", "Fast, no BG zeroing"}};
   auto it = names.find(c);
   return it == names.end() ? c : it->second;
 }

@@ -282,6 +282,11 @@ void Store::import_run(const std::string& run_id, const fs::path& dir) {
       }
       for (const char* a : {"bg_acc", "fg_acc", "overall_acc"})
         if (m.contains(a)) one(a, m[a].get<double>());
+      // The diagnostics beside the protocol (eval/metrics.hpp): "oracle_fgbg.static", "no_zeroing.fast", ...
+      if (m.contains("diagnostics")) {
+        for (const auto& [mode, groups] : m["diagnostics"].items())
+          for (const auto& [g, v] : groups.items()) one(mode + "." + g, v.get<double>());
+      }
       // The static mean split into background-category and object-category cells (eval/metrics.hpp).
       if (m.contains("static_sources")) {
         for (const char* k : {"bg", "fg"}) {

@@ -65,6 +65,7 @@ TEST(Evaluator, MatchesALiteralStatementOfTheProtocol) {
   const auto m = ev.result();
   // Oracle: loop over everything, no shared code with the evaluator.
   std::vector<double> err[3];
+  double oracle_sum[3] = {0, 0, 0}, unzeroed_sum[3] = {0, 0, 0};  // the diagnostics
   long conf[2][2] = {{0, 0}, {0, 0}};
   for (const OwnedSample* s : {&a, &b}) {
     const int HW = s->H * s->W;
@@ -73,13 +74,11 @@ TEST(Evaluator, MatchesALiteralStatementOfTheProtocol) {
         if (i < 8 || j < 8 || i >= s->H - 8 || j >= s->W - 8) continue;
         const int c = i * s->W + j;
         const bool pred_fg = s->fgbg[HW + c] > s->fgbg[c];
-        if (s->non_empty[c] == 1.f) {
-          float mx = 0;
-          int arg = 0;
-          for (int k = 0; k < 5; ++k)
-            if (s->cat[c * 5 + k] > mx) mx = s->cat[c * 5 + k], arg = k;
-          if (mx == 1.f) ++conf[arg > 0][pred_fg];
-        }
+        float mx = 0;
+        int arg = 0;
+        for (int k = 0; k < 5; ++k)
+          if (s->cat[c * 5 + k] > mx) mx = s->cat[c * 5 + k], arg = k;
+        if (s->non_empty[c] == 1.f && mx == 1.f) ++conf[arg > 0][pred_fg];
         if (s->valid[19 * HW + c] == 0.f) continue;
         double maxstep = 0;
         for (int n = 0; n < 20; ++n) maxstep = std::max(maxstep, std::hypot(double(s->gt[(n * HW + c) * 2]), double(s->gt[(n * HW + c) * 2 + 1])));
@@ -87,10 +86,15 @@ TEST(Evaluator, MatchesALiteralStatementOfTheProtocol) {
         const int g = maxstep <= 0.01 ? 0 : L < 5 ? 1 : L < 20 ? 2 : -1;
         if (g < 0) continue;
         double px = 2.0 * s->pred[c], py = 2.0 * s->pred[HW + c];
-        if (!pred_fg || std::hypot(px, py) <= 0.2) px = py = 0;
+        if (std::hypot(px, py) <= 0.2) px = py = 0;
+        unzeroed_sum[g] += std::hypot(gx - px, gy - py);
+        oracle_sum[g] += arg == 0 ? L : std::hypot(gx - px, gy - py);
+        if (!pred_fg) px = py = 0;
         err[g].push_back(std::hypot(gx - px, gy - py));
       }
   }
+  ASSERT_TRUE(m.oracle_fgbg.present);
+  ASSERT_TRUE(m.no_zeroing.present);
   for (int g = 0; g < 3; ++g) {
     ASSERT_FALSE(err[g].empty());
     EXPECT_EQ(m.groups[g].count, err[g].size()) << g;
@@ -101,7 +105,15 @@ TEST(Evaluator, MatchesALiteralStatementOfTheProtocol) {
     const std::size_t n = err[g].size();
     const double med = n % 2 ? err[g][n / 2] : 0.5 * (err[g][n / 2 - 1] + err[g][n / 2]);
     EXPECT_NEAR(m.groups[g].median, med, 1e-6) << g;
+    EXPECT_NEAR(m.oracle_fgbg.mean[g], oracle_sum[g] / double(n), 1e-6) << g;
+    EXPECT_NEAR(m.no_zeroing.mean[g], unzeroed_sum[g] / double(n), 1e-6) << g;
   }
+  // Random logits and categories: the three ways of zeroing the background score differently.
+  EXPECT_GT(std::abs(m.oracle_fgbg.mean[0] - m.groups[0].mean), 1e-3);
+  EXPECT_GT(m.no_zeroing.mean[0], m.oracle_fgbg.mean[0] + 1e-3);
+  const auto j = m.to_json();
+  EXPECT_NEAR(j["diagnostics"]["oracle_fgbg"]["static"].get<double>(), m.oracle_fgbg.mean[0], 1e-12);
+  EXPECT_NEAR(j["diagnostics"]["no_zeroing"]["fast"].get<double>(), m.no_zeroing.mean[2], 1e-12);
   ASSERT_TRUE(m.has_accuracy);
   EXPECT_NEAR(m.bg_acc, double(conf[0][0]) / double(conf[0][0] + conf[0][1]), 1e-12);
   EXPECT_NEAR(m.fg_acc, double(conf[1][1]) / double(conf[1][0] + conf[1][1]), 1e-12);
@@ -174,7 +186,11 @@ TEST(Evaluator, SplitsTheStaticErrorIntoBackgroundAndObjectCells) {
   cell(9, 8, 0.3f, 0.4f, true, {0, 1, 0, 0, 0});       // parked car moving 1 m/s: error 1
   cell(9, 9, 0.f, 0.f, true, {0.3f, 0.7f, 0, 0, 0});   // soft category, argmax vehicle: still
   const std::size_t moving = cell(10, 10, 1.f, 0.f, true, {0, 1, 0, 0, 0});
-  for (int n = 0; n < steps; ++n) gt[(std::size_t(n) * HW + moving) * 2] = 2.f * float(n + 1) / float(steps);
+  const std::size_t missed = cell(10, 9, 1.f, 0.f, false, {0, 1, 0, 0, 0});  // moving car the head calls BG
+  for (int n = 0; n < steps; ++n) {
+    gt[(std::size_t(n) * HW + moving) * 2] = 2.f * float(n + 1) / float(steps);
+    gt[(std::size_t(n) * HW + missed) * 2] = 2.f * float(n + 1) / float(steps);
+  }
   eval::EvalSample s;
   s.steps = steps, s.H = H, s.W = W;
   s.gt_disp = gt.data(), s.valid = valid.data(), s.pred = pred.data(), s.fgbg = fgbg.data();
@@ -199,10 +215,21 @@ TEST(Evaluator, SplitsTheStaticErrorIntoBackgroundAndObjectCells) {
   EXPECT_NEAR(j["static_sources"]["bg"]["share_of_static_mean"].get<double>() +
                   j["static_sources"]["fg"]["share_of_static_mean"].get<double>(),
               m.groups[0].mean, 1e-9);
+  // The diagnostics. Static, no zeroing: 1 + 0 + |(6, 6)| + 1 + 0 over 5 cells; by the GT categories only
+  // the parked car's 1 m survives. Slow: the missed car costs 2 m under the protocol and nothing in either.
+  EXPECT_NEAR(m.no_zeroing.mean[0], (2.0 + 6.0 * std::sqrt(2.0)) / 5.0, 1e-6);
+  EXPECT_NEAR(m.oracle_fgbg.mean[0], 1.0 / 5.0, 1e-6);
+  ASSERT_EQ(m.groups[1].count, 2u);
+  EXPECT_NEAR(m.groups[1].mean, 1.0, 1e-6);
+  EXPECT_NEAR(m.no_zeroing.mean[1], 0.0, 1e-6);
+  EXPECT_NEAR(m.oracle_fgbg.mean[1], 0.0, 1e-6);
   // Without a category map (predictions scored alone) there is no split.
   s.category = nullptr, s.fgbg = nullptr, s.non_empty = nullptr;
   eval::Evaluator bare;
   bare.add(s);
   EXPECT_FALSE(bare.result().has_static_sources);
   EXPECT_FALSE(bare.result().to_json().contains("static_sources"));
+  EXPECT_FALSE(bare.result().oracle_fgbg.present);  // no GT categories: no oracle head
+  EXPECT_TRUE(bare.result().no_zeroing.present);
+  EXPECT_FALSE(bare.result().to_json()["diagnostics"].contains("oracle_fgbg"));
 }
