@@ -12,4 +12,4 @@ axes:
       - {label: "WeakMotion-NG (0.01 %)", set: {method: weakmotion_ng, loss.phi: 0.005, data.annotation_ratio: 0.001, data.annotation_mode: one_frame_per_sequence}, reference: {static: 0.0370, slow: 0.2470, fast: 1.6420, bg_acc: 0.96, fg_acc: 0.76, overall_acc: 0.94}}
       - {label: "WeakMotion CVPR'23 (1 %)", set: {method: weakmotion_cvpr, loss.preset: ccd_cvpr, loss.phi: 0.005, train.beta2: 1.0}, reference: {static: 0.0558, slow: 0.4337, fast: 1.7823}}
 report:
-  columns: [static.mean, slow.mean, fast.mean, bg_acc, fg_acc, overall_acc]
+  columns: [static.mean, oracle_fgbg.static, no_zeroing.static, slow.mean, fast.mean, bg_acc, fg_acc, overall_acc]

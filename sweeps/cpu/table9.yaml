@@ -8,5 +8,5 @@ axes:
       - {label: "SelfMotion-NG (non-ground points)", set: {method: selfmotion_ng}, reference: {static: 0.044, slow: 0.266, fast: 2.184}}
 seeds: [0, 1, 2]
 report:
-  columns: [static.mean, slow.mean, fast.mean]
+  columns: [static.mean, oracle_fgbg.static, slow.mean, fast.mean]
   baseline: "raw points"

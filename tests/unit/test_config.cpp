@@ -4,6 +4,8 @@
 #include <cmath>
 
 #include "core/config/experiment.hpp"
+#include "core/config/reindex.hpp"
+#include "core/fs.hpp"
 #include "core/profiles.hpp"
 #include "data/bev_grid.hpp"
 #include "support/testing.hpp"
@@ -109,6 +111,92 @@ TEST(ConfigIds, KeysAddedLaterKeepTheRunIdsOfEarlierResults) {
   EXPECT_NE(bf16.run_id, fp32.run_id);
   EXPECT_NE(bf16.group_id, fp32.group_id);
   EXPECT_EQ(resolve_experiment(exp, {"data.annotation_ratio=1.0", "train.precision=fp32"}).run_id, fp32.run_id);
+}
+
+TEST(ConfigIds, KeysAMethodNeverReadsAreNotPartOfItsRunId) {
+  // The PreSegNet schedule names a different WeakMotion-FB experiment, but not a different SelfMotion-NG,
+  // WeakMotion-NG or raw-points one.
+  const auto exp = std::filesystem::path(MOTIONLAB_SOURCE_DIR) / "experiments/cpu/weakmotion_fb.yaml";
+  for (const char* method : {"selfmotion_ng", "weakmotion_ng", "raw_points"}) {
+    const std::string m = std::string("method=") + method;
+    const std::string model = std::string("model.name=") + (std::string(method) == "selfmotion_ng" ? "selfmotionnet" : "weakmotionnet");
+    const auto a = resolve_experiment(exp, {m, model});
+    const auto b = resolve_experiment(exp, {m, model, "train.stage1_epochs=3", "train.stage1_samples_per_epoch=0",
+                                            "train.stage1_batch_size=2", "train.presegnet_bn_train_mode=true"});
+    EXPECT_EQ(a.run_id, b.run_id) << method;
+    EXPECT_EQ(b.full["train"]["stage1_epochs"], 3) << method;  // still in the full form (config.yaml)
+    EXPECT_FALSE(b.canonical["train"].contains("stage1_epochs")) << method;
+    EXPECT_EQ(b.unread.size(), 4u) << method;
+    EXPECT_NE(a.run_id, resolve_experiment(exp, {m, model, "train.lr=0.002"}).run_id) << method;
+  }
+  for (const char* method : {"weakmotion_fb", "weakmotion_cvpr"}) {
+    const std::string m = std::string("method=") + method;
+    const auto a = resolve_experiment(exp, {m});
+    EXPECT_NE(a.run_id, resolve_experiment(exp, {m, "train.stage1_epochs=3"}).run_id) << method;
+    EXPECT_TRUE(a.unread.empty()) << method;
+  }
+}
+
+namespace {
+
+// A run folder named `name` holding the config.yaml of `exp` (trained on data `hash`), as training writes it.
+void fake_run(const TempDir& d, const std::string& name, const ResolvedExperiment& exp, const std::string& hash) {
+  const std::string dir = "runs/" + name + "/";
+  d.write(dir + "config.yaml", to_yaml(exp.full));
+  d.write(dir + "config.json", nlohmann::json{{"run_id", name}, {"group_id", "g"}, {"canonical", {{"old", 1}}}}.dump());
+  d.write(dir + "status.json", nlohmann::json{{"state", "done"}, {"data_hash", hash}}.dump());
+  d.write(dir + "metrics.json", nlohmann::json{{"run_id", name}, {"static", {{"mean", 0.5}}}}.dump());
+  d.write(dir + "checkpoints/final.pt", "weights");
+}
+
+}  // namespace
+
+TEST(Reindex, MovesRunsToTheirCurrentIdsAndKeepsWhatItCannotPlace) {
+  TempDir d;
+  const auto exp = std::filesystem::path(MOTIONLAB_SOURCE_DIR) / "experiments/cpu/selfmotion_ng.yaml";
+  const auto self = resolve_experiment(exp, {"train.stage1_epochs=10"});
+  const auto other = resolve_experiment(exp, {"seed=1"});
+  const auto fb = resolve_experiment(std::filesystem::path(MOTIONLAB_SOURCE_DIR) / "experiments/cpu/weakmotion_fb.yaml", {});
+  const std::string old_a(64, 'a'), old_b(64, 'b'), old_c(64, 'c');
+  fake_run(d, old_a, self, "H");       // recorded under an older canonical form: moves
+  fake_run(d, old_b, self, "H");       // the same experiment a second time: its id is taken, kept
+  fake_run(d, old_c, other, "OTHER");  // trained on other data: kept
+  fake_run(d, fb.run_id, fb, "H");     // already at its id
+  d.write("runs/notes.txt", "x");
+  const auto hash = [](const ResolvedExperiment&) { return std::string("H"); };
+
+  const auto dry = reindex_runs(d / "runs", true, hash);
+  EXPECT_EQ(dry.moved, 1);
+  EXPECT_EQ(dry.skipped, 2);
+  EXPECT_EQ(dry.unchanged, 1);
+  EXPECT_TRUE(std::filesystem::exists(d / ("runs/" + old_a)));  // a dry run renames nothing
+  EXPECT_FALSE(std::filesystem::exists(d / ("runs/" + self.run_id)));
+
+  const auto r = reindex_runs(d / "runs", false, hash);
+  EXPECT_EQ(r.moved, 1);
+  EXPECT_EQ(r.skipped, 2);
+  EXPECT_EQ(r.unchanged, 1);
+  const auto moved = d / ("runs/" + self.run_id);
+  EXPECT_FALSE(std::filesystem::exists(d / ("runs/" + old_a)));
+  EXPECT_EQ(read_file(moved / "checkpoints/final.pt"), "weights");
+  const auto cfg = nlohmann::json::parse(read_file(moved / "config.json"));
+  EXPECT_EQ(cfg["run_id"], self.run_id);
+  EXPECT_EQ(cfg["group_id"], self.group_id);
+  EXPECT_EQ(cfg["canonical"], self.canonical);
+  const auto metrics = nlohmann::json::parse(read_file(moved / "metrics.json"));
+  EXPECT_EQ(metrics["run_id"], self.run_id);
+  EXPECT_EQ(metrics["static"]["mean"], 0.5);
+  EXPECT_TRUE(std::filesystem::exists(d / ("runs/" + old_b + "/checkpoints/final.pt")));
+  EXPECT_TRUE(std::filesystem::exists(d / ("runs/" + old_c + "/checkpoints/final.pt")));
+  bool said_other_data = false;
+  for (const auto& m : r.moves) said_other_data |= m.from == old_c && m.skipped.find("other data") != std::string::npos;
+  EXPECT_TRUE(said_other_data);
+
+  // Again: nothing left to move.
+  const auto again = reindex_runs(d / "runs", false, hash);
+  EXPECT_EQ(again.moved, 0);
+  EXPECT_EQ(again.unchanged, 2);
+  EXPECT_NE(test::input_error_of([&] { reindex_runs(d / "missing", false, hash); }).find("missing"), std::string::npos);
 }
 
 TEST(ConfigErrors, NameFileLineAndKey) {

@@ -6,10 +6,21 @@
 
 namespace motionlab::config {
 
+bool method_has_presegnet_stage(const std::string& method) {
+  return method == "weakmotion_fb" || method == "weakmotion_cvpr";
+}
+
 ResolvedExperiment identify(const ExperimentConfig& config) {
   ResolvedExperiment r;
   r.config = config;
   r.canonical = to_json(config, true);
+  // Keys the method never reads do not name a different experiment: a profile's PreSegNet schedule must
+  // not send the results of SelfMotion-NG, WeakMotion-NG or raw points to new run ids.
+  if (!method_has_presegnet_stage(config.method)) {
+    for (const char* k : {"stage1_epochs", "stage1_batch_size", "stage1_samples_per_epoch", "presegnet_bn_train_mode"}) {
+      if (r.canonical["train"].erase(k)) r.unread.push_back(std::string("train.") + k);
+    }
+  }
   r.full = to_json(config, false);
   r.run_id = sha256_hex(r.canonical.dump());
   nlohmann::json group = r.canonical;

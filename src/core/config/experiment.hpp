@@ -170,7 +170,12 @@ struct ResolvedExperiment {
   nlohmann::json full;       // including runtime-only keys
   std::string run_id;        // sha256 of the canonical JSON
   std::string group_id;      // sha256 of the canonical JSON without the seed
+  std::vector<std::string> unread;  // keys the method never reads, left out of the canonical form
 };
+
+// Whether a method trains the PreSegNet stage (and so reads train.stage1_* and presegnet_bn_train_mode).
+// The trainer's method registry must agree (a torch test checks it).
+bool method_has_presegnet_stage(const std::string& method);
 
 ResolvedExperiment resolve_experiment(const std::filesystem::path& file, const std::vector<std::string>& overrides);
 
