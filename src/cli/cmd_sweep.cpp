@@ -152,10 +152,13 @@ void add_sweep_commands(CLI::App& app, Action& action) {
     auto* c = s->add_subcommand("collect", "Import finished runs, release runs of ended SLURM jobs, summarise");
     add_runner_options(c, *o);
     c->add_option("--squeue", *squeue, "The squeue command")->capture_default_str();
+    c->add_flag("--reevaluate", o->reevaluate,
+                "Score every finished run again (eval RUN_DIR on test and val) before importing it, e.g. after an evaluator change");
+    c->add_option("--threads-per-job", o->threads_per_job, "Threads of each evaluation (0 = all cores)")->capture_default_str();
     c->callback([&action, o, squeue] {
       action = [o, squeue] {
         const auto sum = sweep::collect(*o, std::cout, *squeue);
-        return sum.failed + sum.diverged > 0 ? 1 : 0;
+        return sum.failed + sum.diverged + sum.reevaluation_failures > 0 ? 1 : 0;
       };
     });
   }

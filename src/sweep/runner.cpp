@@ -133,13 +133,9 @@ std::vector<Job> register_jobs(const RunnerOptions& o, store::Store& db, SweepSp
 }
 
 // Runs `motionlab train` for a job; returns (exit code or -signal). The child dies with its parent.
-int run_child(const RunnerOptions& o, const SweepSpec& spec, const Job& j, int threads) {
-  const fs::path dir = run_dir(j);
-  fs::create_directories(dir);
-  std::vector<std::string> args{o.executable.string(), "train", fs::absolute(spec.base).string()};
-  for (const auto& ov : j.overrides) args.push_back(ov);
-  args.push_back("runtime.threads=" + std::to_string(threads));
-  const fs::path log = dir / "sweep.log";
+// Runs `args` (args[0]: the executable) with stdout and stderr appended to `log`; returns its exit code
+// (or -signal). The child dies with its parent.
+int run_process(std::vector<std::string> args, const fs::path& log) {
   const pid_t parent = ::getpid();
   const pid_t pid = ::fork();
   if (pid < 0) throw RuntimeFailure("fork failed");
@@ -160,6 +156,43 @@ int run_child(const RunnerOptions& o, const SweepSpec& spec, const Job& j, int t
   if (WIFEXITED(st)) return WEXITSTATUS(st);
   if (WIFSIGNALED(st)) return -WTERMSIG(st);
   return -1;
+}
+
+int run_child(const RunnerOptions& o, const SweepSpec& spec, const Job& j, int threads) {
+  const fs::path dir = run_dir(j);
+  fs::create_directories(dir);
+  std::vector<std::string> args{o.executable.string(), "train", fs::absolute(spec.base).string()};
+  for (const auto& ov : j.overrides) args.push_back(ov);
+  args.push_back("runtime.threads=" + std::to_string(threads));
+  return run_process(std::move(args), dir / "sweep.log");
+}
+
+// `eval RUN_DIR` on the test and val splits of every finished run of the sweep (each run once), so that a
+// newer evaluator's metrics reach the reports; the children's output goes to the run's sweep.log.
+void reevaluate(const RunnerOptions& o, std::ostream& out, CollectSummary& sum) {
+  const SweepSpec spec = read_sweep(o.spec);
+  const auto jobs = expand(spec);
+  std::set<std::string> seen;
+  std::vector<const Job*> todo;
+  for (const auto& j : jobs)
+    if (folder_done(j) && seen.insert(j.experiment.run_id).second) todo.push_back(&j);
+  const int threads = o.threads_per_job > 0 ? o.threads_per_job : ThreadBudget::resolve(0).total;
+  for (std::size_t k = 0; k < todo.size(); ++k) {
+    const Job& j = *todo[k];
+    const std::string dir = run_dir(j).string();
+    bool ok = true;
+    for (const char* split : {"test", "val"}) {
+      const int rc = run_process({o.executable.string(), "--threads", std::to_string(threads), "eval", dir, "--split", split},
+                                 run_dir(j) / "sweep.log");
+      if (rc != 0) {
+        out << "  " << dir << ": eval --split " << split << " failed (exit " << rc << ", see sweep.log)\n";
+        ok = false;
+      }
+    }
+    (ok ? sum.reevaluated : sum.reevaluation_failures) += 1;
+    out << "  re-evaluated " << (k + 1) << "/" << todo.size() << " " << j.experiment.run_id.substr(0, 12) << " ["
+        << j.label << "]" << (ok ? "" : " with errors") << "\n" << std::flush;
+  }
 }
 
 }  // namespace
@@ -377,7 +410,11 @@ SubmitResult submit(const RunnerOptions& o, const SubmitOptions& so, std::ostrea
   return res;
 }
 
-CollectSummary collect(const RunnerOptions& o, std::ostream& out, const std::string& squeue) {
+CollectSummary collect(const RunnerOptions& opt, std::ostream& out, const std::string& squeue) {
+  RunnerOptions o = opt;
+  if (o.executable.empty()) o.executable = "/proc/self/exe";
+  CollectSummary sum;
+  if (o.reevaluate) reevaluate(o, out, sum);
   store::Store db(o.db);
   SweepSpec spec;
   const auto jobs = register_jobs(o, db, spec, true);  // imports finished folders, again if already done
@@ -401,7 +438,6 @@ CollectSummary collect(const RunnerOptions& o, std::ostream& out, const std::str
       // no SLURM client here: leases are left to --stale-after
     }
   }
-  CollectSummary sum;
   sum.total = int(jobs.size());
   for (const auto& s : subs) sum.active_jobs += active.count(s.job_id) ? 1 : 0;
   for (const auto& r : db.sweep_runs(spec.name)) {
@@ -420,6 +456,7 @@ CollectSummary collect(const RunnerOptions& o, std::ostream& out, const std::str
   out << spec.name << ": " << sum.done << " of " << sum.total << " done, " << sum.running << " running, " << sum.pending
       << " pending, " << sum.failed << " failed, " << sum.diverged << " diverged";
   if (sum.released) out << "; " << sum.released << " released (their SLURM job ended)";
+  if (o.reevaluate) out << "; " << sum.reevaluated << " re-evaluated" << (sum.reevaluation_failures ? ", " + std::to_string(sum.reevaluation_failures) + " failed to" : "");
   out << "\n";
   for (const auto& s : subs)
     out << "  SLURM job " << s.job_id << " (" << s.workers << " workers): "

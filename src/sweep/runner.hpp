@@ -21,6 +21,7 @@ struct RunnerOptions {
   double stale_s = 60.0;    // a running lease without heartbeat for this long is taken over
   double heartbeat_s = 5.0;
   std::filesystem::path executable;  // the motionlab binary (default: this process's)
+  bool reevaluate = false;  // collect: score every finished run again (test and val) before importing it
 };
 
 struct RunnerSummary {
@@ -52,6 +53,7 @@ SubmitResult submit(const RunnerOptions& runner, const SubmitOptions& options, s
 
 struct CollectSummary {
   int total = 0, done = 0, running = 0, pending = 0, failed = 0, diverged = 0, released = 0, active_jobs = 0;
+  int reevaluated = 0, reevaluation_failures = 0;
 };
 
 // `squeue` is the command listing the queue's job ids (one per line).

@@ -99,6 +99,7 @@ TEST(CliSweep, PlanRunSkipAndReport) {
   // no SLURM submission, collect does not ask squeue.
   const fs::path one = fs::directory_iterator(d / "runs")->path();
   auto m = nlohmann::json::parse(read_file(one / "metrics.json"));
+  const auto scored = m;
   m["static"]["mean"] = 7.25;
   write_file_atomic(one / "metrics.json", m.dump());
   d.write("squeue-marker", "#!/bin/sh\ntouch " + (d / "squeue-was-called").string() + "\nexit 0\n");
@@ -108,6 +109,23 @@ TEST(CliSweep, PlanRunSkipAndReport) {
   EXPECT_NE(col.out.find("3 of 3 done"), std::string::npos) << col.out;
   EXPECT_FALSE(fs::exists(d / "squeue-was-called"));
   EXPECT_EQ(query_int(d / "r.sqlite", "SELECT COUNT(*) FROM metrics WHERE split = 'test' AND name = 'static.mean' AND value = 7.25"), 1);
+  // `collect --reevaluate` scores every finished run again (test and val) before importing: a metrics.json
+  // from an older evaluator (here: a tampered value, a stale val split, no diagnostics) is replaced by the
+  // evaluator's, and what training recorded beside it (timings) stays.
+  m["val"]["slow"]["mean"] = 9.5;
+  m.erase("diagnostics");
+  write_file_atomic(one / "metrics.json", m.dump());
+  const auto re = run_motionlab(sweep_args(d, "collect", {"--reevaluate", "--threads-per-job", "1"}));
+  ASSERT_EQ(re.exit_code, 0) << re.err;
+  EXPECT_NE(re.out.find("re-evaluated 3/3"), std::string::npos) << re.out;
+  EXPECT_NE(re.out.find("3 re-evaluated"), std::string::npos) << re.out;
+  const auto fresh = nlohmann::json::parse(read_file(one / "metrics.json"));
+  EXPECT_EQ(fresh["static"], scored["static"]);
+  EXPECT_EQ(fresh["val"]["slow"], scored["val"]["slow"]);
+  EXPECT_EQ(fresh["diagnostics"], scored["diagnostics"]);
+  EXPECT_EQ(fresh["training"], scored["training"]);
+  EXPECT_EQ(query_int(d / "r.sqlite", "SELECT COUNT(*) FROM metrics WHERE value = 7.25 OR value = 9.5"), 0);
+  EXPECT_EQ(query_int(d / "r.sqlite", "SELECT COUNT(*) FROM metrics WHERE split = 'test' AND name = 'no_zeroing.static'"), 3);
   expect_each_run_trained_once(d);
 }
 
