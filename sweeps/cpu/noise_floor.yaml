@@ -8,4 +8,4 @@ axes:
       - {label: "SelfMotion-NG", set: {}, reference: {static: 0.0439, slow: 0.2656, fast: 2.1838}}
 seeds: [0, 1, 2]
 report:
-  columns: [static.mean, static.median, slow.mean, slow.median, fast.mean, fast.median]
+  columns: [static.mean, static.median, oracle_fgbg.static, slow.mean, slow.median, fast.mean, fast.median]
