@@ -1,4 +1,5 @@
-// Data path: RANSAC ground on the real 34,688-point nuScenes sweep and voxelising one sweep.
+// Data path: RANSAC ground on the real 34,688-point nuScenes sweep and voxelising one sweep; the evaluation
+// protocol (with its diagnostics) on one sample of the paper's 256 x 256 grid.
 // Run: build/release/tests/bench_data
 #include <benchmark/benchmark.h>
 
@@ -12,6 +13,7 @@
 #include "data/nuscenes/tables.hpp"
 #include "data/bev.hpp"
 #include "data/pointcloud.hpp"
+#include "eval/metrics.hpp"
 #include "geometry/ransac.hpp"
 
 using namespace motionlab;
@@ -106,6 +108,39 @@ void BM_LoadTables2600k(benchmark::State& state) {
   fs::remove_all(root);
 }
 BENCHMARK(BM_LoadTables2600k)->Unit(benchmark::kMillisecond)->Iterations(1);
+
+// One sample of the paper grid: 20 future steps, 30 % of the cells non-empty, 5 % of those moving.
+void BM_EvaluateSample256(benchmark::State& state) {
+  const int steps = 20, H = 256, W = 256;
+  const std::size_t HW = std::size_t(H) * std::size_t(W);
+  std::vector<float> gt(std::size_t(steps) * HW * 2, 0.f), valid(std::size_t(steps) * HW, 0.f), pred(2 * HW, 0.f),
+      fgbg(2 * HW, 0.f), cat(HW * 5, 0.f), ne(HW, 0.f);
+  std::uint64_t x = 88172645463325252ull;
+  auto next = [&] { x ^= x << 13, x ^= x >> 7, x ^= x << 17; return double(x % 1000000) / 1e6; };
+  for (std::size_t c = 0; c < HW; ++c) {
+    if (next() > 0.3) continue;
+    ne[c] = 1.f;
+    const bool moving = next() < 0.05;
+    cat[c * 5 + (moving ? 1 : 0)] = 1.f;
+    fgbg[moving ? HW + c : c] = 1.f;
+    for (int n = 0; n < steps; ++n) {
+      valid[std::size_t(n) * HW + c] = 1.f;
+      if (moving) gt[(std::size_t(n) * HW + c) * 2] = float(0.5 * (n + 1));
+    }
+    pred[c] = moving ? 4.5f : float(0.05 * next());
+  }
+  eval::EvalSample s;
+  s.steps = steps, s.H = H, s.W = W;
+  s.gt_disp = gt.data(), s.valid = valid.data(), s.pred = pred.data(), s.fgbg = fgbg.data();
+  s.category = cat.data(), s.non_empty = ne.data();
+  for (auto _ : state) {
+    eval::Evaluator ev;
+    ev.add(s);
+    benchmark::DoNotOptimize(ev.result().groups[0].mean);
+  }
+  state.counters["cells"] = double(HW);
+}
+BENCHMARK(BM_EvaluateSample256)->Unit(benchmark::kMillisecond);
 
 }  // namespace
 
