@@ -1,9 +1,11 @@
 #include "core/fs.hpp"
 
 #include <fcntl.h>
+#include <sys/file.h>
 #include <unistd.h>
 
 #include <cerrno>
+#include <cstdlib>
 #include <cstring>
 #include <fstream>
 #include <random>
@@ -60,6 +62,41 @@ void write_file_atomic(const fs::path& path, std::string_view bytes) {
     ::unlink(tmp.c_str());
     throw RuntimeFailure(path.string() + ": cannot rename into place: " + why);
   }
+}
+
+std::optional<FolderLock> FolderLock::try_acquire(const std::filesystem::path& folder, long* holder) {
+  if (holder) *holder = 0;
+  if (!std::filesystem::is_directory(folder)) throw InputError(folder.string() + ": no such folder to lock");
+  const std::string file = (folder / ".lock").string();
+  const int fd = ::open(file.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0644);
+  if (fd < 0) throw RuntimeFailure(file + ": cannot open: " + std::strerror(errno));
+  if (::flock(fd, LOCK_EX | LOCK_NB) != 0) {
+    const int err = errno;
+    if (holder) {
+      char buf[32] = {0};
+      if (::pread(fd, buf, sizeof buf - 1, 0) > 0) *holder = std::atol(buf);
+    }
+    ::close(fd);
+    if (err == EWOULDBLOCK) return std::nullopt;
+    throw RuntimeFailure(file + ": cannot lock: " + std::strerror(err));
+  }
+  const std::string pid = std::to_string(long(::getpid())) + "\n";
+  // The pid is only for messages; the lock holds without it.
+  if (::ftruncate(fd, 0) == 0) (void)!::pwrite(fd, pid.data(), pid.size(), 0);
+  return FolderLock(fd);
+}
+
+FolderLock& FolderLock::operator=(FolderLock&& o) noexcept {
+  if (this != &o) {
+    if (fd_ >= 0) ::close(fd_);
+    fd_ = o.fd_;
+    o.fd_ = -1;
+  }
+  return *this;
+}
+
+FolderLock::~FolderLock() {
+  if (fd_ >= 0) ::close(fd_);  // closing the last descriptor releases the flock
 }
 
 }  // namespace motionlab

@@ -11,6 +11,7 @@
 #include <future>
 #include <random>
 #include <set>
+#include <thread>
 
 #include "core/error.hpp"
 #include "core/fs.hpp"
@@ -674,6 +675,24 @@ RunResult train_run(const config::ResolvedExperiment& exp, const TrainOptions& o
   res.run_id = exp.run_id;
   res.dir = fs::path(c.cfg.runtime.runs_dir) / exp.run_id;
   fs::create_directories(res.dir);
+  // One process per run folder: a second `train` of the same experiment (or `config reindex`) must not
+  // write into a run that is being trained.
+  auto lock_run = [](const fs::path& dir) {
+    long holder = 0;
+    auto lock = FolderLock::try_acquire(dir, &holder);
+    // A holder that is dying (a sweep's child killed with its runner) lets go within milliseconds.
+    for (int i = 0; i < 50 && !lock; ++i) {
+      std::this_thread::sleep_for(std::chrono::milliseconds(100));
+      lock = FolderLock::try_acquire(dir, &holder);
+    }
+    if (!lock) {
+      throw RuntimeFailure(dir.string() + ": being trained by another motionlab process" +
+                           (holder > 0 ? " (pid " + std::to_string(holder) + ")" : std::string()) +
+                           "; wait for it to end or stop it");
+    }
+    return std::move(*lock);
+  };
+  FolderLock lock = lock_run(res.dir);
   write_file_atomic(res.dir / "config.yaml", config::to_yaml(exp.full));
   write_file_atomic(res.dir / "config.json", json{{"run_id", exp.run_id}, {"group_id", exp.group_id}, {"canonical", exp.canonical},
                                                   {"full", exp.full}}.dump(2) + "\n");
@@ -687,6 +706,7 @@ RunResult train_run(const config::ResolvedExperiment& exp, const TrainOptions& o
                    st.value("data_hash", "").substr(0, 12), c.hash.substr(0, 12), aside.string());
       fs::rename(res.dir, aside);
       fs::create_directories(res.dir);
+      lock = lock_run(res.dir);  // the old lock moved with the old folder
       write_file_atomic(res.dir / "config.yaml", config::to_yaml(exp.full));
     } else if (st.value("state", "") == "done" && fs::exists(res.dir / "metrics.json")) {
       spdlog::info("{}: already done", res.dir.string());

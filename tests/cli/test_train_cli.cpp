@@ -2,6 +2,7 @@
 // evaluated; a run killed mid-training resumes and ends with the metrics of an uninterrupted run; bad
 // configs and caches are refused before any training.
 #include <gtest/gtest.h>
+#include <unistd.h>
 
 #include <cmath>
 #include <iterator>
@@ -184,6 +185,38 @@ TEST(CliTrain, KilledRunResumesToTheSameMetrics) {
   auto mb = nlohmann::json::parse(read_file(only_run(b) / "metrics.json"));
   for (const char* g : {"static", "slow", "fast"}) EXPECT_EQ(ma[g], mb[g]) << g;
   EXPECT_EQ(ma["val"]["static"], mb["val"]["static"]);
+}
+
+// One process per run folder: while another process holds the run's lock, `train` of the same experiment
+// stops with one line naming the folder and the holder, and writes nothing into it.
+TEST(CliTrain, ARunBeingTrainedIsNotTrainedASecondTime) {
+  TempDir d;
+  prepare(d);
+  const auto args = tiny_args(d, "selfmotion_ng", {"train.epochs=1"});
+  std::vector<std::string> show{"config", "show"};
+  show.insert(show.end(), args.begin() + 1, args.end());
+  const auto sh = run_motionlab(show);
+  ASSERT_EQ(sh.exit_code, 0) << sh.err;
+  const auto at = sh.out.find("run_id: ");
+  ASSERT_NE(at, std::string::npos) << sh.out;
+  const fs::path run = d / "runs" / sh.out.substr(at + 8, 64);
+  fs::create_directories(run);
+  {
+    auto lock = FolderLock::try_acquire(run);
+    ASSERT_TRUE(lock.has_value());
+    EXPECT_FALSE(FolderLock::try_acquire(run).has_value());  // a second holder, even in one process, is refused
+    const auto r = run_motionlab(args);
+    EXPECT_NE(r.exit_code, 0);
+    EXPECT_NE(r.err.find(run.string() + ": being trained by another motionlab process (pid " + std::to_string(::getpid()) + ")"),
+              std::string::npos) << r.err;
+    EXPECT_EQ(r.err_lines().size(), 1u) << r.err;
+    EXPECT_FALSE(fs::exists(run / "config.yaml"));
+    EXPECT_FALSE(fs::exists(run / "status.json"));
+  }
+  const auto r = run_motionlab(args);  // the lock is released: it trains
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_TRUE(fs::exists(run / "metrics.json"));
+  EXPECT_TRUE(FolderLock::try_acquire(run).has_value());  // and its lock died with it
 }
 
 TEST(CliTrain, BadInputIsRefusedBeforeTraining) {

@@ -199,6 +199,25 @@ TEST(Reindex, MovesRunsToTheirCurrentIdsAndKeepsWhatItCannotPlace) {
   EXPECT_NE(test::input_error_of([&] { reindex_runs(d / "missing", false, hash); }).find("missing"), std::string::npos);
 }
 
+TEST(Reindex, LeavesAFolderInUseWhereItIs) {
+  TempDir d;
+  const auto self = resolve_experiment(std::filesystem::path(MOTIONLAB_SOURCE_DIR) / "experiments/cpu/selfmotion_ng.yaml", {});
+  const std::string old_id(64, 'd');
+  fake_run(d, old_id, self, "H");
+  const auto hash = [](const ResolvedExperiment&) { return std::string("H"); };
+  {
+    auto lock = FolderLock::try_acquire(d / ("runs/" + old_id));
+    ASSERT_TRUE(lock.has_value());
+    const auto r = reindex_runs(d / "runs", false, hash);
+    EXPECT_EQ(r.moved, 0);
+    ASSERT_EQ(r.moves.size(), 1u);
+    EXPECT_NE(r.moves[0].skipped.find("in use"), std::string::npos) << r.moves[0].skipped;
+    EXPECT_TRUE(std::filesystem::exists(d / ("runs/" + old_id)));
+  }
+  EXPECT_EQ(reindex_runs(d / "runs", false, hash).moved, 1);  // released: it moves
+  EXPECT_TRUE(std::filesystem::exists(d / ("runs/" + self.run_id + "/metrics.json")));
+}
+
 TEST(ConfigErrors, NameFileLineAndKey) {
   TempDir d;
   d.write("x.yaml", "method: raw_points\ntrain:\n  epochs: 3\n  epoch: 4\n");

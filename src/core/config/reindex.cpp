@@ -70,6 +70,14 @@ ReindexResult reindex_runs(const fs::path& runs_dir, bool dry_run,
         continue;
       }
     }
+    // A folder in use (a training process holds its lock) is not moved under it.
+    long holder = 0;
+    const auto lock = FolderLock::try_acquire(d, &holder);
+    if (!lock) {
+      r.moves.push_back({old_id, exp.run_id, "in use by a running process" + (holder > 0 ? " (pid " + std::to_string(holder) + ")" : std::string())});
+      ++r.skipped;
+      continue;
+    }
     const fs::path target = runs_dir / exp.run_id;
     if (fs::exists(target) || taken.count(exp.run_id)) {
       r.moves.push_back({old_id, exp.run_id, "the new id's folder exists already; both kept"});
