@@ -29,6 +29,11 @@ void print_metrics(const nlohmann::json& m) {
                 src["bg"]["share_of_static_mean"].get<double>(), 100 * src["bg"]["moved_fraction"].get<double>(),
                 src["fg"]["share_of_static_mean"].get<double>(), (long long)src["fg"]["count"].get<std::int64_t>(),
                 100 * src["fg"]["moved_fraction"].get<double>());
+    if (src.contains("bg_near_moving"))
+      std::printf("  of the background's: %.4f from the %lld cells within %d cells of a moving one (%.1f%% moved)\n",
+                  src["bg_near_moving"]["share_of_static_mean"].get<double>(),
+                  (long long)src["bg_near_moving"]["count"].get<std::int64_t>(),
+                  src["bg_near_moving"].value("within_cells", 0), 100 * src["bg_near_moving"]["moved_fraction"].get<double>());
   }
   if (m.contains("diagnostics")) {
     const auto& d = m["diagnostics"];

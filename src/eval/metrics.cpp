@@ -16,11 +16,47 @@ double median_of(std::vector<double> v) {
   return lo + 0.5 * (hi - lo);
 }
 
+// near[c] = 1 where a moving cell lies within r cells (Chebyshev): a row pass, then a column pass, each a
+// sliding count over the window.
+void dilate(const std::vector<std::uint8_t>& moving, int H, int W, int r, std::vector<std::uint8_t>& near) {
+  std::vector<std::uint8_t> rows(moving.size(), 0);
+  for (int i = 0; i < H; ++i) {
+    const std::uint8_t* m = &moving[std::size_t(i) * std::size_t(W)];
+    int count = 0;
+    for (int j = 0; j < std::min(r, W); ++j) count += m[j];
+    for (int j = 0; j < W; ++j) {
+      if (j + r < W) count += m[j + r];
+      if (j - r - 1 >= 0) count -= m[j - r - 1];
+      rows[std::size_t(i) * std::size_t(W) + std::size_t(j)] = count > 0;
+    }
+  }
+  near.assign(moving.size(), 0);
+  for (int j = 0; j < W; ++j) {
+    int count = 0;
+    for (int i = 0; i < std::min(r, H); ++i) count += rows[std::size_t(i) * std::size_t(W) + std::size_t(j)];
+    for (int i = 0; i < H; ++i) {
+      if (i + r < H) count += rows[std::size_t(i + r) * std::size_t(W) + std::size_t(j)];
+      if (i - r - 1 >= 0) count -= rows[std::size_t(i - r - 1) * std::size_t(W) + std::size_t(j)];
+      near[std::size_t(i) * std::size_t(W) + std::size_t(j)] = count > 0;
+    }
+  }
+}
+
 void Evaluator::add(const EvalSample& s) {
   ++samples_;
   if (!s.category) oracle_all_ = false;
   const std::size_t HW = std::size_t(s.H) * std::size_t(s.W);
   const int last = s.steps - 1;  // the +1 s slot
+  if (s.category) {  // the cells whose GT moves at some sweep (any cell: a neighbour may lie outside the ROI)
+    moving_.assign(HW, 0);
+    const float t2 = float(opt_.static_threshold * opt_.static_threshold);
+    std::uint8_t* mv = moving_.data();
+    for (int n = 0; n < s.steps; ++n) {  // branch-free, step-major: the compiler vectorises it
+      const float* g = &s.gt_disp[std::size_t(n) * HW * 2];
+      for (std::size_t c = 0; c < HW; ++c) mv[c] |= std::uint8_t(g[2 * c] * g[2 * c] + g[2 * c + 1] * g[2 * c + 1] > t2);
+    }
+    dilate(moving_, s.H, s.W, opt_.near_moving_cells, near_);
+  }
   for (int i = opt_.border; i < s.H - opt_.border; ++i) {
     for (int j = opt_.border; j < s.W - opt_.border; ++j) {
       const std::size_t c = std::size_t(i) * std::size_t(s.W) + std::size_t(j);
@@ -64,10 +100,15 @@ void Evaluator::add(const EvalSample& s) {
       errors_[group].push_back(err);
       if (group == 0 && s.category) {
         const float* cat = &s.category[c * 5];
-        auto& src = static_sources_[std::max_element(cat, cat + 5) - cat == 0 ? 0 : 1];
-        ++src.count;
-        if (dx != 0.0f || dy != 0.0f) ++src.moved;
-        src.error_sum += err;
+        const bool bg_cell = std::max_element(cat, cat + 5) - cat == 0;
+        const bool moved = dx != 0.0f || dy != 0.0f;
+        for (int k : {bg_cell ? 0 : 1, bg_cell && near_[c] ? 2 : -1}) {
+          if (k < 0) continue;
+          auto& src = static_sources_[k];
+          ++src.count;
+          if (moved) ++src.moved;
+          src.error_sum += err;
+        }
         any_category_ = true;
       }
     }
@@ -88,8 +129,8 @@ Metrics Evaluator::result() const {
   m.no_zeroing.present = samples_ > 0;
   m.oracle_fgbg.present = samples_ > 0 && oracle_all_;
   m.has_static_sources = any_category_;
-  m.static_sources[0] = static_sources_[0];
-  m.static_sources[1] = static_sources_[1];
+  m.near_moving_cells = opt_.near_moving_cells;
+  for (int k = 0; k < 3; ++k) m.static_sources[k] = static_sources_[k];
   if (any_fgbg_) {
     m.has_accuracy = true;
     m.bg_total = confusion_[0][0] + confusion_[0][1];
@@ -117,8 +158,9 @@ nlohmann::json Metrics::to_json() const {
   if (has_static_sources) {
     // Each source's share of the static mean: sum of its errors over all static cells.
     const double n = double(groups[0].count);
-    const char* src_names[2] = {"bg", "fg"};
-    for (int k = 0; k < 2; ++k) {
+    // "bg_near_moving" is the part of "bg" near a moving object; "bg" + "fg" make the static mean.
+    const char* src_names[3] = {"bg", "fg", "bg_near_moving"};
+    for (int k = 0; k < 3; ++k) {
       const auto& s = static_sources[k];
       j["static_sources"][src_names[k]] = {
           {"count", s.count},
@@ -126,6 +168,7 @@ nlohmann::json Metrics::to_json() const {
           {"mean", s.count ? s.error_sum / double(s.count) : 0.0},
           {"share_of_static_mean", n > 0 ? s.error_sum / n : 0.0}};
     }
+    j["static_sources"]["bg_near_moving"]["within_cells"] = near_moving_cells;
   }
   if (has_accuracy) {
     j["bg_acc"] = bg_acc;

@@ -16,6 +16,7 @@ struct EvalOptions {
   double static_threshold = 0.01;  // per future sweep (m)
   double fast_from = 5.0, fast_to = 20.0;
   double extrapolate = 2.0;        // 0.5 s output -> 1 s
+  int near_moving_cells = 4;       // diagnostic only: "near a moving object" = within this Chebyshev distance
 };
 
 // Dense arrays of one sample, row-major. fgbg may be null (no segmentation head: only the 0.2 m rule).
@@ -54,8 +55,11 @@ struct Metrics {
   GroupStats groups[3];  // static, slow, fast
   Diagnostic oracle_fgbg, no_zeroing;
   bool has_static_sources = false;
-  StaticSource static_sources[2];  // [0] BG-category cells, [1] FG-category cells (parked objects)
+  // [0] BG-category cells, [1] FG-category cells (parked objects); [2] the BG cells of [0] within
+  // EvalOptions::near_moving_cells of a cell that moves (GT): where object motion bleeds into the background.
+  StaticSource static_sources[3];
   double zero_motion_mean[3] = {0, 0, 0};  // the same cells scored for a predictor of zero motion
+  int near_moving_cells = 0;               // EvalOptions::near_moving_cells of static_sources[2]
   bool has_accuracy = false;
   double bg_acc = 0, fg_acc = 0, overall_acc = 0;
   std::size_t bg_total = 0, fg_total = 0;
@@ -75,8 +79,9 @@ class Evaluator {
   double zero_sum_[3] = {0, 0, 0};  // errors of the zero-motion predictor, for reference
   double oracle_sum_[3] = {0, 0, 0}, unzeroed_sum_[3] = {0, 0, 0};  // the diagnostics' error sums
   bool oracle_all_ = true;  // every sample had a category map
-  StaticSource static_sources_[2];
+  StaticSource static_sources_[3];
   bool any_category_ = false;
+  std::vector<std::uint8_t> moving_, near_;  // per-sample scratch: GT moving cells and their neighbourhood
   std::uint64_t confusion_[2][2] = {{0, 0}, {0, 0}};  // [gt][pred], 0 = BG
   bool any_fgbg_ = false;
   std::size_t samples_ = 0;

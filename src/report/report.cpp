@@ -28,6 +28,7 @@ std::string header_of(const std::string& c) {
       {"slow.median", "Slow median"}, {"fast.mean", "Fast mean"},         {"fast.median", "Fast median"},
       {"bg_acc", "BG acc"},           {"fg_acc", "FG acc"},               {"overall_acc", "Overall acc"},
       {"static_bg", "Static from BG cells"}, {"static_fg", "Static from still objects"},
+      {"static_bg_near_moving", "Static from BG cells near moving objects"},
       {"oracle_fgbg.static", "Static, GT FG/BG"}, {"oracle_fgbg.slow", "Slow, GT FG/BG"},
       {"oracle_fgbg.fast", "Fast, GT FG/BG"}, {"no_zeroing.static", "Static, no BG zeroing"},
       {"no_zeroing.slow", "Slow, no BG zeroing"}, {"no_zeroing.fast", "Fast, no BG zeroing"}};

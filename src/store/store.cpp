@@ -289,7 +289,8 @@ void Store::import_run(const std::string& run_id, const fs::path& dir) {
       }
       // The static mean split into background-category and object-category cells (eval/metrics.hpp).
       if (m.contains("static_sources")) {
-        for (const char* k : {"bg", "fg"}) {
+        for (const char* k : {"bg", "fg", "bg_near_moving"}) {
+          if (!m["static_sources"].contains(k)) continue;  // bg_near_moving: metrics from before it
           const auto& src = m["static_sources"][k];
           one(std::string("static_") + k, src.value("share_of_static_mean", 0.0));
           one(std::string("static_") + k + ".moved", src.value("moved_fraction", 0.0));

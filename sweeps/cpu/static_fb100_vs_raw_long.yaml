@@ -12,4 +12,4 @@ axes:
       - {label: "raw points (1 %)", set: {method: raw_points}, reference: {static: 0.086, slow: 0.502, fast: 6.093, bg_acc: 0.84, fg_acc: 0.97, overall_acc: 0.85}}
 seeds: [0, 1, 2]
 report:
-  columns: [static.mean, static_bg, static_fg, oracle_fgbg.static, no_zeroing.static, slow.mean, fast.mean, bg_acc, fg_acc]
+  columns: [static.mean, static_bg, static_bg_near_moving, static_fg, oracle_fgbg.static, no_zeroing.static, slow.mean, fast.mean, bg_acc, fg_acc]

@@ -120,6 +120,66 @@ TEST(Evaluator, MatchesALiteralStatementOfTheProtocol) {
   EXPECT_NEAR(m.overall_acc, double(conf[0][0] + conf[1][1]) / double(conf[0][0] + conf[0][1] + conf[1][0] + conf[1][1]), 1e-12);
 }
 
+// The static split by GT category, and the background cells near a moving one (any cell of the grid, the
+// ROI border included, within r cells by Chebyshev distance), against brute force on sparse traffic.
+TEST(Evaluator, FindsTheBackgroundCellsNearMovingOnesByBruteForce) {
+  for (int r : {1, 4}) {
+    eval::EvalOptions opt;
+    opt.near_moving_cells = r;
+    eval::Evaluator ev(opt);
+    std::size_t count[3] = {0, 0, 0}, moved[3] = {0, 0, 0};
+    double sum[3] = {0, 0, 0};
+    for (unsigned seed : {5u, 6u, 7u}) {
+      OwnedSample a(seed);
+      const int H = a.H, W = a.W, HW = H * W;
+      std::mt19937 rng(seed * 31u);
+      std::uniform_real_distribution<float> u(0.f, 1.f);
+      for (int c = 0; c < HW; ++c)  // keep ~2.5 % of the cells moving (6 % of them, 40 % of which move)
+        if (u(rng) > 0.06f)
+          for (int n = 0; n < 20; ++n) a.gt[std::size_t((n * HW + c) * 2)] = a.gt[std::size_t((n * HW + c) * 2 + 1)] = 0.f;
+      ev.add(a.view());
+      auto moving = [&](int c) {
+        for (int n = 0; n < 20; ++n)
+          if (std::hypot(double(a.gt[std::size_t((n * HW + c) * 2)]), double(a.gt[std::size_t((n * HW + c) * 2 + 1)])) > 0.01)
+            return true;
+        return false;
+      };
+      for (int i = 8; i < H - 8; ++i)
+        for (int j = 8; j < W - 8; ++j) {
+          const int c = i * W + j;
+          if (a.valid[std::size_t(19 * HW + c)] == 0.f || moving(c)) continue;
+          double px = 2.0 * a.pred[std::size_t(c)], py = 2.0 * a.pred[std::size_t(HW + c)];
+          if (std::hypot(px, py) <= 0.2 || !(a.fgbg[std::size_t(HW + c)] > a.fgbg[std::size_t(c)])) px = py = 0;
+          int arg = 0;
+          for (int k = 1; k < 5; ++k)
+            if (a.cat[std::size_t(c * 5 + k)] > a.cat[std::size_t(c * 5 + arg)]) arg = k;
+          bool near = false;
+          for (int i2 = std::max(0, i - r); i2 <= std::min(H - 1, i + r); ++i2)
+            for (int j2 = std::max(0, j - r); j2 <= std::min(W - 1, j + r); ++j2) near = near || moving(i2 * W + j2);
+          for (int k : {arg == 0 ? 0 : 1, arg == 0 && near ? 2 : -1}) {
+            if (k < 0) continue;
+            ++count[k];
+            moved[k] += px != 0 || py != 0;
+            sum[k] += std::hypot(a.gt[std::size_t((19 * HW + c) * 2)] - px, a.gt[std::size_t((19 * HW + c) * 2 + 1)] - py);
+          }
+        }
+    }
+    const auto m = ev.result();
+    ASSERT_TRUE(m.has_static_sources);
+    for (int k = 0; k < 3; ++k) {
+      EXPECT_EQ(m.static_sources[k].count, count[k]) << r << " " << k;
+      EXPECT_EQ(m.static_sources[k].moved, moved[k]) << r << " " << k;
+      EXPECT_NEAR(m.static_sources[k].error_sum, sum[k], 1e-6) << r << " " << k;
+    }
+    // Sparse traffic: some background cells are near a moving one, most are not.
+    EXPECT_GT(count[2], 0u) << r;
+    EXPECT_LT(count[2], count[0]) << r;
+    const auto j = m.to_json();
+    EXPECT_EQ(j["static_sources"]["bg_near_moving"]["within_cells"].get<int>(), r);
+    EXPECT_EQ(j["static_sources"]["bg_near_moving"]["count"].get<std::size_t>(), count[2]);
+  }
+}
+
 TEST(BevFigure, HoldsEveryNonEmptyRoiCellWithTheProtocolsPrediction) {
   const OwnedSample a(3);
   const auto s = a.view();

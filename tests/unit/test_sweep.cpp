@@ -113,7 +113,8 @@ TEST(Store, ClaimsAreExclusiveImportsIdempotentAndNewerSchemasRefused) {
     d.write("run/metrics.json", R"({"split": "test", "static": {"count": 5, "mean": 0.1, "median": 0.0},
       "slow": {"count": 2, "mean": 0.5, "median": 0.4}, "fast": {"count": 1, "mean": 2.0, "median": 2.0},
       "static_sources": {"bg": {"count": 4, "moved_fraction": 0.25, "mean": 0.1, "share_of_static_mean": 0.08},
-                         "fg": {"count": 1, "moved_fraction": 1.0, "mean": 0.1, "share_of_static_mean": 0.02}},
+                         "fg": {"count": 1, "moved_fraction": 1.0, "mean": 0.1, "share_of_static_mean": 0.02},
+                         "bg_near_moving": {"count": 2, "moved_fraction": 0.5, "mean": 0.2, "share_of_static_mean": 0.06}},
       "val": {"static": {"count": 1, "mean": 0.2, "median": 0.2}}})");
     d.write("run/status.json", R"({"state": "done"})");
     d.write("run/train.jsonl", "{\"stage\": \"motion\", \"epoch\": 1, \"loss\": 0.5, \"terms\": {\"static\": 0.1}}\n");
@@ -122,7 +123,11 @@ TEST(Store, ClaimsAreExclusiveImportsIdempotentAndNewerSchemasRefused) {
     sqlite3_stmt* s = nullptr;
     sqlite3_prepare_v2(a.handle(), "SELECT COUNT(*) FROM metrics WHERE run_id = 'run0'", -1, &s, nullptr);
     sqlite3_step(s);
-    EXPECT_EQ(sqlite3_column_int(s, 0), 9 + 4 + 3);
+    EXPECT_EQ(sqlite3_column_int(s, 0), 9 + 6 + 3);  // 9 protocol values, 3 static sources x 2, 3 val
+    sqlite3_finalize(s);
+    sqlite3_prepare_v2(a.handle(), "SELECT value FROM metrics WHERE run_id = 'run0' AND split = 'test' AND name = 'static_bg_near_moving'", -1, &s, nullptr);
+    ASSERT_EQ(sqlite3_step(s), SQLITE_ROW);
+    EXPECT_DOUBLE_EQ(sqlite3_column_double(s, 0), 0.06);
     sqlite3_finalize(s);
     sqlite3_prepare_v2(a.handle(), "SELECT value FROM metrics WHERE run_id = 'run0' AND split = 'test' AND name = 'static_fg'", -1, &s, nullptr);
     ASSERT_EQ(sqlite3_step(s), SQLITE_ROW);
