@@ -62,11 +62,10 @@ int run_eval_metrics(const EvalMetricsOptions& o) {
     s.gt_disp = gt.as<float>() + std::size_t(n) * std::size_t(S) * hw * 2;
     s.valid = valid.as<float>() + std::size_t(n) * std::size_t(S) * hw;
     s.pred = pred.as<float>() + std::size_t(n) * 2 * hw;
-    if (!fgbg.data.empty()) {
-      s.fgbg = fgbg.as<float>() + std::size_t(n) * 2 * hw;
-      s.category = cat.as<float>() + std::size_t(n) * hw * 5;
-      s.non_empty = ne.as<float>() + std::size_t(n) * hw;
-    }
+    // The category map also serves a model without a FG/BG head (the GT-zeroing diagnostic, static split).
+    if (!fgbg.data.empty()) s.fgbg = fgbg.as<float>() + std::size_t(n) * 2 * hw;
+    if (!cat.data.empty()) s.category = cat.as<float>() + std::size_t(n) * hw * 5;
+    if (!ne.data.empty()) s.non_empty = ne.as<float>() + std::size_t(n) * hw;
     ev.add(s);
   }
   const auto m = ev.result().to_json();

@@ -5,6 +5,7 @@
 
 #include "cli/cli.hpp"
 #include "core/config/experiment.hpp"
+#include "core/error.hpp"
 #include "core/fs.hpp"
 #include "train/trainer.hpp"
 
@@ -70,12 +71,23 @@ int run_train(const TrainCmdOptions& o) {
 }
 
 struct EvalRunOptions {
-  std::string run_dir, split = "test", cache;
+  std::string run_dir, split = "test", cache, export_dir;
   int threads = 0;
+  std::size_t samples = 0;
 };
 
 int run_eval_run(const EvalRunOptions& o) {
-  const auto m = train::evaluate_run(o.run_dir, o.split, o.threads, o.cache);
+  if (o.samples > 0 && o.export_dir.empty()) throw InputError("--samples: only with --export (a run's metrics cover its whole split)");
+  train::EvalExport ex;
+  ex.dir = o.export_dir;
+  ex.max_samples = o.samples;
+  const auto m = train::evaluate_run(o.run_dir, o.split, o.threads, o.cache, ex);
+  if (m.value("subset_of_split", false)) {  // a subset: the run's metrics.json stays as it is
+    std::printf("%s (%s, first %zu samples; exported to %s; the run's metrics.json is unchanged):\n", o.run_dir.c_str(),
+                o.split.c_str(), o.samples, o.export_dir.c_str());
+    print_metrics(m);
+    return 0;
+  }
   // The run's metrics.json keeps what training wrote (the other split, timings, provenance): the test
   // metrics sit at the top level, every other split under its name.
   const auto file = std::filesystem::path(o.run_dir) / "metrics.json";
@@ -95,7 +107,8 @@ int run_eval_run(const EvalRunOptions& o) {
     }
   }
   write_file_atomic(file, out.dump(2) + "\n");
-  std::printf("%s (%s):\n", o.run_dir.c_str(), o.split.c_str());
+  std::printf("%s (%s)%s%s:\n", o.run_dir.c_str(), o.split.c_str(), o.export_dir.empty() ? "" : ", exported to ",
+              o.export_dir.c_str());
   print_metrics(m);
   return 0;
 }
@@ -117,6 +130,10 @@ void add_eval_run_options(CLI::App& eval, Action& action) {
   eval.add_option("--split", o->split, "Split to evaluate")->capture_default_str();
   eval.add_option("--cache", o->cache, "Sample cache folder (default: derived from the run's config)");
   eval.add_option("--threads", o->threads, "Threads (0 = the run's)")->capture_default_str();
+  eval.add_option("--export", o->export_dir,
+                  "Also write the protocol's inputs (eval_*.npy, batched, as `eval metrics` reads them) and "
+                  "eval_samples.json to this new folder");
+  eval.add_option("--samples", o->samples, "With --export: only the first N samples of the split");
   eval.callback([&action, o, &eval] {
     if (eval.get_subcommands().empty()) {
       if (o->run_dir.empty()) throw CLI::RequiredError("RUN_DIR (or the metrics subcommand)");

@@ -12,9 +12,11 @@
 #include <random>
 #include <set>
 #include <thread>
+#include <unistd.h>
 
 #include "core/error.hpp"
 #include "core/fs.hpp"
+#include "core/npy.hpp"
 #include "core/progress.hpp"
 #include "core/provenance.hpp"
 #include "core/threads.hpp"
@@ -576,9 +578,18 @@ double presegnet_val_score(const Context& c, model::NetworkImpl& net, const std:
   return m.fg_acc + m.overall_acc;
 }
 
+// The protocol's inputs of the evaluated samples, in the order of `eval metrics`'s batched npy files.
+struct ExportBuffers {
+  int steps = -1;
+  bool fgbg = true;
+  std::vector<float> gt, valid, pred, logits, cat, non_empty;
+  std::vector<std::string> names;
+};
+
 // Evaluates `entries`; with `figure`, also the BEV motion-field data of the sample with the most moving
-// cells (eval/figure.hpp).
-json evaluate(const Context& c, model::NetworkImpl& net, const std::vector<data::CacheEntry>& entries, json* figure = nullptr) {
+// cells (eval/figure.hpp); with `exported`, keeps every sample's arrays.
+json evaluate(const Context& c, model::NetworkImpl& net, const std::vector<data::CacheEntry>& entries, json* figure = nullptr,
+              ExportBuffers* exported = nullptr) {
   net.eval();
   torch::NoGradGuard ng;
   eval::Evaluator ev;
@@ -596,6 +607,22 @@ json evaluate(const Context& c, model::NetworkImpl& net, const std::vector<data:
     es.category = s.cat.data(), es.non_empty = s.non_empty.data();
     if (fgbg.defined()) es.fgbg = fgbg.data_ptr<float>();
     ev.add(es);
+    if (exported) {
+      if (exported->steps >= 0 && exported->steps != s.steps)
+        throw InputError(e.file.string() + ": " + std::to_string(s.steps) + " future sweeps, the samples before it " +
+                         std::to_string(exported->steps));
+      exported->steps = s.steps;
+      exported->fgbg = exported->fgbg && fgbg.defined();
+      const std::size_t hw = std::size_t(H * W);
+      auto put = [](std::vector<float>& v, const float* p, std::size_t n) { v.insert(v.end(), p, p + n); };
+      put(exported->gt, s.gt_disp.data(), s.gt_disp.size());
+      put(exported->valid, s.valid.data(), s.valid.size());
+      put(exported->pred, disp.data_ptr<float>(), 2 * hw);
+      if (fgbg.defined()) put(exported->logits, fgbg.data_ptr<float>(), 2 * hw);
+      put(exported->cat, s.cat.data(), s.cat.size());
+      put(exported->non_empty, s.non_empty.data(), s.non_empty.size());
+      exported->names.push_back(e.name);
+    }
     if (figure) {
       const std::size_t moving = eval::moving_cells(es);
       if (figure->is_null() || moving > best_moving) {
@@ -855,9 +882,46 @@ RunResult train_run(const config::ResolvedExperiment& exp, const TrainOptions& o
   return res;
 }
 
-json evaluate_run(const fs::path& run_dir, const std::string& split, int threads, const fs::path& cache) {
+namespace {
+
+// Writes the buffers into a sibling temp folder, then renames it to `dir` (which must be absent or empty).
+void write_export(const fs::path& dir, const ExportBuffers& b, const json& metrics, const std::string& run_id,
+                  const std::string& split, std::int64_t H, std::int64_t W) {
+  const auto N = std::int64_t(b.names.size()), S = std::int64_t(b.steps);
+  const fs::path tmp = dir.parent_path() / (dir.filename().string() + ".partial-" + std::to_string(::getpid()));
+  fs::remove_all(tmp);
+  fs::create_directories(tmp);
+  try {
+    auto npy = [&](const char* name, const std::vector<float>& v, std::vector<std::int64_t> shape) {
+      write_npy(tmp / (std::string(name) + ".npy"), NpyArray::from(DType::kFloat32, std::move(shape), v));
+    };
+    npy("eval_gt_disp", b.gt, {N, S, H, W, 2});
+    npy("eval_valid", b.valid, {N, S, H, W});
+    npy("eval_pred_disp_0p5s", b.pred, {N, 2, H, W});
+    if (b.fgbg) npy("eval_fgbg_logits", b.logits, {N, 2, H, W});
+    npy("eval_cat_map", b.cat, {N, H, W, 5});
+    npy("eval_non_empty", b.non_empty, {N, H, W});
+    write_file_atomic(tmp / "eval_samples.json",
+                      json{{"run_id", run_id}, {"split", split}, {"samples", b.names}}.dump(2) + "\n");
+    write_file_atomic(tmp / "metrics.json", metrics.dump(2) + "\n");
+    if (fs::exists(dir)) fs::remove(dir);  // empty (checked before evaluating)
+    fs::rename(tmp, dir);
+  } catch (...) {
+    std::error_code ec;
+    fs::remove_all(tmp, ec);
+    throw;
+  }
+}
+
+}  // namespace
+
+json evaluate_run(const fs::path& run_dir, const std::string& split, int threads, const fs::path& cache,
+                  const EvalExport& exported) {
   const fs::path cfg_file = run_dir / "config.yaml";
   if (!fs::exists(cfg_file)) throw InputError(run_dir.string() + ": not a run folder (no config.yaml)");
+  if (!exported.dir.empty() && fs::exists(exported.dir) &&
+      (!fs::is_directory(exported.dir) || !fs::is_empty(exported.dir)))
+    throw InputError(exported.dir.string() + ": --export folder exists and is not empty (nothing was overwritten)");
   const auto exp = config::resolve_experiment(cfg_file, {});
   Context c = make_context(exp, cache);
   if (threads > 0) c.threads = threads;
@@ -866,9 +930,15 @@ json evaluate_run(const fs::path& run_dir, const std::string& split, int threads
   if (!fs::exists(final_ckpt)) throw InputError(run_dir.string() + ": no final checkpoint (training not finished)");
   auto loaded = model::load_checkpoint(final_ckpt, c.method.model);
   json figure;
-  json m = evaluate(c, *loaded.net, c.cache.split(split), &figure);
+  std::vector<data::CacheEntry> entries = c.cache.split(split);
+  const bool subset = exported.max_samples > 0 && exported.max_samples < entries.size();
+  if (subset) entries.resize(exported.max_samples);
+  ExportBuffers buffers;
+  json m = evaluate(c, *loaded.net, entries, subset ? nullptr : &figure, exported.dir.empty() ? nullptr : &buffers);
   if (!figure.is_null() && split == "test") write_file_atomic(run_dir / "bev_figure.json", figure.dump() + "\n");
   m["split"] = split;
+  if (subset) m["subset_of_split"] = true;
+  if (!exported.dir.empty()) write_export(exported.dir, buffers, m, exp.run_id, split, c.grid.size_x(), c.grid.size_y());
   return m;
 }
 

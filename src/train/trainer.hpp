@@ -41,8 +41,18 @@ struct RunResult {
 // or one of another data config, or a split without samples.
 RunResult train_run(const config::ResolvedExperiment& exp, const TrainOptions& options);
 
-// Evaluates the final checkpoint of a run folder on `split` and returns the metrics JSON.
+// What `eval RUN_DIR --export DIR` writes: the protocol's inputs of every evaluated sample, batched, as the
+// eval_*.npy files `eval metrics` reads (the golden data's names), plus eval_samples.json (run id, split,
+// sample names in order) and metrics.json of the exported samples. max_samples > 0 evaluates only the first
+// max_samples samples of the split (in cache order).
+struct EvalExport {
+  std::filesystem::path dir;  // empty: no export
+  std::size_t max_samples = 0;
+};
+
+// Evaluates the final checkpoint of a run folder on `split` and returns the metrics JSON. With an export
+// dir, the folder must not exist yet (or be empty); it appears whole once every sample is in.
 nlohmann::json evaluate_run(const std::filesystem::path& run_dir, const std::string& split, int threads,
-                            const std::filesystem::path& cache = {});
+                            const std::filesystem::path& cache = {}, const EvalExport& exported = {});
 
 }  // namespace motionlab::train

@@ -5,6 +5,7 @@
 #include <unistd.h>
 
 #include <cmath>
+#include <functional>
 #include <iterator>
 #include <sstream>
 
@@ -59,13 +60,44 @@ void expect_metrics(const fs::path& run, bool accuracy) {
   EXPECT_TRUE(fs::exists(run / "config.yaml"));
 }
 
-void train_method(const std::string& method, bool accuracy) {
+void train_method(const std::string& method, bool accuracy, const std::function<void(const TempDir&, const fs::path&)>& more = {}) {
   TempDir d;
   prepare(d);
   const auto r = run_motionlab(tiny_args(d, method));
   ASSERT_EQ(r.exit_code, 0) << r.err;
   EXPECT_NE(r.out.find("test:"), std::string::npos);
   expect_metrics(only_run(d), accuracy);
+  if (more) more(d, only_run(d));
+}
+
+// `eval RUN_DIR --export DIR` writes the protocol's inputs; `eval metrics` on them gives the run's metrics.
+void expect_export_round_trip(const TempDir& d, const fs::path& run, bool head) {
+  const auto m = nlohmann::json::parse(read_file(run / "metrics.json"));
+  const auto e = run_motionlab({"eval", run.string(), "--export", (d / "exp").string(), "--threads", "2"});
+  ASSERT_EQ(e.exit_code, 0) << e.err;
+  EXPECT_EQ(fs::exists(d / "exp/eval_fgbg_logits.npy"), head);
+  const auto names = nlohmann::json::parse(read_file(d / "exp/eval_samples.json"));
+  EXPECT_EQ(names["split"], "test");
+  EXPECT_EQ(names["samples"].size(), m["samples"].get<std::size_t>());
+  const auto s = run_motionlab({"eval", "metrics", "--inputs", (d / "exp").string(), "--out", (d / "again.json").string()});
+  ASSERT_EQ(s.exit_code, 0) << s.err;
+  const auto again = nlohmann::json::parse(read_file(d / "again.json"));
+  for (const char* g : {"static", "slow", "fast"}) EXPECT_EQ(again[g], m[g]) << g;
+  EXPECT_EQ(again.contains("bg_acc"), head);
+  if (head) EXPECT_EQ(again["bg_acc"], m["bg_acc"]);
+  EXPECT_EQ(again["diagnostics"], m["diagnostics"]);
+  // A folder that is there already is refused whole; a subset leaves the run's metrics as they were.
+  const auto twice = run_motionlab({"eval", run.string(), "--export", (d / "exp").string()});
+  EXPECT_EQ(twice.exit_code, 2);
+  EXPECT_NE(twice.err.find("not empty"), std::string::npos) << twice.err;
+  const std::string full = read_file(run / "metrics.json");
+  const auto sub = run_motionlab({"eval", run.string(), "--export", (d / "sub").string(), "--samples", "2"});
+  ASSERT_EQ(sub.exit_code, 0) << sub.err;
+  EXPECT_EQ(nlohmann::json::parse(read_file(d / "sub/eval_samples.json"))["samples"].size(), 2u);
+  EXPECT_TRUE(nlohmann::json::parse(read_file(d / "sub/metrics.json"))["subset_of_split"].get<bool>());
+  EXPECT_EQ(read_file(run / "metrics.json"), full);
+  EXPECT_EQ(run_motionlab({"eval", run.string(), "--samples", "2"}).exit_code, 2);
+  for (const auto& f : fs::directory_iterator(d.path())) EXPECT_EQ(f.path().filename().string().find(".partial"), std::string::npos);
 }
 
 }  // namespace
@@ -134,8 +166,12 @@ TEST(CliTrain, WeakMotionFbWithFullLabelsSkipsPreSegNet) {
 }
 
 TEST(CliTrain, WeakMotionNgTrains) { train_method("weakmotion_ng", true); }
-TEST(CliTrain, SelfMotionNgTrains) { train_method("selfmotion_ng", false); }
-TEST(CliTrain, RawPointsTrains) { train_method("raw_points", true); }
+TEST(CliTrain, SelfMotionNgTrains) {
+  train_method("selfmotion_ng", false, [](const TempDir& d, const fs::path& run) { expect_export_round_trip(d, run, false); });
+}
+TEST(CliTrain, RawPointsTrains) {
+  train_method("raw_points", true, [](const TempDir& d, const fs::path& run) { expect_export_round_trip(d, run, true); });
+}
 TEST(CliTrain, WeakMotionCvprTrains) { train_method("weakmotion_cvpr", true); }
 
 TEST(CliTrain, Bf16PrecisionTrainsEveryStageInItsOwnRun) {
