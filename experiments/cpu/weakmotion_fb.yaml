@@ -6,7 +6,9 @@
 # 0.026/0.659/6.494, BG 98 %; (0.1, 0.2) 0.058/1.340/7.762, BG 96 %; on the 40-scene data, (0.3, 1.0)
 # 0.0401/1.488/3.258, BG 98.2 %, FG 72 % against (0.1, 1.0) 0.0327/1.499/3.351, BG 97.8 %, FG 87.7 %. One seed each: the differences in the
 # motion errors are within the seed noise (noise_floor.yaml); (0.1, 1.0) has the calibrated head and the
-# still background.
+# still background. A larger phi trades the slow
+# motion for the static error: (0.1, 3.0) static 0.0163, slow 2.241 (-28 % against zero motion, under the
+# 30 % the issue asks), fast 5.397, BG 96.6 % (seed 0).
 base: ../profiles/cpu.yaml
 method: weakmotion_fb
 model: {name: weakmotionnet}

@@ -9,13 +9,14 @@
 #include "core/fs.hpp"
 #include "core/npy.hpp"
 #include "eval/metrics.hpp"
+#include <nlohmann/json.hpp>
 
 namespace motionlab::cli {
 
 namespace {
 
 struct EvalMetricsOptions {
-  std::string inputs, out;
+  std::string inputs, out, fgbg_from;
 };
 
 NpyArray load_f32(const std::filesystem::path& dir, const std::string& name, bool required) {
@@ -29,10 +30,39 @@ NpyArray load_f32(const std::filesystem::path& dir, const std::string& name, boo
   return a;
 }
 
+// The sample names of an export (eval_samples.json), empty when the folder has none.
+std::vector<std::string> sample_names(const std::filesystem::path& dir) {
+  const auto p = dir / "eval_samples.json";
+  if (!std::filesystem::exists(p)) return {};
+  nlohmann::json j;
+  try {
+    j = nlohmann::json::parse(read_file(p));
+  } catch (const std::exception& e) {
+    throw InputError(p.string() + ": not valid JSON (" + e.what() + ")");
+  }
+  if (!j.contains("samples") || !j["samples"].is_array()) throw InputError(p.string() + ": field 'samples' missing or not a list");
+  std::vector<std::string> names;
+  for (const auto& v : j["samples"]) {
+    if (!v.is_string()) throw InputError(p.string() + ": field 'samples' holds a non-string");
+    names.push_back(v.get<std::string>());
+  }
+  return names;
+}
+
 int run_eval_metrics(const EvalMetricsOptions& o) {
   const std::filesystem::path dir(o.inputs);
+  // --fgbg-from: another export's FG/BG head zeroes this one's motion (the same samples, in the same order).
+  const std::filesystem::path head_dir = o.fgbg_from.empty() ? dir : std::filesystem::path(o.fgbg_from);
+  if (!o.fgbg_from.empty()) {
+    const auto a = sample_names(dir), b = sample_names(head_dir);
+    if (!a.empty() && !b.empty() && a != b) {
+      throw InputError((head_dir / "eval_samples.json").string() + ": field 'samples' differs from " +
+                       (dir / "eval_samples.json").string() + " (the FG/BG logits must be of the same samples, in order)");
+    }
+  }
   const NpyArray gt = load_f32(dir, "eval_gt_disp", true), valid = load_f32(dir, "eval_valid", true),
-                 pred = load_f32(dir, "eval_pred_disp_0p5s", true), fgbg = load_f32(dir, "eval_fgbg_logits", false),
+                 pred = load_f32(dir, "eval_pred_disp_0p5s", true),
+                 fgbg = load_f32(head_dir, "eval_fgbg_logits", !o.fgbg_from.empty()),
                  cat = load_f32(dir, "eval_cat_map", false), ne = load_f32(dir, "eval_non_empty", false);
   // One sample (steps, H, W, 2) or a batch (N, steps, H, W, 2).
   const bool batched = gt.shape.size() == 5;
@@ -48,7 +78,14 @@ int run_eval_metrics(const EvalMetricsOptions& o) {
   };
   expect(valid, "eval_valid", {S, H, W});
   expect(pred, "eval_pred_disp_0p5s", {2, H, W});
-  expect(fgbg, "eval_fgbg_logits", {2, H, W});
+  if (!fgbg.data.empty()) {
+    std::vector<std::int64_t> shape{2, H, W};
+    if (batched) shape.insert(shape.begin(), N);
+    if (fgbg.shape != shape) {
+      throw InputError((head_dir / "eval_fgbg_logits.npy").string() + ": shape " + shape_string(fgbg.shape) +
+                       ", expected " + shape_string(shape) + (o.fgbg_from.empty() ? "" : " (those of --inputs)"));
+    }
+  }
   expect(cat, "eval_cat_map", {H, W, 5});
   expect(ne, "eval_non_empty", {H, W});
   if (!fgbg.data.empty() && (cat.data.empty() || ne.data.empty())) {
@@ -68,7 +105,8 @@ int run_eval_metrics(const EvalMetricsOptions& o) {
     if (!ne.data.empty()) s.non_empty = ne.as<float>() + std::size_t(n) * hw;
     ev.add(s);
   }
-  const auto m = ev.result().to_json();
+  auto m = ev.result().to_json();
+  if (!o.fgbg_from.empty()) m["fgbg_from"] = o.fgbg_from;
   write_file_atomic(o.out, m.dump(2) + "\n");
   std::cout << m.dump(2) << "\n";
   return 0;
@@ -84,6 +122,9 @@ void add_eval_command(CLI::App& app, Action& action) {
   auto* m = eval->add_subcommand("metrics", "Score npy predictions (eval_*.npy, as in the golden data) by the protocol");
   m->add_option("--inputs", o->inputs, "Folder with eval_gt_disp, eval_valid, eval_pred_disp_0p5s[, eval_fgbg_logits, eval_cat_map, eval_non_empty].npy")->required();
   m->add_option("--out", o->out, "metrics.json to write")->required();
+  m->add_option("--fgbg-from", o->fgbg_from,
+                "Folder whose eval_fgbg_logits.npy zeroes the background instead (another export of the same samples): "
+                "one method's motion under another's FG/BG head");
   m->callback([&action, o] { action = [o] { return run_eval_metrics(*o); }; });
 }
 
