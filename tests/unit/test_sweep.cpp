@@ -93,6 +93,44 @@ TEST(SweepSpec, MalformedSpecsNameTheFileLineAndKey) {
   }
 }
 
+// What a user runs as it is: every spec under sweeps/ expands (its base, overrides and rows resolve), its runs
+// are distinct experiments, its report baseline names one of its rows, and no two specs share a name (they
+// would share their rows in the store). Every experiments/<profile>/<method>.yaml resolves too.
+TEST(SweepSpec, EveryCommittedSpecAndExperimentLoads) {
+  const fs::path root(MOTIONLAB_SOURCE_DIR);
+  std::map<std::string, fs::path> names;
+  int specs = 0;
+  for (const auto& e : fs::recursive_directory_iterator(root / "sweeps")) {
+    if (e.path().extension() != ".yaml") continue;
+    ++specs;
+    SCOPED_TRACE(e.path().string());
+    sweep::SweepSpec spec;
+    std::vector<sweep::Job> jobs;
+    ASSERT_NO_THROW({
+      spec = sweep::read_sweep(e.path());
+      jobs = sweep::expand(spec);
+    });
+    ASSERT_FALSE(jobs.empty());
+    const auto [it, fresh] = names.emplace(spec.name, e.path());
+    EXPECT_TRUE(fresh) << "sweep name '" << spec.name << "' is also used by " << it->second;
+    std::set<std::string> ids, labels;
+    for (const auto& j : jobs) ids.insert(j.experiment.run_id), labels.insert(j.label);
+    EXPECT_EQ(ids.size(), jobs.size()) << "two rows of the spec are the same experiment";
+    const std::string baseline = spec.report.value("baseline", "");
+    if (!baseline.empty()) EXPECT_TRUE(labels.count(baseline)) << "report.baseline '" << baseline << "' is no row";
+  }
+  EXPECT_GE(specs, 15);
+  int experiments = 0;
+  for (const char* profile : {"tiny", "cpu", "paper"})
+    for (const auto& e : fs::directory_iterator(root / "experiments" / profile)) {
+      if (e.path().extension() != ".yaml") continue;
+      ++experiments;
+      SCOPED_TRACE(e.path().string());
+      EXPECT_NO_THROW(config::resolve_experiment(e.path(), {}));
+    }
+  EXPECT_GE(experiments, 15);
+}
+
 TEST(Store, ClaimsAreExclusiveImportsIdempotentAndNewerSchemasRefused) {
   test::TempDir d;
   const fs::path db = d / "r.sqlite";
