@@ -40,6 +40,7 @@ find_package(CLI11 REQUIRED)
 find_package(simdjson REQUIRED)
 find_package(Eigen3 REQUIRED NO_MODULE)
 find_package(SQLite3 REQUIRED)
+find_package(nanoflann REQUIRED)
 if(MOTIONLAB_WITH_TORCH)
   find_package(Torch REQUIRED)
   # at::parallel_for is an inline template around `#pragma omp parallel`: code that calls it must be built
@@ -55,7 +56,9 @@ add_custom_target(motionlab_version
   BYPRODUCTS ${MOTIONLAB_GENERATED_DIR}/motionlab_version.h
   COMMENT "motionlab version header")
 
-set(MOTIONLAB_WARNINGS -Wall -Wextra -Wno-unused-parameter)
+# The warning flags of every target (library, executable, tests, benchmarks): link motionlab_warnings.
+add_library(motionlab_warnings INTERFACE)
+target_compile_options(motionlab_warnings INTERFACE -Wall -Wextra -Wno-unused-parameter)
 
 # ---- the library -------------------------------------------------------------------------------
 # motionlab_lib is the library every target links. Its torch-free part (config, npy, logging, hashing,
@@ -69,10 +72,13 @@ list(FILTER MOTIONLAB_CORE_SOURCES EXCLUDE REGEX ".*_torch\\.cpp$")
 add_library(motionlab_core STATIC ${MOTIONLAB_CORE_SOURCES})
 add_dependencies(motionlab_core motionlab_version)
 target_include_directories(motionlab_core PUBLIC ${CMAKE_SOURCE_DIR}/src PRIVATE ${MOTIONLAB_GENERATED_DIR})
-target_compile_options(motionlab_core PRIVATE ${MOTIONLAB_WARNINGS})
-target_compile_definitions(motionlab_core PUBLIC MOTIONLAB_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
+target_link_libraries(motionlab_core PRIVATE motionlab_warnings)
+# Where an install puts the resources, relative to the executable (src/core/resources.cpp).
+include(GNUInstallDirs)
+file(RELATIVE_PATH MOTIONLAB_RESOURCE_REL "${CMAKE_INSTALL_FULL_BINDIR}" "${CMAKE_INSTALL_FULL_DATADIR}/motionlab")
+set_source_files_properties(src/core/resources.cpp PROPERTIES COMPILE_DEFINITIONS "MOTIONLAB_RESOURCE_REL=\"${MOTIONLAB_RESOURCE_REL}\"")
 target_link_libraries(motionlab_core PUBLIC yaml-cpp fmt::fmt spdlog::spdlog nlohmann_json::nlohmann_json
-                      Threads::Threads simdjson::simdjson Eigen3::Eigen SQLite::SQLite3)
+                      Threads::Threads simdjson::simdjson Eigen3::Eigen SQLite::SQLite3 nanoflann::nanoflann)
 if(MOTIONLAB_WITH_TORCH)
   # provenance.cpp reads the LibTorch version macro (torch/version.h only, no torch library).
   target_compile_definitions(motionlab_core PRIVATE MOTIONLAB_WITH_TORCH=1)
@@ -82,7 +88,7 @@ if(MOTIONLAB_WITH_TORCH)
        src/core/*_torch.cpp src/geometry/*_torch.cpp src/data/*_torch.cpp src/model/*.cpp src/loss/*.cpp
        src/train/*.cpp src/eval/*_torch.cpp src/sweep/*_torch.cpp src/store/*_torch.cpp src/report/*_torch.cpp)
   add_library(motionlab_lib STATIC ${MOTIONLAB_TORCH_SOURCES})
-  target_compile_options(motionlab_lib PRIVATE ${MOTIONLAB_WARNINGS})
+  target_link_libraries(motionlab_lib PRIVATE motionlab_warnings)
   target_link_libraries(motionlab_lib PUBLIC motionlab_core ${TORCH_LIBRARIES} OpenMP::OpenMP_CXX)
   target_compile_definitions(motionlab_lib PUBLIC MOTIONLAB_WITH_TORCH=1)
   # The torch headers dominate compile time (about 19 s a file): precompile them once and reuse them in
@@ -97,14 +103,31 @@ endif()
 if(MOTIONLAB_WITH_TORCH)
   file(GLOB MOTIONLAB_CLI_SOURCES CONFIGURE_DEPENDS src/cli/*.cpp)
   add_executable(motionlab ${MOTIONLAB_CLI_SOURCES})
-  target_compile_options(motionlab PRIVATE ${MOTIONLAB_WARNINGS})
-  target_link_libraries(motionlab PRIVATE motionlab_lib CLI11::CLI11)
+  target_link_libraries(motionlab PRIVATE motionlab_lib CLI11::CLI11 motionlab_warnings)
   target_precompile_headers(motionlab REUSE_FROM motionlab_lib)
   # Subcommand files that do not touch torch (add to this list when writing one).
-  set(MOTIONLAB_CLI_NO_PCH src/cli/main.cpp src/cli/cli.cpp src/cli/cmd_list.cpp src/cli/cmd_config.cpp
+  set(MOTIONLAB_CLI_NO_PCH src/cli/main.cpp src/cli/cli.cpp src/cli/cmd_config.cpp
       src/cli/cmd_sweep.cpp src/cli/cmd_eval.cpp
       src/cli/cmd_data.cpp)
   set_source_files_properties(${MOTIONLAB_CLI_NO_PCH} PROPERTIES SKIP_PRECOMPILE_HEADERS ON)
+endif()
+
+# ---- resources and install -----------------------------------------------------------------------
+# The binary finds experiments/, sweeps/ and data/splits/ in share/motionlab beside it (src/core/resources.hpp):
+# `cmake --install` puts them in <prefix>/share/motionlab next to <prefix>/bin/motionlab, and the build
+# tree stages <build>/share/motionlab as links to the source folders, so that edits show at once.
+if(MOTIONLAB_WITH_TORCH)
+  set(stage "${CMAKE_BINARY_DIR}/share/motionlab")
+  file(MAKE_DIRECTORY "${stage}/data")
+  foreach(d experiments sweeps data/splits)
+    file(REMOVE "${stage}/${d}")
+    file(CREATE_LINK "${CMAKE_SOURCE_DIR}/${d}" "${stage}/${d}" SYMBOLIC)
+  endforeach()
+  install(TARGETS motionlab RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+  install(DIRECTORY experiments sweeps DESTINATION ${CMAKE_INSTALL_DATADIR}/motionlab)
+  install(DIRECTORY data/splits DESTINATION ${CMAKE_INSTALL_DATADIR}/motionlab/data)
+  install(FILES README.md DESTINATION ${CMAKE_INSTALL_DOCDIR})
+  install(DIRECTORY docs/ DESTINATION ${CMAKE_INSTALL_DOCDIR})
 endif()
 
 # ---- tests and benchmarks ----------------------------------------------------------------------

@@ -3,9 +3,8 @@
 set -euo pipefail
 
 PACKAGES=(
-  build-essential cmake ninja-build ccache git pkg-config
+  build-essential cmake ninja-build ccache git
   libtorch-dev          # LibTorch 1.13 (CPU): models, autograd, oneDNN convolutions
-  libgloo-dev           # Gloo headers for LibTorch's c10d (distributed training)
   libeigen3-dev         # rigid transforms, small linear algebra (RANSAC planes)
   libnanoflann-dev      # KD-tree nearest neighbours for the Chamfer losses
   libyaml-cpp-dev       # configs and sweep specs
@@ -14,8 +13,8 @@ PACKAGES=(
   nlohmann-json3-dev    # JSON for configs, metrics and small tables (sorted keys -> canonical hashes)
   libsimdjson-dev       # on-demand parsing of the large nuScenes tables (hundreds of MB)
   libcli11-dev          # command line
-  libgtest-dev libgmock-dev libbenchmark-dev
-  libpng-dev gnuplot-nox # report figures (PNG and SVG)
+  libgtest-dev libbenchmark-dev
+  gnuplot-nox           # report figures (PNG and SVG)
   slurm-wlm munge       # `sweep submit|collect`; the tests start a private one-node cluster
 )
 

@@ -1,15 +1,47 @@
 find_package(GTest REQUIRED)
 include(GoogleTest)
 
-set(MOTIONLAB_SHARED_DIR "${CMAKE_SOURCE_DIR}/../shared" CACHE PATH "The shared/ folder (golden data, fixtures)")
+# Test data (tests/data, README there). Archives `tests/data/<dir>/<name>.tar.xz` are unpacked into
+# <build>/test-data/<dir>/ when CMake configures (again when an archive changes).
+set(MOTIONLAB_TEST_DATA_UNPACKED "${CMAKE_BINARY_DIR}/test-data")
+file(GLOB_RECURSE MOTIONLAB_TEST_ARCHIVES "${CMAKE_CURRENT_SOURCE_DIR}/data/*.tar.xz")
+foreach(archive ${MOTIONLAB_TEST_ARCHIVES})
+  file(RELATIVE_PATH rel "${CMAKE_CURRENT_SOURCE_DIR}/data" "${archive}")
+  get_filename_component(rel_dir "${rel}" DIRECTORY)
+  set(dest "${MOTIONLAB_TEST_DATA_UNPACKED}/${rel_dir}")
+  string(MAKE_C_IDENTIFIER "${rel}" stamp_name)
+  set(stamp "${MOTIONLAB_TEST_DATA_UNPACKED}/.${stamp_name}.stamp")
+  file(SHA256 "${archive}" archive_hash)
+  set(old_hash "")
+  if(EXISTS "${stamp}")
+    file(READ "${stamp}" old_hash)
+  endif()
+  if(NOT old_hash STREQUAL archive_hash)
+    message(STATUS "test data: unpacking ${rel} into ${dest}")
+    # Into a fresh folder first, then each top entry replaces its old copy whole.
+    set(scratch "${MOTIONLAB_TEST_DATA_UNPACKED}/.unpack-${stamp_name}")
+    file(REMOVE_RECURSE "${scratch}")
+    file(ARCHIVE_EXTRACT INPUT "${archive}" DESTINATION "${scratch}")
+    file(GLOB entries RELATIVE "${scratch}" "${scratch}/*")
+    file(MAKE_DIRECTORY "${dest}")
+    foreach(entry ${entries})
+      file(REMOVE_RECURSE "${dest}/${entry}")
+      file(RENAME "${scratch}/${entry}" "${dest}/${entry}")
+    endforeach()
+    file(REMOVE_RECURSE "${scratch}")
+    file(WRITE "${stamp}" "${archive_hash}")
+  endif()
+  set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS "${archive}")
+endforeach()
 
 # Test helper library: subprocess runner, temp dirs, paths.
 add_library(motionlab_testing STATIC support/testing.cpp)
 target_include_directories(motionlab_testing PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(motionlab_testing PUBLIC motionlab_core GTest::gtest)
+target_link_libraries(motionlab_testing PUBLIC motionlab_core GTest::gtest motionlab_warnings)
 target_compile_definitions(motionlab_testing PUBLIC
-  MOTIONLAB_SHARED_DIR="${MOTIONLAB_SHARED_DIR}"
+  MOTIONLAB_SOURCE_DIR="${CMAKE_SOURCE_DIR}"
   MOTIONLAB_TEST_DATA="${CMAKE_CURRENT_SOURCE_DIR}/data"
+  MOTIONLAB_TEST_DATA_UNPACKED="${MOTIONLAB_TEST_DATA_UNPACKED}"
   MOTIONLAB_FIXTURE_DIR="${CMAKE_BINARY_DIR}/test-fixtures"
   MOTIONLAB_BIN="$<$<BOOL:${MOTIONLAB_WITH_TORCH}>:$<TARGET_FILE:motionlab>>")
 
@@ -35,6 +67,11 @@ if(MOTIONLAB_WITH_TORCH)
   add_dependencies(motionlab_cli_tests motionlab)
   gtest_discover_tests(motionlab_cli_tests PROPERTIES LABELS cli DISCOVERY_TIMEOUT 60)
 
+  # The installed copy runs with the source and build trees out of reach (tests/install/test_install.sh).
+  add_test(NAME Install.InstalledCopyRunsWithoutTheSourceTree
+           COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/install/test_install.sh ${CMAKE_BINARY_DIR} ${CMAKE_SOURCE_DIR})
+  set_tests_properties(Install.InstalledCopyRunsWithoutTheSourceTree PROPERTIES LABELS cli TIMEOUT 600)
+
   if(MOTIONLAB_BUILD_BENCH)
     find_package(benchmark REQUIRED)
     file(GLOB BENCH_SOURCES CONFIGURE_DEPENDS bench/bench_*.cpp)
@@ -42,7 +79,6 @@ if(MOTIONLAB_WITH_TORCH)
       get_filename_component(name ${src} NAME_WE)
       add_executable(${name} ${src})
       target_link_libraries(${name} PRIVATE motionlab_lib motionlab_testing benchmark::benchmark)
-      target_compile_options(${name} PRIVATE -Wall -Wextra -Wno-unused-parameter)
       target_precompile_headers(${name} REUSE_FROM motionlab_lib)
     endforeach()
   endif()

@@ -1,9 +1,6 @@
 # WeakMotion-NG (0.1 % of one frame per 10-frame sequence): RANSAC non-ground points supervise motion.
-# alpha_bg and phi_bg are dataset-level weights (the paper uses 0.005 on nuScenes, 0.02 on Waymo). On the
-# synthetic cpu data at 30 short epochs, 0.005 left the FG/BG head biased to FG (BG accuracy 72 %) and the
-# background moving; probes of FB (100 %): (alpha, phi) = (0.005, 0.005) static/slow/fast 0.284/1.172/5.209,
-# BG 72 %; (0.02, 0.02) 0.241/1.020/5.643, BG 79 %; (0.05, 0.2) 0.105/0.637/4.761, BG 87 %; (0.1, 1.0)
-# 0.026/0.659/6.494, BG 98 %. (0.1, 0.2) keeps the head calibrated without damping the fast motion.
+# alpha_bg / phi_bg are the cpu profile's recalibrated dataset weights (the paper's nuScenes 0.005 left the
+# FG/BG head biased to FG on this data): the probes and why are in docs/findings.md ("Class weights").
 base: ../profiles/cpu.yaml
 method: weakmotion_ng
 model: {name: weakmotionnet}

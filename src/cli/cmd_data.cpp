@@ -6,6 +6,7 @@
 
 #include "cli/cli.hpp"
 #include "core/npy.hpp"
+#include "core/resources.hpp"
 #include "core/threads.hpp"
 #include "core/config/experiment.hpp"
 #include "core/strings.hpp"
@@ -87,7 +88,7 @@ struct DataPrepareOptions {
 int run_data_prepare(const DataPrepareOptions& o) {
   namespace fs = std::filesystem;
   const fs::path cfg = o.config.empty()
-                           ? fs::path(MOTIONLAB_SOURCE_DIR) / "experiments/profiles" / (o.profile + ".yaml")
+                           ? resource_dir() / "experiments/profiles" / (o.profile + ".yaml")
                            : fs::path(o.config);
   if (o.config.empty() && !profiles().contains(o.profile)) profiles().get(o.profile);  // the error lists the names
   const auto exp = config::resolve_experiment(cfg, o.overrides);

@@ -5,7 +5,10 @@
 #include "cli/cli.hpp"
 #include "core/profiles.hpp"
 #include "core/registry.hpp"
+#include "data/synth/synth.hpp"
 #include "loss/registries.hpp"
+#include "model/networks.hpp"
+#include "train/trainer.hpp"
 
 namespace motionlab::cli {
 
@@ -17,6 +20,9 @@ int run_list(const ListOptions& opt) {
   // Make sure the built-in registries are registered.
   profiles();
   loss::ensure_registries();
+  model::models();
+  train::methods();
+  data::synth::synth_profiles();
   bool any = false;
   for (const auto& l : all_listings()) {
     if (!opt.kind.empty() && l.kind != opt.kind) continue;

@@ -7,6 +7,7 @@
 #include "cli/cli.hpp"
 #include "core/config/experiment.hpp"
 #include "core/error.hpp"
+#include "core/resources.hpp"
 #include "core/strings.hpp"
 #include "data/prepare.hpp"
 #include "data/synth/synth.hpp"
@@ -51,8 +52,7 @@ struct DemoCmd {
 };
 
 int run_demo(const DemoCmd& o) {
-  const fs::path src(MOTIONLAB_SOURCE_DIR);
-  const fs::path spec_file = o.spec.empty() ? src / "sweeps/demo.yaml" : fs::path(o.spec);
+  const fs::path spec_file = o.spec.empty() ? resource_path("sweeps/demo.yaml") : fs::path(o.spec);
   const auto spec = sweep::read_sweep(spec_file);
   const auto base = config::resolve_experiment(spec.base, {});
   const auto& d = base.config.data;

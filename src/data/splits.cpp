@@ -5,6 +5,7 @@
 
 #include "core/error.hpp"
 #include "core/fs.hpp"
+#include "core/resources.hpp"
 #include "core/strings.hpp"
 
 namespace fs = std::filesystem;
@@ -61,7 +62,7 @@ Splits read_splits(const fs::path& path) {
 
 fs::path splits_file_for(const fs::path& root, const std::string& version) {
   if (fs::exists(root / "splits.txt")) return root / "splits.txt";
-  if (version == "v1.0-trainval") return fs::path(MOTIONLAB_SOURCE_DIR) / "data/splits/nuscenes_motionnet.txt";
+  if (version == "v1.0-trainval") return resource_path("data/splits/nuscenes_motionnet.txt");
   throw InputError(root.string() + ": no splits.txt, and no built-in split for version '" + version + "'");
 }
 

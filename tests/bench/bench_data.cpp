@@ -15,6 +15,7 @@
 #include "data/pointcloud.hpp"
 #include "eval/metrics.hpp"
 #include "geometry/ransac.hpp"
+#include "support/testing.hpp"
 
 using namespace motionlab;
 
@@ -22,8 +23,7 @@ namespace {
 
 const data::PointCloud& real_sweep() {
   static const data::PointCloud c = data::read_pcd_bin(
-      std::string(MOTIONLAB_SHARED_DIR) +
-      "/fixtures/real/mmdet3d-nuscenes-demo/n015-2018-07-24-11-22-45+0800__LIDAR_TOP__1532402927647951.pcd.bin");
+      test::data_path("real/mmdet3d-nuscenes-demo/n015-2018-07-24-11-22-45+0800__LIDAR_TOP__1532402927647951.pcd.bin"));
   return c;
 }
 

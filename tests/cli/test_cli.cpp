@@ -30,6 +30,14 @@ TEST(Cli, ListPrintsRegistries) {
   const auto r = run_motionlab({"list"});
   EXPECT_EQ(r.exit_code, 0) << r.err;
   EXPECT_NE(r.out.find("profile:\n  cpu"), std::string::npos) << r.out;
+  // Every registry is listed, and each can be listed alone.
+  for (const char* kind : {"profile", "penalty", "loss", "model", "method", "synth profile"}) {
+    EXPECT_NE(r.out.find(std::string(kind) + ":\n"), std::string::npos) << kind;
+    const auto one = run_motionlab({"list", kind});
+    EXPECT_EQ(one.exit_code, 0) << kind << ": " << one.err;
+    EXPECT_EQ(one.out.rfind(std::string(kind) + ":\n", 0), 0u) << one.out;
+  }
+  EXPECT_NE(run_motionlab({"list", "method"}).out.find("weakmotion_fb"), std::string::npos);
   const auto bad = run_motionlab({"list", "nonsense"});
   EXPECT_EQ(bad.exit_code, 2);
   EXPECT_EQ(bad.err_lines().size(), 1u);
@@ -146,8 +154,8 @@ INSTANTIATE_TEST_SUITE_P(
 
 TEST(CliData, GroundOnTheRealSweepWritesOneBytePerPoint) {
   TempDir d;
-  const std::string sweep = (shared_dir() / "fixtures/real/mmdet3d-nuscenes-demo/"
-                                            "n015-2018-07-24-11-22-45+0800__LIDAR_TOP__1532402927647951.pcd.bin")
+  const std::string sweep = (data_path("real/mmdet3d-nuscenes-demo/"
+                                            "n015-2018-07-24-11-22-45+0800__LIDAR_TOP__1532402927647951.pcd.bin"))
                                 .string();
   const auto r = run_motionlab({"data", "ground", "--points", sweep, "--out", (d / "mask.npy").string()});
   ASSERT_EQ(r.exit_code, 0) << r.err;

@@ -14,7 +14,7 @@ using namespace motionlab::test;
 
 TEST(CliEval, MetricsReproduceTheReferenceEvaluation) {
   TempDir d;
-  const auto golden = shared_dir() / "golden/reference-seed0";
+  const auto golden = data_path("golden/reference-seed0");
   const auto r = run_motionlab({"eval", "metrics", "--inputs", golden.string(), "--out", (d / "m.json").string()});
   ASSERT_EQ(r.exit_code, 0) << r.err;
   const auto got = nlohmann::json::parse(read_file(d / "m.json"));
@@ -31,7 +31,7 @@ TEST(CliEval, MetricsReproduceTheReferenceEvaluation) {
 
 TEST(CliEval, MetricsNameMissingOrMisshapenInputs) {
   TempDir d;
-  const auto golden = shared_dir() / "golden/reference-seed0";
+  const auto golden = data_path("golden/reference-seed0");
   for (const char* f : {"eval_gt_disp.npy", "eval_valid.npy", "eval_non_empty.npy"}) {
     d.write(std::string("in/") + f, read_file(golden / f));
   }
@@ -48,7 +48,7 @@ TEST(CliEval, MetricsNameMissingOrMisshapenInputs) {
 
 TEST(CliEval, FgbgFromScoresOneExportsMotionUnderAnothersHead) {
   TempDir d;
-  const auto golden = shared_dir() / "golden/reference-seed0";
+  const auto golden = data_path("golden/reference-seed0");
   // Another "head": the golden logits with the two channels swapped (FG where the golden head says BG).
   NpyArray logits = read_npy(golden / "eval_fgbg_logits.npy");
   ASSERT_EQ(logits.shape.size(), 3u);

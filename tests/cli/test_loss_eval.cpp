@@ -11,9 +11,9 @@ using namespace motionlab;
 using namespace motionlab::test;
 
 namespace {
-std::string golden_dir() { return (shared_dir() / "golden/reference-seed0").string(); }
+std::string golden_dir() { return (data_path("golden/reference-seed0")).string(); }
 nlohmann::json expected() {
-  return nlohmann::json::parse(read_file(shared_dir() / "golden/reference-seed0/expected.json"));
+  return nlohmann::json::parse(read_file(data_path("golden/reference-seed0/expected.json")));
 }
 }  // namespace
 

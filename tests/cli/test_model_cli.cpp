@@ -8,7 +8,7 @@ using namespace motionlab;
 using namespace motionlab::test;
 
 namespace {
-std::string golden_ref(const std::string& f) { return (shared_dir() / "golden/reference-ckpt-seed1" / f).string(); }
+std::string golden_ref(const std::string& f) { return (data_path("golden/reference-ckpt-seed1") / f).string(); }
 }  // namespace
 
 TEST(CliModel, SummaryPrintsTheParameterLine) {

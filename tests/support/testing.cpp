@@ -175,7 +175,17 @@ fs::path synth_fixture(const std::string& profile, std::uint64_t seed) {
   return root;
 }
 
-fs::path shared_dir() { return MOTIONLAB_SHARED_DIR; }
 fs::path test_data_dir() { return MOTIONLAB_TEST_DATA; }
+fs::path unpacked_test_data_dir() { return MOTIONLAB_TEST_DATA_UNPACKED; }
+fs::path source_dir() { return MOTIONLAB_SOURCE_DIR; }
+
+fs::path data_path(const std::string& rel) {
+  const fs::path in_tree = test_data_dir() / rel;
+  if (fs::exists(in_tree)) return in_tree;
+  const fs::path unpacked = unpacked_test_data_dir() / rel;
+  if (fs::exists(unpacked)) return unpacked;
+  throw std::runtime_error("test data '" + rel + "' is neither in " + test_data_dir().string() + " nor in " +
+                           unpacked_test_data_dir().string() + " (rerun cmake to unpack the archives)");
+}
 
 }  // namespace motionlab::test

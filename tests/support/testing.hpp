@@ -46,7 +46,13 @@ std::string input_error_of(const std::function<void()>& f);
 // A synthetic dataset generated once per test build and shared by the test processes (read-only use).
 std::filesystem::path synth_fixture(const std::string& profile = "tiny", std::uint64_t seed = 7);
 
-std::filesystem::path shared_dir();
+// tests/data in the source tree, and <build>/test-data where CMake unpacks its archives.
 std::filesystem::path test_data_dir();
+std::filesystem::path unpacked_test_data_dir();
+// The repository root (experiments/, sweeps/, README.md); tests only, the program never reads it.
+std::filesystem::path source_dir();
+// A file or folder of the test data, e.g. data_path("golden/reference-seed0"), data_path("real/README.md"):
+// found in tests/data, else in the unpacked archives; throws when in neither.
+std::filesystem::path data_path(const std::string& rel);
 
 }  // namespace motionlab::test

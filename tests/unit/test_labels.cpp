@@ -28,14 +28,14 @@ std::vector<std::pair<std::string, int>> lidarseg_categories() {
   for (int i = 0; i < 32; ++i) out.emplace_back(names[i], i);
   return out;
 }
-const std::string kDir = "fixtures/real/mmdet3d-nuscenes-tests/";
+const std::string kDir = "real/mmdet3d-nuscenes-tests/";
 }  // namespace
 
 TEST(Labels, LidarsegJoinsTheRealKeyframeOneToOne) {
-  const auto cloud = read_pcd_bin(test::shared_dir() / (kDir + "samples/LIDAR_TOP/"
+  const auto cloud = read_pcd_bin(test::data_path(kDir + "samples/LIDAR_TOP/"
                                                         "n015-2018-08-02-17-16-37+0800__LIDAR_TOP__1533201470948018.pcd.bin"));
   const auto labels = read_lidarseg(
-      test::shared_dir() / (kDir + "lidarseg/v1.0-trainval/5f6c1e0a0c3b444b97e78d2aa3fa34d2_lidarseg.bin"), cloud.size());
+      test::data_path(kDir + "lidarseg/v1.0-trainval/5f6c1e0a0c3b444b97e78d2aa3fa34d2_lidarseg.bin"), cloud.size());
   ASSERT_EQ(labels.size(), 40u);
   const auto lut = fgbg_lookup(lidarseg_categories(), "test");
   int ego = 0, fg = 0, driveable_low = 0;
@@ -52,7 +52,7 @@ TEST(Labels, LidarsegJoinsTheRealKeyframeOneToOne) {
   EXPECT_EQ(ego, 9);            // fixture README: 9 ego points within 1 m
   EXPECT_EQ(driveable_low, 15);  // 15 road points 1.7-2.45 m below the sensor
   EXPECT_EQ(fg, 2);             // 2 car points are the only FG
-  EXPECT_THROW(read_lidarseg(test::shared_dir() / (kDir + "lidarseg/v1.0-trainval/"
+  EXPECT_THROW(read_lidarseg(test::data_path(kDir + "lidarseg/v1.0-trainval/"
                                                    "5f6c1e0a0c3b444b97e78d2aa3fa34d2_lidarseg.bin"),
                              100),
                InputError);

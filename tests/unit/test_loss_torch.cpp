@@ -17,7 +17,7 @@ using namespace motionlab::loss;
 
 namespace {
 
-std::filesystem::path golden_dir() { return test::shared_dir() / "golden/reference-seed0"; }
+std::filesystem::path golden_dir() { return test::data_path("golden/reference-seed0"); }
 torch::Tensor golden(const std::string& name) { return read_npy_tensor(golden_dir() / (name + ".npy")); }
 nlohmann::json expected() { return nlohmann::json::parse(read_file(golden_dir() / "expected.json")); }
 

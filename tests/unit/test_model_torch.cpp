@@ -30,7 +30,7 @@ torch::Tensor input(const ModelOptions& o, int frames, std::int64_t batch = 1, s
 }
 
 std::vector<std::pair<std::string, std::vector<std::int64_t>>> spec_keys(const std::string& model) {
-  std::ifstream in(test::shared_dir() / ("spec/state_dict_" + model + ".txt"));
+  std::ifstream in(test::data_path("spec/state_dict_" + model + ".txt"));
   std::vector<std::pair<std::string, std::vector<std::int64_t>>> out;
   std::string line;
   while (std::getline(in, line)) {
@@ -183,7 +183,7 @@ TEST(Checkpoint, RoundTripIncludingOptimizerState) {
 }
 
 TEST(Checkpoint, ImportsTheReferenceCheckpointAndReproducesItsOutputs) {
-  const auto dir = test::shared_dir() / "golden/reference-ckpt-seed1";
+  const auto dir = test::data_path("golden/reference-ckpt-seed1");
   auto net = make_network("weakmotionnet", ModelOptions{});
   import_reference_state(dir / "weakmotionnet.pth", *net);
   net->eval();
@@ -195,7 +195,7 @@ TEST(Checkpoint, ImportsTheReferenceCheckpointAndReproducesItsOutputs) {
 }
 
 TEST(Checkpoint, ImportChecksKeysAndShapesStrictly) {
-  const auto ref = test::shared_dir() / "golden/reference-ckpt-seed1/weakmotionnet.pth";
+  const auto ref = test::data_path("golden/reference-ckpt-seed1/weakmotionnet.pth");
   auto expect_error = [&](NetworkImpl& net, const std::string& what) {
     try {
       import_reference_state(ref, net);
@@ -224,7 +224,7 @@ TEST(Networks, BadInputIsAClearError) {
 }
 
 TEST(FastPath, EveryVariantComputesTheSameNetwork) {
-  const auto dir = test::shared_dir() / "golden/reference-ckpt-seed1";
+  const auto dir = test::data_path("golden/reference-ckpt-seed1");
   const torch::Tensor bev = read_npy_tensor(dir / "bev.npy").to(torch::kFloat32).unsqueeze(0);
   const torch::Tensor want = read_npy_tensor(dir / "disp.npy"), want_fg = read_npy_tensor(dir / "fgbg.npy");
   for (const FastPath fp : {FastPath{false, false, false}, FastPath{true, false, false}, FastPath{false, true, false}, FastPath{false, false, true},
@@ -270,7 +270,7 @@ TEST(FastPath, Temporal2dTrainsLikeTheConv3d) {
 }
 
 TEST(Bf16, ReferenceOutputsStayCloseAndTheAutocastStateIsRestored) {
-  const auto dir = test::shared_dir() / "golden/reference-ckpt-seed1";
+  const auto dir = test::data_path("golden/reference-ckpt-seed1");
   const torch::Tensor bev = read_npy_tensor(dir / "bev.npy").to(torch::kFloat32).unsqueeze(0);
   const torch::Tensor want = read_npy_tensor(dir / "disp.npy"), want_fg = read_npy_tensor(dir / "fgbg.npy");
   auto net = make_network("weakmotionnet", ModelOptions{});

@@ -14,7 +14,7 @@ using motionlab::test::TempDir;
 
 namespace {
 std::string golden(const std::string& name) {
-  return (test::shared_dir() / "golden/reference-seed0" / name).string();
+  return (test::data_path("golden/reference-seed0") / name).string();
 }
 std::string error_of(const std::string& bytes) {
   return test::input_error_of([&] { parse_npy(bytes, "x.npy"); });

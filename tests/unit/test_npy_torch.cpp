@@ -19,7 +19,7 @@ TEST(NpyTorch, TensorRoundTripKeepsDtypeShapeValues) {
 }
 
 TEST(NpyTorch, GoldenGradientIsReadable) {
-  torch::Tensor g = read_npy_tensor(test::shared_dir() / "golden/reference-seed0/ccd_reweight_grad.npy");
+  torch::Tensor g = read_npy_tensor(test::data_path("golden/reference-seed0/ccd_reweight_grad.npy"));
   EXPECT_EQ(g.sizes(), torch::IntArrayRef({2, 256, 256}));
   EXPECT_GT(g.abs().sum().item<double>(), 0.0);
 }

@@ -12,12 +12,12 @@ using namespace motionlab;
 using namespace motionlab::data::nuscenes;
 
 namespace {
-const std::filesystem::path kLyft = "fixtures/real/mmdet3d-lyft-tests/v1.01-train";
+std::filesystem::path lyft_root() { return motionlab::test::data_path("real/mmdet3d-lyft-tests/v1.01-train"); }
 
 // A copy of the Lyft tables with one table's text changed, for the bad-input tests.
 std::filesystem::path mutated(const test::TempDir& d, const std::string& table, const std::string& from,
                               const std::string& to) {
-  const auto src = test::shared_dir() / kLyft / "v1.01-train";
+  const auto src = lyft_root() / "v1.01-train";
   for (const auto& e : std::filesystem::directory_iterator(src)) {
     std::string text = read_file(e.path());
     if (e.path().stem() == table) {
@@ -32,7 +32,7 @@ std::filesystem::path mutated(const test::TempDir& d, const std::string& table, 
 }  // namespace
 
 TEST(NuScenesTables, ReadsTheRealLyftTables) {
-  const Tables t = load_tables(test::shared_dir() / kLyft, "v1.01-train");
+  const Tables t = load_tables(lyft_root(), "v1.01-train");
   EXPECT_EQ(t.scenes.size(), 1u);
   EXPECT_EQ(t.samples.size(), 1u);
   EXPECT_EQ(t.ego_poses.size(), 7u);
@@ -80,7 +80,7 @@ TEST(NuScenesTables, BadTablesNameTheFileRowAndField) {
   {
     test::TempDir d;
     // A dangling instance link.
-    const std::string inst = read_file(test::shared_dir() / kLyft / "v1.01-train/sample_annotation.json");
+    const std::string inst = read_file(lyft_root() / "v1.01-train/sample_annotation.json");
     const auto p = inst.find("\"instance_token\": \"");
     ASSERT_NE(p, std::string::npos);
     const std::string token = inst.substr(p + 19, 10);

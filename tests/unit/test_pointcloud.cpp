@@ -14,7 +14,7 @@ using namespace motionlab;
 using namespace motionlab::data;
 
 namespace {
-std::filesystem::path fixture(const std::string& rel) { return test::shared_dir() / "fixtures/real" / rel; }
+std::filesystem::path fixture(const std::string& rel) { return test::data_path("real/" + rel); }
 std::string error_of(const std::string& bytes) {
   return test::input_error_of([&] { parse_pcd_bin(bytes, "s.pcd.bin"); });
 }

@@ -86,8 +86,8 @@ TEST(Ransac, NoCandidatesOrNoHorizontalPlaneMeansAllNonGround) {
 }
 
 TEST(Ransac, RealNuScenesSweepHasAPlausibleGround) {
-  const auto cloud = data::read_pcd_bin(test::shared_dir() / "fixtures/real/mmdet3d-nuscenes-demo/"
-                                            "n015-2018-07-24-11-22-45+0800__LIDAR_TOP__1532402927647951.pcd.bin");
+  const auto cloud = data::read_pcd_bin(test::data_path("real/mmdet3d-nuscenes-demo/"
+                                            "n015-2018-07-24-11-22-45+0800__LIDAR_TOP__1532402927647951.pcd.bin"));
   const GroundResult r = segment_ground(cloud.xyz.data(), cloud.size(), GroundOptions{}, 2);
   ASSERT_TRUE(r.found);
   const double height = -r.plane[3] / r.plane[2];  // z of the plane under the sensor

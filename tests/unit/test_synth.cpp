@@ -181,7 +181,7 @@ TEST(Synth, RefusesBadRequestsAndWritesNothing) {
 
 TEST(DataCheck, PassesOnTheRealLyftTablesOnceTheirPointFileIsThere) {
   test::TempDir d;
-  const auto src = test::shared_dir() / "fixtures/real/mmdet3d-lyft-tests/v1.01-train/v1.01-train";
+  const auto src = test::data_path("real/mmdet3d-lyft-tests/v1.01-train/v1.01-train");
   for (const auto& e : fs::directory_iterator(src)) d.write("v1.01-train/" + e.path().filename().string(), read_file(e.path()));
   nuscenes::CheckOptions o;
   o.root = d.path();
@@ -191,7 +191,7 @@ TEST(DataCheck, PassesOnTheRealLyftTablesOnceTheirPointFileIsThere) {
   EXPECT_NE(rep.problems[0].find("lidar/host-a101_lidar1_1240710385903083166.bin: missing point file"), std::string::npos);
   // A real Lyft point file (5 points) in place of the one the subset's tables name.
   d.write("lidar/host-a101_lidar1_1240710385903083166.bin",
-          read_file(test::shared_dir() / "fixtures/real/mmdet3d-lyft-tests/lidar/host-a017_lidar1_1236118886501000046.bin"));
+          read_file(test::data_path("real/mmdet3d-lyft-tests/lidar/host-a017_lidar1_1236118886501000046.bin")));
   rep = nuscenes::check_dataset(o);
   EXPECT_TRUE(rep.ok()) << rep.problems[0];
   // A truncated point file is named.

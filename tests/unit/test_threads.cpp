@@ -40,12 +40,3 @@ TEST(ParallelFor, VisitsEveryIndexOnceAndRethrows) {
                             }),
                std::runtime_error);
 }
-
-TEST(ThreadPool, RunsTasks) {
-  ThreadPool pool(2);
-  std::atomic<int> sum{0};
-  std::vector<std::future<void>> f;
-  for (int i = 1; i <= 100; ++i) f.push_back(pool.submit([&sum, i] { sum += i; }));
-  for (auto& x : f) x.get();
-  EXPECT_EQ(sum.load(), 5050);
-}

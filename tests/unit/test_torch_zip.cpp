@@ -13,7 +13,7 @@ using namespace motionlab;
 namespace {
 
 std::string golden_ckpt() {
-  return (test::shared_dir() / "golden/reference-ckpt-seed1/weakmotionnet.pth").string();
+  return (test::data_path("golden/reference-ckpt-seed1/weakmotionnet.pth")).string();
 }
 
 // A minimal stored (uncompressed) zip writer, enough to craft checkpoints.

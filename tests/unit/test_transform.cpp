@@ -14,7 +14,7 @@ namespace {
 
 nlohmann::json info() {
   return nlohmann::json::parse(
-      read_file(test::shared_dir() / "fixtures/real/mmdet3d-nuscenes-tests/nus_info.decoded.json"));
+      read_file(test::data_path("real/mmdet3d-nuscenes-tests/nus_info.decoded.json")));
 }
 
 Eigen::Matrix4d mat(const nlohmann::json& m) {
