@@ -65,9 +65,10 @@ target_compile_options(motionlab_warnings INTERFACE -Wall -Wextra -Wno-unused-pa
 # point files, voxels, RANSAC, ...) is the static library motionlab_core inside it, so that the core unit
 # tests and the sanitizer build do not load LibTorch (0.5 s per test process) or parse its headers.
 # Rule: src/core, geometry, data, eval, store, sweep and report are torch-free except files named *_torch.cpp; every other
-# module uses torch.
+# module uses torch, but for src/loss/options.cpp.
+# src/loss/options.cpp (the loss options and presets, which the config reads) is the torch-free part of src/loss.
 file(GLOB_RECURSE MOTIONLAB_CORE_SOURCES CONFIGURE_DEPENDS src/core/*.cpp src/geometry/*.cpp src/data/*.cpp src/eval/*.cpp
-     src/store/*.cpp src/sweep/*.cpp src/report/*.cpp)
+     src/store/*.cpp src/sweep/*.cpp src/report/*.cpp src/loss/options.cpp)
 list(FILTER MOTIONLAB_CORE_SOURCES EXCLUDE REGEX ".*_torch\\.cpp$")
 add_library(motionlab_core STATIC ${MOTIONLAB_CORE_SOURCES})
 add_dependencies(motionlab_core motionlab_version)
@@ -87,6 +88,7 @@ if(MOTIONLAB_WITH_TORCH)
   file(GLOB_RECURSE MOTIONLAB_TORCH_SOURCES CONFIGURE_DEPENDS
        src/core/*_torch.cpp src/geometry/*_torch.cpp src/data/*_torch.cpp src/model/*.cpp src/loss/*.cpp
        src/train/*.cpp src/eval/*_torch.cpp src/sweep/*_torch.cpp src/store/*_torch.cpp src/report/*_torch.cpp)
+  list(FILTER MOTIONLAB_TORCH_SOURCES EXCLUDE REGEX ".*/src/loss/options\\.cpp$")
   add_library(motionlab_lib STATIC ${MOTIONLAB_TORCH_SOURCES})
   target_link_libraries(motionlab_lib PRIVATE motionlab_warnings)
   target_link_libraries(motionlab_lib PUBLIC motionlab_core ${TORCH_LIBRARIES} OpenMP::OpenMP_CXX)

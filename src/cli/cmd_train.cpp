@@ -54,12 +54,17 @@ void print_metrics(const nlohmann::json& m) {
 
 int run_train(const TrainCmdOptions& o) {
   const auto exp = config::resolve_experiment(o.config, o.overrides);
+  try {
+    train::check_experiment(exp);
+  } catch (const InputError& e) {
+    throw InputError(o.config + ": " + e.what());
+  }
   train::TrainOptions t;
   t.cache = o.cache;
   const auto r = train::train_run(exp, t);
   if (r.state != "done") {
     std::cerr << r.dir.string() << ": run " << r.state << " (see status.json)\n";
-    return 3;
+    return int(ExitCode::kDiverged);
   }
   std::printf("%s: done\ntest:\n", r.dir.string().c_str());
   print_metrics(r.metrics);

@@ -1,4 +1,5 @@
-// Errors that carry the process exit code of the command-line contract (0 ok, 1 runtime, 2 bad input).
+// Errors that carry the process exit code of the command-line contract (0 ok, 1 runtime, 2 bad input,
+// 3 training diverged).
 #pragma once
 
 #include <stdexcept>
@@ -6,7 +7,7 @@
 
 namespace motionlab {
 
-enum class ExitCode : int { kOk = 0, kRuntime = 1, kBadInput = 2 };
+enum class ExitCode : int { kOk = 0, kRuntime = 1, kBadInput = 2, kDiverged = 3 };
 
 // Base of every error motionlab raises on purpose. The message is one line, meant for the user.
 class Error : public std::runtime_error {

@@ -286,32 +286,4 @@ LossResult motion_loss(const torch::Tensor& disp, const std::vector<MotionLossSa
   return res;
 }
 
-const Registry<LossPreset>& loss_presets() {
-  static const Registry<LossPreset>* reg = [] {
-    auto* r = new Registry<LossPreset>("loss");
-    auto make = [](const char* penalty, bool past, bool reweight, bool smooth) {
-      MotionLossOptions o;
-      o.penalty.name = penalty;
-      o.past_term = past;
-      o.reweight = reweight;
-      o.smooth_weight = smooth ? 1.0 : 0.0;
-      return LossPreset{o};
-    };
-    r->add("chamfer_l2", "Table 6 (a): Chamfer-L2, future term only", make("l2", false, false, false));
-    r->add("chamfer_l1", "Table 6 (b): Chamfer-L1", make("l1", false, false, false));
-    r->add("chamfer_wl", "Table 6 (c): Chamfer with Welsch-Leclerc", make("welsch_leclerc", false, false, false));
-    r->add("chamfer_gm", "Table 6 (d): Chamfer with Geman-McClure", make("geman_mcclure", false, false, false));
-    r->add("multiframe_gm", "Table 6 (e): past + future Chamfer-GM", make("geman_mcclure", true, false, false));
-    r->add("ccd_l1", "Table 6 (f): consistency-aware Chamfer, L1, paper combination", make("l1", true, true, false));
-    LossPreset cvpr = make("l1", true, true, false);
-    cvpr.options.combination = "cvpr_ccd";
-    r->add("ccd_cvpr", "the public WeakMotion CCD exactly (L1, 1/2 factors, cell-count weighting)", cvpr);
-    r->add("rccd", "Table 6 (g): robust consistency-aware Chamfer (GM)", make("geman_mcclure", true, true, false));
-    r->add("rccd_smooth", "Table 6 (h): RCCD + smoothness, the paper's default", make("geman_mcclure", true, true, true));
-    register_listing("loss", [r] { return r->listing(); });
-    return r;
-  }();
-  return *reg;
-}
-
 }  // namespace motionlab::loss

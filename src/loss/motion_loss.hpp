@@ -12,38 +12,10 @@
 #include "core/config/schema.hpp"
 #include "core/registry.hpp"
 #include "data/bev_grid.hpp"
+#include "loss/options.hpp"
 #include "loss/penalty.hpp"
 
 namespace motionlab::loss {
-
-struct MotionLossOptions {
-  PenaltyOptions penalty;
-  bool past_term = true;          // L_SR(P0 - F0, P-1) besides the future term
-  bool reweight = true;           // multi-frame consistency weights w0, w+-1 ([P] eqs. 4-8)
-  double theta2 = 0.5;            // w0 = exp(-||yf + yb||^2 / (2 theta^2)); [P] theta^2 = 0.5 -> 1 m^2
-  int conf_warmup_epochs = 10;    // weights apply from epoch warmup + 1 on (1-based epochs) ([C])
-  double smooth_weight = 1.0;     // weight of L_smooth (0 = off)
-  int smooth_k = 8;               // neighbours per point (excluding itself)
-  double smooth_radius = 0.0;     // > 0: only neighbours within this radius (metres), at most smooth_k
-  double static_weight = 0.005;   // phi: weight of the static term on BG / ground points
-  std::string combination = "paper";  // "paper": plain sum ([P]); "cvpr_ccd": [C]'s cell-count weighting
-
-  template <class V>
-  void visit(V& v) {
-    using config::Rule;
-    v("penalty", penalty);
-    v("past_term", past_term, Rule().doc("add the backward (past) Chamfer term"));
-    v("reweight", reweight, Rule().doc("confidence reweighting from multi-frame consistency"));
-    v("theta2", theta2, Rule().greater_than(0).at_most(1e6).doc("theta^2 of the Gaussian confidence (m^2)"));
-    v("conf_warmup_epochs", conf_warmup_epochs, Rule().between(0, 100000).doc("epochs before reweighting starts"));
-    v("smooth_weight", smooth_weight, Rule().at_least(0).at_most(1e6).doc("weight of the smoothness term"));
-    v("smooth_k", smooth_k, Rule().between(1, 64).doc("neighbours of the smoothness term"));
-    v("smooth_radius", smooth_radius, Rule().at_least(0).at_most(100).doc("radius neighbourhood (0 = kNN only)"));
-    v("static_weight", static_weight, Rule().at_least(0).at_most(1e6).doc("phi: static-term weight"));
-    v("combination", combination,
-      Rule().one_of({"paper", "cvpr_ccd"}).doc("paper: plain sum; cvpr_ccd: the public CCD exactly"));
-  }
-};
 
 // One training sample's point sets, all in the current frame, float32 (N, 3).
 struct MotionLossSample {
@@ -74,10 +46,5 @@ void check_bev_prediction(const torch::Tensor& t, std::size_t batch, const data:
 // Flat cell index i * W + j of each point (int64, N).
 torch::Tensor cell_index(const torch::Tensor& points, const data::BevGrid& grid);
 
-struct LossPreset {
-  MotionLossOptions options;
-};
-// chamfer_l2, chamfer_l1, chamfer_wl, chamfer_gm, multiframe_gm, ccd_l1, ccd_cvpr, rccd, rccd_smooth.
-const Registry<LossPreset>& loss_presets();
 
 }  // namespace motionlab::loss

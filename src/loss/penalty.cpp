@@ -28,6 +28,10 @@ torch::Tensor geman_mcclure(const torch::Tensor& r, const PenaltyOptions& o) {
   return s / (s + 1.0);
 }
 
+// Cauchy (Lorentzian): log(1 + eps^2 / 2). The README's worked example of a new penalty: this function and its
+// line in penalties() are all it takes.
+torch::Tensor cauchy(const torch::Tensor& r, const PenaltyOptions& o) { return torch::log1p(0.5 * scaled_sq(r, o.scale)); }
+
 // Barron, "A General and Adaptive Robust Loss Function" (CVPR 2019), on x = ||eps||_2:
 //   rho(x, a, c) = |a - 2| / a * (((x / c)^2 / |a - 2| + 1)^(a / 2) - 1), with its limits at a = 2, 0, -inf.
 // Special cases: a = 2: 0.5 (x/c)^2 (L2); a = 1: sqrt((x/c)^2 + 1) - 1 (Charbonnier); a = 0: log(0.5 (x/c)^2 + 1)
@@ -52,6 +56,7 @@ const Registry<Penalty>& penalties() {
     r->add("welsch_leclerc", "1 - exp(-||e||^2 / 2) (row c)", {welsch_leclerc});
     r->add("geman_mcclure", "||e||^2 / (||e||^2 + 1), the RCCD default (rows d-i)", {geman_mcclure});
     r->add("barron", "Barron's general robust penalty, shape alpha and scale c", {barron});
+    r->add("cauchy", "log(1 + ||e||^2 / 2), Cauchy / Lorentzian (not in the paper)", {cauchy});
     register_listing("penalty", [r] { return r->listing(); });
     return r;
   }();

@@ -9,6 +9,7 @@
 #include "core/error.hpp"
 #include "core/fs.hpp"
 #include "report/stats.hpp"
+#include "report/text.hpp"
 #include "store/store.hpp"
 
 namespace fs = std::filesystem;
@@ -66,27 +67,6 @@ std::string delta(const Cell& c) {
 }
 
 std::string paper_num(const Cell& c, const std::string& metric) { return c.has_paper ? num(c.paper, metric) : "-"; }
-
-std::string html_escape(const std::string& s) {
-  std::string o;
-  for (char ch : s) {
-    if (ch == '<') o += "&lt;";
-    else if (ch == '>') o += "&gt;";
-    else if (ch == '&') o += "&amp;";
-    else if (ch == '"') o += "&quot;";
-    else o += ch;
-  }
-  return o;
-}
-
-std::string tex_escape(const std::string& s) {
-  std::string o;
-  for (char ch : s) {
-    if (ch == '%' || ch == '&' || ch == '_' || ch == '#' || ch == '$') o += std::string("\\") + ch;
-    else o += ch;
-  }
-  return o;
-}
 
 }  // namespace
 
@@ -174,6 +154,24 @@ Table build_table(const fs::path& db_path, const std::string& sweep) {
     }
     t.rows.push_back(r);
   }
+  // The factorial analysis of a grid sweep: every finished run with its row label and seed.
+  std::vector<Observation> obs;
+  sqlite3_prepare_v2(h,
+                     "SELECT w.label, w.seed, m.name, m.value FROM sweep_runs w JOIN runs r ON r.run_id = w.run_id "
+                     "JOIN metrics m ON m.run_id = w.run_id AND m.split = ?2 WHERE w.sweep = ?1 AND r.state = 'done' "
+                     "ORDER BY w.row, w.seed",
+                     -1, &s, nullptr);
+  sqlite3_bind_text(s, 1, sweep.c_str(), -1, SQLITE_TRANSIENT);
+  sqlite3_bind_text(s, 2, t.split.c_str(), -1, SQLITE_TRANSIENT);
+  while (sqlite3_step(s) == SQLITE_ROW) {
+    const std::string label = reinterpret_cast<const char*>(sqlite3_column_text(s, 0));
+    const std::int64_t seed = sqlite3_column_int64(s, 1);
+    if (obs.empty() || obs.back().label != label || obs.back().seed != seed) obs.push_back({label, seed, {}});
+    obs.back().values[reinterpret_cast<const char*>(sqlite3_column_text(s, 2))] = sqlite3_column_double(s, 3);
+  }
+  sqlite3_finalize(s);
+  t.factorial = factorial_effects(spec, obs, t.columns);
+
   // Relative change to the baseline row (errors only) and the best value per column.
   const Row* base = nullptr;
   for (const auto& r : t.rows)
@@ -221,6 +219,7 @@ std::string render_markdown(const Table& t) {
     }
     o << "\n";
   }
+  if (t.factorial) o << render_factorial_markdown(*t.factorial, t.columns);
   for (const auto& n : t.notes) o << "\n> " << n << "\n";
   if (!t.figures.empty()) {
     o << "\n## Figures\n";
@@ -255,6 +254,7 @@ std::string render_latex(const Table& t) {
   o << "\\bottomrule\n\\end{tabular}\n\\caption{" << tex_escape(t.title)
     << ". Mean $\\pm$ std over seeds; relative change to the baseline in brackets (n.s.: not significant, Welch's "
        "$t$-test over the seeds, $p \\geq 0.05$); best in bold.}\n\\end{table}\n";
+  if (t.factorial) o << render_factorial_latex(*t.factorial, t.columns);
   return o.str();
 }
 
@@ -279,6 +279,7 @@ std::string render_html(const Table& t) {
     o << "</tr>\n";
   }
   o << "</table>\n";
+  if (t.factorial) o << render_factorial_html(*t.factorial, t.columns);
   // One bar chart per column: ours (blue, with a std error bar) and the paper (grey).
   for (std::size_t k = 0; k < t.columns.size(); ++k) {
     double vmax = 0;

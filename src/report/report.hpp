@@ -1,6 +1,7 @@
 // Paper-style tables rendered from the results store only: rows = the sweep's rows in spec order, columns
 // = the chosen metrics as mean +- std over seeds with n, the paper's numbers side by side, the relative
-// change to the baseline row ("-61%", as in the paper's Table 6), the best value per column marked.
+// change to the baseline row ("-61%", as in the paper's Table 6), the best value per column marked; for a
+// sweep of `grid` axes also each axis's main effect and the two-way interactions (factorial.hpp).
 // Markdown, LaTeX (booktabs) and one self-contained HTML file with inline SVG charts.
 #pragma once
 
@@ -9,6 +10,7 @@
 #include <string>
 #include <vector>
 
+#include "report/factorial.hpp"
 #include "report/figures.hpp"
 
 namespace motionlab::report {
@@ -37,6 +39,7 @@ struct Table {
   std::vector<Row> rows;
   std::vector<std::string> notes;
   std::vector<Figure> figures;  // rendered by render_figures; linked (md) or inlined (html)
+  std::optional<FactorialAnalysis> factorial;  // grid sweeps: main effects and two-way interactions
 };
 
 // InputError when the database has no such sweep.

@@ -314,7 +314,7 @@ RunnerSummary run(const RunnerOptions& opt) {
       if (rc == 0 && folder_done(j)) {
         local.import_run(*id, run_dir(j));
         bar.advance();
-      } else if (rc == 3) {
+      } else if (rc == int(ExitCode::kDiverged)) {
         local.set_state(*id, "diverged", "NaN/Inf loss (see status.json)");
         spdlog::warn("sweep {}: run {} diverged", spec.name, id->substr(0, 12));
         bar.advance();

@@ -637,9 +637,23 @@ json evaluate(const Context& c, model::NetworkImpl& net, const std::vector<data:
   return m;
 }
 
+}  // namespace
+
+void check_experiment(const config::ResolvedExperiment& exp) {
+  // The penalty registry holds torch functions, so the config layer cannot check the name.
+  try {
+    (void)loss::penalties().get(exp.config.loss.shape.penalty.name);
+  } catch (const InputError& e) {
+    throw InputError(std::string("loss.penalty.name: ") + e.what());
+  }
+}
+
+namespace {
+
 Context make_context(const config::ResolvedExperiment& exp, const fs::path& cache_override) {
   Context c;
   c.cfg = exp.config;
+  check_experiment(exp);
   c.method = methods().get(c.cfg.method);
   if (c.method.model.empty()) {
     if (c.cfg.model.name == "presegnet") throw InputError("model.name: raw_points trains weakmotionnet or selfmotionnet, not presegnet");
@@ -695,7 +709,6 @@ RunResult train_run(const config::ResolvedExperiment& exp, const TrainOptions& o
   const auto& train_items = c.cache.split("train");
   (void)c.cache.split("val");
   (void)c.cache.split("test");
-  const auto& preset = loss::loss_presets().get(c.cfg.loss.preset);
   ThreadBudget{c.threads}.apply_to_torch();
 
   RunResult res;
@@ -830,9 +843,7 @@ RunResult train_run(const config::ResolvedExperiment& exp, const TrainOptions& o
   // Stage 2: the motion network.
   torch::manual_seed(std::uint64_t(c.cfg.seed));
   auto net = model::make_network(c.method.model, model_options(c, false));
-  loss::MotionLossOptions mopt = preset.options;
-  mopt.static_weight = c.cfg.loss.phi;
-  mopt.conf_warmup_epochs = c.cfg.loss.conf_warmup_epochs;
+  const loss::MotionLossOptions mopt = c.cfg.loss.options();
   StageSpec st;
   st.name = "motion";
   st.epochs = c.cfg.train.epochs;

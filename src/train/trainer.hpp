@@ -25,6 +25,10 @@ struct Method {
 };
 const Registry<Method>& methods();
 
+// Checks what the config layer cannot (names in torch-side registries: loss.penalty.name); InputError naming
+// the key otherwise. train_run calls it before any work.
+void check_experiment(const config::ResolvedExperiment& exp);
+
 struct TrainOptions {
   bool progress = true;
   std::filesystem::path cache;  // empty: the default cache folder of the config

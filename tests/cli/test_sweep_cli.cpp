@@ -129,6 +129,37 @@ TEST(CliSweep, PlanRunSkipAndReport) {
   expect_each_run_trained_once(d);
 }
 
+// A factorial grid over two loss options runs end to end and its report has the main effects and the
+// interaction of the two axes.
+TEST(CliSweep, AFactorialGridRunsAndItsReportHasTheMainEffects) {
+  TempDir d;
+  write_spec(d);
+  d.write("grid.yaml", "name: grid\nbase: " + (fs::path(MOTIONLAB_SOURCE_DIR) / "experiments/tiny/selfmotion_ng.yaml").string() +
+                           "\noverrides:\n  data.dataset: " + synth_fixture().string() + "\n  runtime.cache_dir: " +
+                           (d / "cache").string() + "\n  runtime.runs_dir: " + (d / "runs").string() + R"(
+  train.epochs: 1
+axes:
+  - grid:
+      loss.past_term: [false, true]
+      loss.smooth_weight: [0.0, 1.0]
+)");
+  const std::string db = (d / "r.sqlite").string();
+  const auto plan = run_motionlab({"sweep", "plan", (d / "grid.yaml").string(), "--db", db});
+  ASSERT_EQ(plan.exit_code, 0) << plan.err;
+  EXPECT_NE(plan.out.find("4 jobs"), std::string::npos) << plan.out;
+  const auto r = run_motionlab({"--threads", "2", "sweep", "run", (d / "grid.yaml").string(), "--db", db});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const auto rep = run_motionlab({"report", "--sweep", "grid", "--db", db, "--out", (d / "rep").string(), "--no-figures",
+                                  "--format", "md,tex,html"});
+  ASSERT_EQ(rep.exit_code, 0) << rep.err;
+  const std::string md = read_file(d / "rep/grid.md");
+  EXPECT_NE(md.find("## Main effects"), std::string::npos) << md;
+  EXPECT_NE(md.find("| loss.past_term | false \u2192 true | 2 |"), std::string::npos) << md;
+  EXPECT_NE(md.find("| loss.smooth_weight | 0.0 \u2192 1.0 | 2 |"), std::string::npos) << md;
+  EXPECT_NE(md.find("| loss.past_term \u00d7 loss.smooth_weight |"), std::string::npos) << md;
+  EXPECT_NE(read_file(d / "rep/grid.html").find("<h2>Main effects</h2>"), std::string::npos);
+}
+
 TEST(CliSweep, TwoConcurrentRunnersExecuteEachRunOnce) {
   TempDir d;
   write_spec(d);

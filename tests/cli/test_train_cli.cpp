@@ -84,7 +84,9 @@ void expect_export_round_trip(const TempDir& d, const fs::path& run, bool head) 
   const auto again = nlohmann::json::parse(read_file(d / "again.json"));
   for (const char* g : {"static", "slow", "fast"}) EXPECT_EQ(again[g], m[g]) << g;
   EXPECT_EQ(again.contains("bg_acc"), head);
-  if (head) EXPECT_EQ(again["bg_acc"], m["bg_acc"]);
+  if (head) {
+    EXPECT_EQ(again["bg_acc"], m["bg_acc"]);
+  }
   EXPECT_EQ(again["diagnostics"], m["diagnostics"]);
   // A folder that is there already is refused whole; a subset leaves the run's metrics as they were.
   const auto twice = run_motionlab({"eval", run.string(), "--export", (d / "exp").string()});
@@ -173,6 +175,23 @@ TEST(CliTrain, RawPointsTrains) {
   train_method("raw_points", true, [](const TempDir& d, const fs::path& run) { expect_export_round_trip(d, run, true); });
 }
 TEST(CliTrain, WeakMotionCvprTrains) { train_method("weakmotion_cvpr", true); }
+
+// A loss that no preset names (the options as config keys) trains, and its run records the options.
+TEST(CliTrain, ALossVariantThatIsNoPresetTrains) {
+  TempDir d;
+  prepare(d);
+  const auto r = run_motionlab(tiny_args(d, "selfmotion_ng", {"loss.penalty.name=barron", "loss.penalty.alpha=0",
+                                                               "loss.past_term=false", "loss.reweight=false"}));
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const auto run = only_run(d);
+  expect_metrics(run, false);
+  const auto cfg = nlohmann::json::parse(read_file(run / "config.json"));
+  EXPECT_FALSE(cfg["canonical"]["loss"].contains("preset"));
+  EXPECT_EQ(cfg["canonical"]["loss"]["options"]["penalty"]["name"], "barron");
+  EXPECT_EQ(cfg["full"]["loss"]["past_term"], false);
+  // Its loss has no past term: train.jsonl has no chamfer_past.
+  EXPECT_EQ(read_file(run / "train.jsonl").find("chamfer_past"), std::string::npos);
+}
 
 TEST(CliTrain, Bf16PrecisionTrainsEveryStageInItsOwnRun) {
   TempDir d;
@@ -267,6 +286,12 @@ TEST(CliTrain, BadInputIsRefusedBeforeTraining) {
   r = run_motionlab(tiny_args(d, "selfmotion_ng", {"model.name=weakmotionnet"}));
   EXPECT_EQ(r.exit_code, 2);
   EXPECT_NE(r.err.find("trains selfmotionnet"), std::string::npos) << r.err;
+  // A penalty no registry knows: the config file and the key are named, nothing is written.
+  r = run_motionlab(tiny_args(d, "selfmotion_ng", {"loss.penalty.name=cauchyy"}));
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_EQ(r.err_lines().size(), 1u) << r.err;
+  EXPECT_NE(r.err.find(experiment("selfmotion_ng") + ": loss.penalty.name: unknown penalty 'cauchyy'"), std::string::npos) << r.err;
+  EXPECT_FALSE(fs::exists(d / "runs"));
   // A cache with only the training split: the missing val split is named before training starts.
   auto p = run_motionlab({"data", "prepare", "--profile", "tiny", "--dataset", synth_fixture().string(), "--split", "train",
                           "runtime.cache_dir=" + (d / "cache").string()});

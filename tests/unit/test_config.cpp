@@ -2,12 +2,14 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <set>
 
 #include "core/config/experiment.hpp"
 #include "core/config/reindex.hpp"
 #include "core/fs.hpp"
 #include "core/profiles.hpp"
 #include "data/bev_grid.hpp"
+#include "loss/options.hpp"
 #include "support/testing.hpp"
 
 using namespace motionlab;
@@ -111,6 +113,76 @@ TEST(ConfigIds, KeysAddedLaterKeepTheRunIdsOfEarlierResults) {
   EXPECT_NE(bf16.run_id, fp32.run_id);
   EXPECT_NE(bf16.group_id, fp32.group_id);
   EXPECT_EQ(resolve_experiment(exp, {"data.annotation_ratio=1.0", "train.precision=fp32"}).run_id, fp32.run_id);
+}
+
+TEST(ConfigLoss, ThePresetSuppliesTheOptionsAndExplicitKeysOverrideThem) {
+  const auto exp = std::filesystem::path(MOTIONLAB_SOURCE_DIR) / "experiments/cpu/weakmotion_fb.yaml";
+  const auto l2 = resolve_experiment(exp, {"loss.preset=chamfer_l2"});
+  EXPECT_EQ(l2.config.loss.shape.penalty.name, "l2");
+  EXPECT_FALSE(l2.config.loss.shape.past_term);
+  EXPECT_FALSE(l2.config.loss.shape.reweight);
+  EXPECT_EQ(l2.config.loss.shape.smooth_weight, 0.0);
+  EXPECT_EQ(l2.full["loss"]["past_term"], false);  // config.yaml shows the resolved options
+  const auto l2_past = resolve_experiment(exp, {"loss.preset=chamfer_l2", "loss.past_term=true", "loss.theta2=2"});
+  EXPECT_TRUE(l2_past.config.loss.shape.past_term);
+  EXPECT_EQ(l2_past.config.loss.shape.theta2, 2.0);
+  EXPECT_EQ(l2_past.config.loss.shape.penalty.name, "l2");  // the rest stays the preset's
+  // The trainer's options: the shape with phi and the warmup of the config.
+  const auto o = l2_past.config.loss.options();
+  EXPECT_EQ(o.static_weight, l2_past.config.loss.phi);
+  EXPECT_EQ(o.conf_warmup_epochs, l2_past.config.loss.conf_warmup_epochs);
+  EXPECT_TRUE(o.past_term);
+  // A key set in the file wins over the preset named by an override, too.
+  TempDir d;
+  d.write("e.yaml", "base: " + exp.string() + "\nloss: {smooth_k: 4}\n");
+  const auto k4 = resolve_experiment(d / "e.yaml", {"loss.preset=chamfer_gm"});
+  EXPECT_EQ(k4.config.loss.shape.smooth_k, 4);
+  EXPECT_EQ(k4.config.loss.shape.penalty.name, "geman_mcclure");
+  // Bad values of the new keys are refused like any other key; an unknown preset names the valid ones.
+  EXPECT_NE(error_of(exp, {"loss.smooth_k=0"}).find("loss.smooth_k: expected an integer in [1, 64]"), std::string::npos);
+  EXPECT_NE(error_of(exp, {"loss.combination=sum"}).find("loss.combination: expected one of paper, cvpr_ccd"), std::string::npos);
+  EXPECT_NE(error_of(exp, {"loss.preset=rccd_smooht"}).find("did you mean 'rccd_smooth'"), std::string::npos);
+  EXPECT_NE(error_of(exp, {"loss.penalty.nmae=l1"}).find("loss.penalty.nmae: unknown key (did you mean 'loss.penalty.name'?)"),
+            std::string::npos);
+}
+
+TEST(ConfigLoss, TwoSpellingsOfOneLossAreOneRun) {
+  const auto exp = std::filesystem::path(MOTIONLAB_SOURCE_DIR) / "experiments/cpu/weakmotion_fb.yaml";
+  auto id = [&](std::vector<std::string> o) { return resolve_experiment(exp, o).run_id; };
+  // A preset spelled by its options is the preset.
+  EXPECT_EQ(id({"loss.preset=multiframe_gm"}), id({"loss.preset=chamfer_gm", "loss.past_term=true"}));
+  EXPECT_EQ(id({"loss.preset=rccd_smooth"}), id({"loss.preset=rccd", "loss.smooth_weight=1.0"}));
+  EXPECT_EQ(id({"loss.preset=chamfer_l2"}),
+            id({"loss.penalty.name=l2", "loss.past_term=false", "loss.reweight=false", "loss.smooth_weight=0"}));
+  EXPECT_EQ(id({"loss.preset=ccd_l1"}), id({"loss.preset=ccd_cvpr", "loss.combination=paper"}));
+  // Setting a key to the preset's own value changes nothing.
+  EXPECT_EQ(id({}), id({"loss.theta2=0.5", "loss.penalty.scale=1"}));
+  const auto m = resolve_experiment(exp, {"loss.preset=chamfer_gm", "loss.past_term=true"});
+  EXPECT_EQ(m.canonical["loss"]["preset"], "multiframe_gm");
+  EXPECT_FALSE(m.canonical["loss"].contains("past_term"));
+  // Every preset is its own run.
+  std::set<std::string> ids;
+  for (const auto& p : loss::loss_presets().names()) ids.insert(id({"loss.preset=" + p}));
+  EXPECT_EQ(ids.size(), loss::loss_presets().names().size());
+}
+
+TEST(ConfigLoss, ALossThatIsNoPresetIsHashedByItsOptions) {
+  const auto exp = std::filesystem::path(MOTIONLAB_SOURCE_DIR) / "experiments/cpu/weakmotion_fb.yaml";
+  const auto cauchy = resolve_experiment(exp, {"loss.penalty.name=barron", "loss.penalty.alpha=0"});
+  EXPECT_FALSE(cauchy.canonical["loss"].contains("preset"));
+  EXPECT_EQ(cauchy.canonical["loss"]["options"]["penalty"]["name"], "barron");
+  EXPECT_EQ(cauchy.canonical["loss"]["options"]["penalty"]["alpha"], 0.0);
+  EXPECT_EQ(cauchy.full["loss"]["preset"], "rccd_smooth");  // the spelling stays in config.yaml
+  // The same options from another preset are the same run; other options are another run.
+  EXPECT_EQ(cauchy.run_id,
+            resolve_experiment(exp, {"loss.preset=rccd", "loss.smooth_weight=1", "loss.penalty.name=barron",
+                                     "loss.penalty.alpha=0"}).run_id);
+  EXPECT_NE(cauchy.run_id, resolve_experiment(exp, {"loss.penalty.name=barron", "loss.penalty.alpha=1"}).run_id);
+  EXPECT_NE(cauchy.run_id, resolve_experiment(exp, {}).run_id);
+  // config.yaml of such a run reads back to the same run.
+  TempDir d;
+  d.write("canon.yaml", to_yaml(cauchy.full));
+  EXPECT_EQ(resolve_experiment(d / "canon.yaml", {}).run_id, cauchy.run_id);
 }
 
 TEST(ConfigIds, KeysAMethodNeverReadsAreNotPartOfItsRunId) {

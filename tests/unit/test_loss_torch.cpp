@@ -176,6 +176,8 @@ TEST(Penalties, DefinitionsAndBarronSpecialCases) {
   EXPECT_TRUE(same(pen("l1"), r.abs().sum(1)));
   EXPECT_TRUE(same(pen("welsch_leclerc"), 1 - torch::exp(-s / 2)));
   EXPECT_TRUE(same(pen("geman_mcclure"), s / (s + 1)));
+  EXPECT_TRUE(same(pen("cauchy"), torch::log(0.5 * s + 1)));
+  EXPECT_TRUE(same(pen("cauchy", 2.0), torch::log(0.5 * s / 4 + 1)));
   // Barron's family, up to the constant factors of its parameterisation.
   EXPECT_TRUE(same(pen("barron", 1.0, 2.0), 0.5 * pen("l2")));                  // L2
   EXPECT_TRUE(same(pen("barron", 1.0, 1.0), torch::sqrt(s + 1) - 1));           // Charbonnier
@@ -196,7 +198,7 @@ TEST(Penalties, DefinitionsAndBarronSpecialCases) {
 }
 
 TEST(PenaltyGradients, FiniteDifferences) {
-  for (const std::string name : {"l2", "l1", "welsch_leclerc", "geman_mcclure"}) {
+  for (const std::string name : {"l2", "l1", "welsch_leclerc", "geman_mcclure", "cauchy"}) {
     torch::manual_seed(2);
     const torch::Tensor r = (torch::randn({30, 3}, torch::kFloat64) * 1.5).requires_grad_(true);
     PenaltyOptions o;

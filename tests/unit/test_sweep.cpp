@@ -5,6 +5,7 @@
 #include <sqlite3.h>
 
 #include <algorithm>
+#include <array>
 #include <cstdlib>
 #include <map>
 #include <set>
@@ -117,7 +118,9 @@ TEST(SweepSpec, EveryCommittedSpecAndExperimentLoads) {
     for (const auto& j : jobs) ids.insert(j.experiment.run_id), labels.insert(j.label);
     EXPECT_EQ(ids.size(), jobs.size()) << "two rows of the spec are the same experiment";
     const std::string baseline = spec.report.value("baseline", "");
-    if (!baseline.empty()) EXPECT_TRUE(labels.count(baseline)) << "report.baseline '" << baseline << "' is no row";
+    if (!baseline.empty()) {
+      EXPECT_TRUE(labels.count(baseline)) << "report.baseline '" << baseline << "' is no row";
+    }
   }
   EXPECT_GE(specs, 15);
   int experiments = 0;
@@ -129,6 +132,35 @@ TEST(SweepSpec, EveryCommittedSpecAndExperimentLoads) {
       EXPECT_NO_THROW(config::resolve_experiment(e.path(), {}));
     }
   EXPECT_GE(experiments, 15);
+}
+
+// Table 6 as a factorial grid: 24 cells (reweighting only with the past term), and the paper's rows (a)-(h)
+// are cells of it with the run ids of their preset spelling in sweeps/cpu/table6.yaml.
+TEST(SweepSpec, Table6FactorialHoldsThePaperRowsUnderTheirRunIds) {
+  const fs::path root(MOTIONLAB_SOURCE_DIR);
+  const auto grid = sweep::expand(sweep::read_sweep(root / "sweeps/cpu/table6_factorial.yaml"));
+  const auto rows = sweep::expand(sweep::read_sweep(root / "sweeps/cpu/table6.yaml"));
+  std::set<std::string> cells, grid_ids;
+  for (const auto& j : grid) {
+    cells.insert(j.label);
+    grid_ids.insert(j.experiment.run_id);
+    EXPECT_FALSE(!j.experiment.config.loss.shape.past_term && j.experiment.config.loss.shape.reweight) << j.label;
+  }
+  EXPECT_EQ(cells.size(), 24u);
+  EXPECT_EQ(grid.size(), 24u * 3u);
+  int found = 0;
+  for (const auto& r : rows) {
+    if (r.label.rfind("(i)", 0) == 0) continue;  // (i) adds the seg head: not a cell of the loss grid
+    EXPECT_TRUE(grid_ids.count(r.experiment.run_id)) << r.label << " seed " << r.seed << " is no cell of the grid";
+    ++found;
+  }
+  EXPECT_EQ(found, 8 * 3);
+  // Eight of the 24 cells are the paper's rows (a)-(h), named by their preset; the other 16 are loss variants
+  // that no preset names, hashed by their options.
+  int presets = 0;
+  for (const auto& j : grid)
+    if (j.seed == 0 && j.experiment.canonical["loss"].contains("preset")) ++presets;
+  EXPECT_EQ(presets, 8);
 }
 
 TEST(Store, ClaimsAreExclusiveImportsIdempotentAndNewerSchemasRefused) {
@@ -272,6 +304,62 @@ TEST(Report, TablesMatchTheGoldenFiles) {
   check_golden(report::render_markdown(t), "fixed.md");
   check_golden(report::render_latex(t), "fixed.tex");
   check_golden(report::render_html(t), "fixed.html");
+}
+
+// Main effects and interactions of a 2 x 2 grid with two seeds, against a hand computation.
+TEST(Factorial, EffectsMatchAHandComputation) {
+  const nlohmann::json spec = {{"axes", {{{"kind", "grid"}, {"when", nlohmann::json::object()},
+                                         {"values", {{"a", {0, 1}}, {"b", {"x", "y"}}}}}}}};
+  // static.mean of (a, b) for seeds 0 and 1.
+  const std::map<std::string, std::array<double, 2>> v{
+      {"a=0 / b=x", {1.0, 1.2}}, {"a=1 / b=x", {0.6, 0.9}}, {"a=0 / b=y", {2.0, 2.1}}, {"a=1 / b=y", {1.0, 1.4}}};
+  std::vector<report::Observation> obs;
+  for (const char* label : {"a=0 / b=x", "a=1 / b=x", "a=0 / b=y", "a=1 / b=y"})
+    for (int seed = 0; seed < 2; ++seed) obs.push_back({label, seed, {{"static.mean", v.at(label)[std::size_t(seed)]}}});
+  const auto f = report::factorial_effects(spec, obs, {"static.mean"});
+  ASSERT_TRUE(f.has_value());
+  EXPECT_EQ(f->axes, (std::vector<std::string>{"a", "b"}));
+  ASSERT_EQ(f->main.size(), 2u);
+  ASSERT_EQ(f->interactions.size(), 1u);
+  // a: 0 -> 1, paired differences -0.4, -0.3 (b = x), -1.0, -0.7 (b = y): mean -0.6, sd sqrt(0.1), t(3) = 3.18245.
+  const auto& ea = f->main[0].columns[0];
+  EXPECT_EQ(f->main[0].axis, "a");
+  EXPECT_EQ(f->main[0].from, "0");
+  EXPECT_EQ(f->main[0].to, "1");
+  EXPECT_EQ(f->main[0].cells, 2);
+  EXPECT_EQ(ea.n, 4);
+  EXPECT_NEAR(ea.mean, -0.6, 1e-12);
+  const double half_a = 3.182446305284263 * std::sqrt(0.1) / 2.0;
+  EXPECT_NEAR(ea.lo, -0.6 - half_a, 1e-6);
+  EXPECT_NEAR(ea.hi, -0.6 + half_a, 1e-6);
+  // b: x -> y: 1.0, 0.9, 0.4, 0.5: mean 0.7, sd sqrt(0.26 / 3).
+  const auto& eb = f->main[1].columns[0];
+  EXPECT_NEAR(eb.mean, 0.7, 1e-12);
+  EXPECT_NEAR(eb.hi - eb.mean, 3.182446305284263 * std::sqrt(0.26 / 3) / 2.0, 1e-6);
+  // a x b: per seed (1.0 - 2.0) - (0.6 - 1.0) = -0.6 and (1.4 - 2.1) - (0.9 - 1.2) = -0.4; t(1) = 12.7062.
+  const auto& ab = f->interactions[0].columns[0];
+  EXPECT_EQ(ab.n, 2);
+  EXPECT_NEAR(ab.mean, -0.5, 1e-12);
+  EXPECT_NEAR(ab.hi - ab.mean, 12.706204736174698 * std::sqrt(0.02) / std::sqrt(2.0), 1e-5);
+  // A missing run drops only the pairs it belongs to.
+  auto fewer = obs;
+  fewer.pop_back();  // a=1 / b=y, seed 1
+  const auto g = report::factorial_effects(spec, fewer, {"static.mean"});
+  EXPECT_EQ(g->main[0].columns[0].n, 3);
+  EXPECT_NEAR(g->main[0].columns[0].mean, (-0.4 - 0.3 - 1.0) / 3, 1e-12);
+  EXPECT_EQ(g->interactions[0].columns[0].n, 1);
+  // Rendered: the effect and its interval, bold as the interval excludes 0.
+  const std::string md = report::render_factorial_markdown(*f, {"static.mean"});
+  EXPECT_NE(md.find("## Main effects"), std::string::npos) << md;
+  EXPECT_NE(md.find("| a | 0 \u2192 1 | 2 | **-0.6000 ["), std::string::npos) << md;
+  EXPECT_NE(md.find("## Two-way interactions"), std::string::npos) << md;
+  EXPECT_NE(report::render_factorial_latex(*f, {"static.mean"}).find("$\\to$"), std::string::npos);
+  // Not a grid sweep, or labels that do not name the grid keys: no analysis.
+  const nlohmann::json variants = {{"axes", {{{"kind", "variants"}}}}};
+  EXPECT_FALSE(report::factorial_effects(variants, obs, {"static.mean"}).has_value());
+  std::vector<report::Observation> odd{{"(a) row", 0, {{"static.mean", 1.0}}}};
+  EXPECT_FALSE(report::factorial_effects(spec, odd, {"static.mean"}).has_value());
+  EXPECT_NEAR(report::student_t_975(10), 2.228138851986, 1e-6);
 }
 
 TEST(Report, LatexCompilesWhenPdflatexIsInstalled) {

@@ -10,10 +10,29 @@ bool method_has_presegnet_stage(const std::string& method) {
   return method == "weakmotion_fb" || method == "weakmotion_cvpr";
 }
 
+namespace {
+
+// The canonical loss section: a preset's name when the resolved options are that preset's (the form every
+// result recorded before the option keys existed has), else the options themselves without a preset name.
+void canonical_loss(const LossConfig& l, nlohmann::json& j) {
+  const nlohmann::json shape = loss::shape_json(l.shape);
+  for (auto it = shape.begin(); it != shape.end(); ++it) j.erase(it.key());
+  const std::string preset = loss::matching_preset(l.shape);
+  if (!preset.empty()) {
+    j["preset"] = preset;
+  } else {
+    j.erase("preset");
+    j["options"] = shape;
+  }
+}
+
+}  // namespace
+
 ResolvedExperiment identify(const ExperimentConfig& config) {
   ResolvedExperiment r;
   r.config = config;
   r.canonical = to_json(config, true);
+  canonical_loss(config.loss, r.canonical["loss"]);
   // Keys the method never reads do not name a different experiment: a profile's PreSegNet schedule must
   // not send the results of SelfMotion-NG, WeakMotion-NG or raw points to new run ids.
   if (!method_has_presegnet_stage(config.method)) {
@@ -32,7 +51,17 @@ ResolvedExperiment identify(const ExperimentConfig& config) {
 ResolvedExperiment resolve_experiment(const std::filesystem::path& file, const std::vector<std::string>& overrides) {
   Node tree = load_config_tree(file);
   for (const auto& o : overrides) apply_override(tree, o, file.string());
-  return identify(bind<ExperimentConfig>(tree));
+  ExperimentConfig config = bind<ExperimentConfig>(tree);
+  // The preset supplies the option keys the tree does not set: read the loss section again onto its options.
+  if (const Node* l = tree.find("loss")) {
+    LossConfig loss = config.loss;
+    loss.shape = loss::loss_presets().get(loss.preset).options;
+    bind_into(*l, loss);
+    config.loss = loss;
+  } else {
+    config.loss.shape = loss::loss_presets().get(config.loss.preset).options;
+  }
+  return identify(config);
 }
 
 namespace {

@@ -9,6 +9,7 @@
 
 #include "core/config/schema.hpp"
 #include "core/profiles.hpp"
+#include "loss/options.hpp"
 
 namespace motionlab::config {
 
@@ -66,19 +67,35 @@ struct ModelConfig {
   }
 };
 
+// The motion loss: `preset` names one of the paper's configurations (motionlab list loss) and supplies
+// the defaults of the option keys (penalty.*, past_term, reweight, theta2, smooth_*, combination); keys set
+// explicitly override it. The run id hashes the resolved options: a spelling whose options equal a preset's
+// is that preset (so `preset: chamfer_gm` with `past_term: true` is `multiframe_gm`), any other is hashed
+// by its options alone.
 struct LossConfig {
   std::string preset = "rccd_smooth";
   double phi = 0.005;
   double alpha_bg = 0.005;
   int conf_warmup_epochs = 10;
+  loss::MotionLossOptions shape = loss::MotionLossOptions();  // the options a preset fixes; defaults = rccd_smooth's
+
+  // The options the trainer uses: the shape with phi as the static weight and the warmup.
+  loss::MotionLossOptions options() const {
+    loss::MotionLossOptions o = shape;
+    o.static_weight = phi;
+    o.conf_warmup_epochs = conf_warmup_epochs;
+    return o;
+  }
 
   template <class V>
   void visit(V& v) {
-    v("preset", preset, Rule().doc("named loss configuration (motionlab list shows them)"));
+    v("preset", preset, Rule().one_of(loss::loss_presets().names())
+                            .doc("named loss configuration (motionlab list loss); defaults of the option keys"));
     v("phi", phi, Rule().at_least(0).doc("weight of the static loss on background / ground points"));
     v("alpha_bg", alpha_bg, Rule().at_least(0).at_most(1).doc("weight of BG points in the FG/BG cross-entropy"));
     v("conf_warmup_epochs", conf_warmup_epochs,
       Rule().at_least(0).doc("epochs before confidence reweighting starts"));
+    shape.visit_shape(v);
   }
 };
 

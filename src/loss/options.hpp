@@ -1,0 +1,73 @@
+// The options of the Chamfer family of motion losses and the paper's named presets, torch-free: the
+// experiment config (`loss.*` keys), `motionlab loss eval` and the trainer share these declarations.
+#pragma once
+
+#include <string>
+
+#include "core/config/schema.hpp"
+#include "core/registry.hpp"
+
+namespace motionlab::loss {
+
+struct PenaltyOptions {
+  std::string name = "geman_mcclure";
+  double scale = 1.0;   // c: residuals are measured in units of c metres (the paper: 1 m)
+  double alpha = -2.0;  // shape of `barron` only
+
+  template <class V>
+  void visit(V& v) {
+    v("name", name, config::Rule().doc("penalty (motionlab list penalty)"));
+    v("scale", scale, config::Rule().greater_than(0).at_most(1000).doc("scale c in metres"));
+    v("alpha", alpha, config::Rule().between(-1e6, 2).doc("barron shape (2 = L2, 1 = Charbonnier, 0 = Cauchy, "
+                                                          "-2 = Geman-McClure, <= -1e6 = Welsch)"));
+  }
+};
+
+struct MotionLossOptions {
+  PenaltyOptions penalty;
+  bool past_term = true;          // L_SR(P0 - F0, P-1) besides the future term
+  bool reweight = true;           // multi-frame consistency weights w0, w+-1 ([P] eqs. 4-8)
+  double theta2 = 0.5;            // w0 = exp(-||yf + yb||^2 / (2 theta^2)); [P] theta^2 = 0.5 -> 1 m^2
+  int conf_warmup_epochs = 10;    // weights apply from epoch warmup + 1 on (1-based epochs) ([C])
+  double smooth_weight = 1.0;     // weight of L_smooth (0 = off)
+  int smooth_k = 8;               // neighbours per point (excluding itself)
+  double smooth_radius = 0.0;     // > 0: only neighbours within this radius (metres), at most smooth_k
+  double static_weight = 0.005;   // phi: weight of the static term on BG / ground points
+  std::string combination = "paper";  // "paper": plain sum ([P]); "cvpr_ccd": [C]'s cell-count weighting
+
+  // The options a preset fixes (everything but the schedule and the static weight, which the experiment
+  // config sets as loss.conf_warmup_epochs and loss.phi).
+  template <class V>
+  void visit_shape(V& v) {
+    using config::Rule;
+    v("penalty", penalty);
+    v("past_term", past_term, Rule().doc("add the backward (past) Chamfer term"));
+    v("reweight", reweight, Rule().doc("confidence reweighting from multi-frame consistency"));
+    v("theta2", theta2, Rule().greater_than(0).at_most(1e6).doc("theta^2 of the Gaussian confidence (m^2)"));
+    v("smooth_weight", smooth_weight, Rule().at_least(0).at_most(1e6).doc("weight of the smoothness term"));
+    v("smooth_k", smooth_k, Rule().between(1, 64).doc("neighbours of the smoothness term"));
+    v("smooth_radius", smooth_radius, Rule().at_least(0).at_most(100).doc("radius neighbourhood (0 = kNN only)"));
+    v("combination", combination,
+      Rule().one_of({"paper", "cvpr_ccd"}).doc("paper: plain sum; cvpr_ccd: the public CCD exactly"));
+  }
+  template <class V>
+  void visit(V& v) {
+    using config::Rule;
+    visit_shape(v);
+    v("conf_warmup_epochs", conf_warmup_epochs, Rule().between(0, 100000).doc("epochs before reweighting starts"));
+    v("static_weight", static_weight, Rule().at_least(0).at_most(1e6).doc("phi: static-term weight"));
+  }
+};
+
+struct LossPreset {
+  MotionLossOptions options;
+};
+// chamfer_l2, chamfer_l1, chamfer_wl, chamfer_gm, multiframe_gm, ccd_l1, ccd_cvpr, rccd, rccd_smooth.
+const Registry<LossPreset>& loss_presets();
+
+// The shape options (visit_shape) as JSON, e.g. {"past_term": true, "penalty": {"name": ...}, ...}.
+nlohmann::json shape_json(const MotionLossOptions& o);
+// The preset whose shape options equal `o`'s, or "" when none does.
+std::string matching_preset(const MotionLossOptions& o);
+
+}  // namespace motionlab::loss
