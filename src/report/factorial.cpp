@@ -218,6 +218,13 @@ const char* kExplain =
     "flips. Cells: combinations of the other axes that had every corner; n: paired differences. Accuracy columns in "
     "percentage points.";
 
+// The main-effects table, then the interactions when there are any.
+template <class F>
+void each_table(const FactorialAnalysis& f, F&& table) {
+  table("Main effects", f.main);
+  if (!f.interactions.empty()) table("Two-way interactions", f.interactions);
+}
+
 }  // namespace
 
 std::string render_factorial_markdown(const FactorialAnalysis& f, const std::vector<std::string>& columns) {
@@ -235,8 +242,7 @@ std::string render_factorial_markdown(const FactorialAnalysis& f, const std::vec
     }
   };
   o << "\n" << kExplain << "\n";
-  table("Main effects", f.main);
-  if (!f.interactions.empty()) table("Two-way interactions", f.interactions);
+  each_table(f, table);
   return o.str();
 }
 
@@ -256,8 +262,7 @@ std::string render_factorial_latex(const FactorialAnalysis& f, const std::vector
     }
     o << "\\bottomrule\n\\end{tabular}\n\\caption{" << title << ". " << esc(kExplain) << "}\n\\end{table}\n";
   };
-  table("Main effects", f.main);
-  if (!f.interactions.empty()) table("Two-way interactions", f.interactions);
+  each_table(f, table);
   return o.str();
 }
 
@@ -276,8 +281,7 @@ std::string render_factorial_html(const FactorialAnalysis& f, const std::vector<
     o << "</table>\n";
   };
   o << "<p>" << esc(kExplain) << "</p>\n";
-  table("Main effects", f.main);
-  if (!f.interactions.empty()) table("Two-way interactions", f.interactions);
+  each_table(f, table);
   return o.str();
 }
 

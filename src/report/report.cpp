@@ -94,12 +94,13 @@ Table build_table(const fs::path& db_path, const std::string& sweep) {
   sqlite3* h = db.handle();
   sqlite3_stmt* s = nullptr;
   sqlite3_prepare_v2(h,
-                     "SELECT w.row, w.label, r.state, m.name, m.value FROM sweep_runs w JOIN runs r ON r.run_id = w.run_id "
+                     "SELECT w.row, w.label, r.state, m.name, m.value, w.seed FROM sweep_runs w JOIN runs r ON r.run_id = w.run_id "
                      "LEFT JOIN metrics m ON m.run_id = w.run_id AND m.split = ?2 AND r.state = 'done' "
                      "WHERE w.sweep = ?1 ORDER BY w.row, w.seed",
                      -1, &s, nullptr);
   sqlite3_bind_text(s, 1, sweep.c_str(), -1, SQLITE_TRANSIENT);
   sqlite3_bind_text(s, 2, t.split.c_str(), -1, SQLITE_TRANSIENT);
+  std::vector<Observation> obs;
   struct Acc {
     std::string label;
     std::map<std::string, std::vector<double>> values;
@@ -114,7 +115,13 @@ Table build_table(const fs::path& db_path, const std::string& sweep) {
     auto& a = rows[row];
     a.label = reinterpret_cast<const char*>(sqlite3_column_text(s, 1));
     if (sqlite3_column_type(s, 3) != SQLITE_NULL) {
-      a.values[reinterpret_cast<const char*>(sqlite3_column_text(s, 3))].push_back(sqlite3_column_double(s, 4));
+      const std::string name = reinterpret_cast<const char*>(sqlite3_column_text(s, 3));
+      const double value = sqlite3_column_double(s, 4);
+      a.values[name].push_back(value);
+      // Per run, for the factorial analysis of a grid sweep.
+      const std::int64_t seed = sqlite3_column_int64(s, 5);
+      if (obs.empty() || obs.back().label != a.label || obs.back().seed != seed) obs.push_back({a.label, seed, {}});
+      obs.back().values[name] = value;
     }
   }
   sqlite3_finalize(s);
@@ -154,22 +161,6 @@ Table build_table(const fs::path& db_path, const std::string& sweep) {
     }
     t.rows.push_back(r);
   }
-  // The factorial analysis of a grid sweep: every finished run with its row label and seed.
-  std::vector<Observation> obs;
-  sqlite3_prepare_v2(h,
-                     "SELECT w.label, w.seed, m.name, m.value FROM sweep_runs w JOIN runs r ON r.run_id = w.run_id "
-                     "JOIN metrics m ON m.run_id = w.run_id AND m.split = ?2 WHERE w.sweep = ?1 AND r.state = 'done' "
-                     "ORDER BY w.row, w.seed",
-                     -1, &s, nullptr);
-  sqlite3_bind_text(s, 1, sweep.c_str(), -1, SQLITE_TRANSIENT);
-  sqlite3_bind_text(s, 2, t.split.c_str(), -1, SQLITE_TRANSIENT);
-  while (sqlite3_step(s) == SQLITE_ROW) {
-    const std::string label = reinterpret_cast<const char*>(sqlite3_column_text(s, 0));
-    const std::int64_t seed = sqlite3_column_int64(s, 1);
-    if (obs.empty() || obs.back().label != label || obs.back().seed != seed) obs.push_back({label, seed, {}});
-    obs.back().values[reinterpret_cast<const char*>(sqlite3_column_text(s, 2))] = sqlite3_column_double(s, 3);
-  }
-  sqlite3_finalize(s);
   t.factorial = factorial_effects(spec, obs, t.columns);
 
   // Relative change to the baseline row (errors only) and the best value per column.

@@ -14,3 +14,4 @@ axes:
 seeds: [0, 1, 2]
 report:
   columns: [static.mean, slow.mean, fast.mean]
+  baseline: "loss.penalty.name=geman_mcclure"

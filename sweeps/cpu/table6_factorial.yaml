@@ -19,3 +19,4 @@ exclude:
 seeds: [0, 1, 2]
 report:
   columns: [static.mean, slow.mean, fast.mean]
+  baseline: "loss.penalty.name=l2 / loss.past_term=false / loss.reweight=false / loss.smooth_weight=0.0"
