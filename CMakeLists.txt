@@ -65,8 +65,7 @@ target_compile_options(motionlab_warnings INTERFACE -Wall -Wextra -Wno-unused-pa
 # point files, voxels, RANSAC, ...) is the static library motionlab_core inside it, so that the core unit
 # tests and the sanitizer build do not load LibTorch (0.5 s per test process) or parse its headers.
 # Rule: src/core, geometry, data, eval, store, sweep and report are torch-free except files named *_torch.cpp; every other
-# module uses torch, but for src/loss/options.cpp.
-# src/loss/options.cpp (the loss options and presets, which the config reads) is the torch-free part of src/loss.
+# module uses torch, but for src/loss/options.cpp (the loss options and presets, which the config reads).
 file(GLOB_RECURSE MOTIONLAB_CORE_SOURCES CONFIGURE_DEPENDS src/core/*.cpp src/geometry/*.cpp src/data/*.cpp src/eval/*.cpp
      src/store/*.cpp src/sweep/*.cpp src/report/*.cpp src/loss/options.cpp)
 list(FILTER MOTIONLAB_CORE_SOURCES EXCLUDE REGEX ".*_torch\\.cpp$")

@@ -1,7 +1,5 @@
 #include "core/resources.hpp"
 
-#include <unistd.h>
-
 #include <cstdlib>
 #include <system_error>
 

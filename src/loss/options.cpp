@@ -1,5 +1,8 @@
 #include "loss/options.hpp"
 
+#include <utility>
+#include <vector>
+
 namespace motionlab::loss {
 
 namespace {
@@ -46,11 +49,16 @@ nlohmann::json shape_json(const MotionLossOptions& o) {
   return config::to_json(view, true);
 }
 
-std::string matching_preset(const MotionLossOptions& o) {
-  const nlohmann::json want = shape_json(o);
-  const auto& reg = loss_presets();
-  for (const auto& name : reg.names())
-    if (shape_json(reg.get(name).options) == want) return name;
+std::string matching_preset(const nlohmann::json& shape) {
+  // The presets' shapes, computed once.
+  static const std::vector<std::pair<std::string, nlohmann::json>> shapes = [] {
+    std::vector<std::pair<std::string, nlohmann::json>> out;
+    const auto& reg = loss_presets();
+    for (const auto& name : reg.names()) out.emplace_back(name, shape_json(reg.get(name).options));
+    return out;
+  }();
+  for (const auto& [name, s] : shapes)
+    if (s == shape) return name;
   return "";
 }
 

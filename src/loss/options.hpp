@@ -67,7 +67,7 @@ const Registry<LossPreset>& loss_presets();
 
 // The shape options (visit_shape) as JSON, e.g. {"past_term": true, "penalty": {"name": ...}, ...}.
 nlohmann::json shape_json(const MotionLossOptions& o);
-// The preset whose shape options equal `o`'s, or "" when none does.
-std::string matching_preset(const MotionLossOptions& o);
+// The preset whose shape options (as shape_json gives them) equal `shape`, or "" when none does.
+std::string matching_preset(const nlohmann::json& shape);
 
 }  // namespace motionlab::loss

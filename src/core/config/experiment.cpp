@@ -17,7 +17,7 @@ namespace {
 void canonical_loss(const LossConfig& l, nlohmann::json& j) {
   const nlohmann::json shape = loss::shape_json(l.shape);
   for (auto it = shape.begin(); it != shape.end(); ++it) j.erase(it.key());
-  const std::string preset = loss::matching_preset(l.shape);
+  const std::string preset = loss::matching_preset(shape);
   if (!preset.empty()) {
     j["preset"] = preset;
   } else {
@@ -53,14 +53,8 @@ ResolvedExperiment resolve_experiment(const std::filesystem::path& file, const s
   for (const auto& o : overrides) apply_override(tree, o, file.string());
   ExperimentConfig config = bind<ExperimentConfig>(tree);
   // The preset supplies the option keys the tree does not set: read the loss section again onto its options.
-  if (const Node* l = tree.find("loss")) {
-    LossConfig loss = config.loss;
-    loss.shape = loss::loss_presets().get(loss.preset).options;
-    bind_into(*l, loss);
-    config.loss = loss;
-  } else {
-    config.loss.shape = loss::loss_presets().get(config.loss.preset).options;
-  }
+  config.loss.shape = loss::loss_presets().get(config.loss.preset).options;
+  if (const Node* l = tree.find("loss")) bind_into(*l, config.loss);
   return identify(config);
 }
 
