@@ -8,7 +8,7 @@
 #include "data/synth/synth.hpp"
 #include "loss/registries.hpp"
 #include "model/networks.hpp"
-#include "train/trainer.hpp"
+#include "core/config/methods.hpp"
 
 namespace motionlab::cli {
 
@@ -21,7 +21,7 @@ int run_list(const ListOptions& opt) {
   profiles();
   loss::ensure_registries();
   model::models();
-  train::methods();
+  config::method_catalog();
   data::synth::synth_profiles();
   bool any = false;
   for (const auto& l : all_listings()) {

@@ -17,6 +17,7 @@
 #include "data/gt.hpp"
 #include "data/labels.hpp"
 #include "data/pointcloud.hpp"
+#include "data/sample_record.hpp"
 #include "geometry/transform.hpp"
 
 namespace fs = std::filesystem;
@@ -237,11 +238,9 @@ CacheWriter build_sample(const nuscenes::Tables& t, const SampleSpec& spec, cons
     return geometry::sweep_to_reference(rigid_of(t.calibrations[std::size_t(s.calibrated_sensor)]),
                                         rigid_of(t.ego_poses[std::size_t(s.ego_pose)]), cs_r, ego_r);
   };
-  CacheWriter w;
+  SampleRecord rec;
 
   // 1. Input frames, oldest first: [M]'s order of operations (transform, close removal, strict crop).
-  std::vector<std::uint16_t> voxels;
-  std::vector<std::int32_t> voxel_counts;
   std::vector<float> current;  // the reference sweep's kept points, for the GT
   for (int f = 0; f < d.num_frames; ++f) {
     const int b = (d.num_frames - 1 - f) * d.frame_stride;
@@ -254,30 +253,26 @@ CacheWriter build_sample(const nuscenes::Tables& t, const SampleSpec& spec, cons
       for (std::int64_t j = 0; j < W; ++j)
         for (std::int64_t k = 0; k < C; ++k)
           if (occ[std::size_t((i * W + j) * C + k)]) {
-            voxels.insert(voxels.end(), {std::uint16_t(i), std::uint16_t(j), std::uint16_t(k)});
+            rec.voxels.insert(rec.voxels.end(), {std::uint16_t(i), std::uint16_t(j), std::uint16_t(k)});
             ++count;
           }
-    voxel_counts.push_back(count);
+    rec.voxel_counts.push_back(count);
     if (f == d.num_frames - 1) current = std::move(kept);
   }
-  w.add("voxels", voxels, {std::int64_t(voxels.size() / 3), 3});
-  w.add("voxel_counts", voxel_counts, {std::int64_t(voxel_counts.size())});
 
   // 2. GT motion from the reference sample's boxes.
   const auto& sample = t.samples[std::size_t(spec.sample)];
   const GtInput gin = gt_input_for(t, spec, current, d.future_sweeps);
   const int steps = int(gin.future.size());
-  const GtResult gt = compute_gt(gin, grid);
-  const std::int64_t P = std::int64_t(gt.cells.size());
-  std::vector<std::int16_t> cells;
-  for (const auto& c : gt.cells) cells.insert(cells.end(), {c[0], c[1]});
-  w.add("gt_cells", cells, {P, 2});
-  w.add("gt_disp", gt.disp, {steps, P, 2});
-  w.add("gt_valid", gt.valid, {steps, P});
-  w.add("gt_cat", gt.category, {P, 5});
+  GtResult gt = compute_gt(gin, grid);
+  rec.gt.steps = steps;
+  for (const auto& c : gt.cells) rec.gt.cells.insert(rec.gt.cells.end(), {c[0], c[1]});
+  rec.gt.disp = std::move(gt.disp);
+  rec.gt.valid = std::move(gt.valid);
+  rec.gt.category = std::move(gt.category);
 
   // 3. The weak frames: previous, current and next keyframe.
-  std::vector<std::pair<std::string, std::string>> frames{{"prev", sample.prev}, {"cur", sample.token}, {"next", sample.next}};
+  const std::array<std::string, 3> frames{sample.prev, sample.token, sample.next};
   std::array<std::uint8_t, 256> fgbg{};
   bool have_fgbg = false;
   if (!t.lidarseg.empty()) {
@@ -286,14 +281,11 @@ CacheWriter build_sample(const nuscenes::Tables& t, const SampleSpec& spec, cons
       if (c.index >= 0) cats.emplace_back(c.name, c.index);
     if (!cats.empty()) fgbg = fgbg_lookup(cats, (t.root / t.version / "category.json").string()), have_fgbg = true;
   }
-  json frames_meta = json::object();
   const auto gopt = ground_options_for(d);
-  for (const auto& [key, token] : frames) {
+  for (std::size_t slot = 0; slot < 3; ++slot) {
+    const std::string& token = frames[slot];
+    SampleFrame& fr = rec.frames[slot];
     auto sit = t.sample_index.find(token);
-    std::vector<float> xyz;
-    std::vector<std::uint8_t> lab, ground;
-    std::vector<std::uint32_t> rank;
-    json fm{{"present", false}};
     if (!token.empty() && sit != t.sample_index.end() && t.samples[std::size_t(sit->second)].lidar >= 0) {
       const auto& sd = t.lidar[std::size_t(t.samples[std::size_t(sit->second)].lidar)];
       PointCloud c = read_pcd_bin(t.root / sd.filename);
@@ -316,21 +308,17 @@ CacheWriter build_sample(const nuscenes::Tables& t, const SampleSpec& spec, cons
         const float x = c.xyz[3 * i], y = c.xyz[3 * i + 1], z = c.xyz[3 * i + 2];
         const bool close = d.legacy_close_removal ? is_close_point(x, y) : own_close[i];
         if (close || !grid.contains(x, y, z)) continue;
-        xyz.insert(xyz.end(), {x, y, z});
-        lab.push_back(raw_lab[i]);
-        rank.push_back(ranks[i]);
-        ground.push_back(gr.mask[i]);
+        fr.xyz.insert(fr.xyz.end(), {x, y, z});
+        fr.fgbg.push_back(raw_lab[i]);
+        fr.rank.push_back(ranks[i]);
+        fr.ground.push_back(gr.mask[i]);
       }
-      fm = json{{"present", true}, {"token", sd.token}, {"n_raw", n}, {"labelled", labelled}, {"ground_found", gr.found},
-                {"timestamp", sd.timestamp}};
+      fr.present = true, fr.token = sd.token, fr.n_raw = std::int64_t(n), fr.labelled = labelled;
+      fr.ground_found = gr.found, fr.timestamp = sd.timestamp;
     }
-    const std::int64_t M = std::int64_t(lab.size());
-    w.add(key + "_xyz", xyz, {M, 3});
-    w.add(key + "_fgbg", lab, {M});
-    w.add(key + "_rank", rank, {M});
-    w.add(key + "_ground", ground, {M});
-    frames_meta[key] = fm;
   }
+  CacheWriter w;
+  const json frames_meta = add_sample(w, rec);
   if (meta) {
     *meta = json{{"name", spec.name},   {"split", spec.split},     {"scene", spec.scene},
                  {"k", spec.k},         {"sample_token", sample.token}, {"lidar_token", ref.token},

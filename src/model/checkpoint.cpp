@@ -28,7 +28,7 @@ std::string list_some(const std::vector<std::string>& v, std::size_t n = 4) {
 
 nlohmann::json options_to_json(const ModelOptions& o) {
   return {{"frames", o.frames}, {"height_channels", o.height_channels}, {"width", o.width},
-          {"grid_h", o.grid_h}, {"grid_w", o.grid_w}};
+          {"grid_h", o.grid_h}, {"grid_w", o.grid_w}, {"future_steps", o.future_steps}};
 }
 
 ModelOptions options_from_json(const nlohmann::json& j, const std::string& where) {
@@ -39,6 +39,7 @@ ModelOptions options_from_json(const nlohmann::json& j, const std::string& where
     o.width = j.at("width").get<double>();
     o.grid_h = j.value("grid_h", 256);
     o.grid_w = j.value("grid_w", 256);
+    o.future_steps = j.value("future_steps", 20);
     return o;
   } catch (const nlohmann::json::exception& e) {
     throw InputError(where + ": model options: " + e.what());

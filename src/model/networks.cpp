@@ -229,7 +229,9 @@ PreSegNetImpl::PreSegNetImpl(ModelOptions o) : NetworkImpl("presegnet", o) {
 }
 
 NetOutput PreSegNetImpl::forward(const torch::Tensor& bev) {
-  return {torch::Tensor(), FGBG_classify->forward(features(bev))};
+  NetOutput out;
+  out.fgbg = FGBG_classify->forward(features(bev));
+  return out;
 }
 
 WeakMotionNetImpl::WeakMotionNetImpl(ModelOptions o) : NetworkImpl("weakmotionnet", o) {
@@ -240,7 +242,10 @@ WeakMotionNetImpl::WeakMotionNetImpl(ModelOptions o) : NetworkImpl("weakmotionne
 
 NetOutput WeakMotionNetImpl::forward(const torch::Tensor& bev) {
   const torch::Tensor f = features(bev);
-  return {motion_pred->forward(f), FGBG_classify->forward(f)};
+  NetOutput out;
+  out.disp = motion_pred->forward(f);
+  out.fgbg = FGBG_classify->forward(f);
+  return out;
 }
 
 SelfMotionNetImpl::SelfMotionNetImpl(ModelOptions o) : NetworkImpl("selfmotionnet", o) {
@@ -249,7 +254,34 @@ SelfMotionNetImpl::SelfMotionNetImpl(ModelOptions o) : NetworkImpl("selfmotionne
 }
 
 NetOutput SelfMotionNetImpl::forward(const torch::Tensor& bev) {
-  return {motion_pred->forward(features(bev)), torch::Tensor()};
+  NetOutput out;
+  out.disp = motion_pred->forward(features(bev));
+  return out;
+}
+
+MotionNetImpl::MotionNetImpl(ModelOptions o) : NetworkImpl("motionnet", o) {
+  const int ch = scaled(32, o.width);
+  motion_pred = register_module("motion_pred", Head(ch, 2 * o.future_steps));
+  cell_classify = register_module("cell_classify", Head(ch, 5));
+  state_classify = register_module("state_classify", Head(ch, 2));
+  stpn = register_module("stpn", STPN(o.height_channels, o.width, true));
+}
+
+torch::Tensor cumulative_displacement(const torch::Tensor& offsets) {
+  const auto sizes = offsets.sizes();
+  return offsets.view({sizes[0], sizes[1] / 2, 2, sizes[2], sizes[3]}).cumsum(1);
+}
+
+NetOutput MotionNetImpl::forward(const torch::Tensor& bev) {
+  const torch::Tensor f = features(bev);
+  NetOutput out;
+  out.offsets = motion_pred->forward(f);
+  out.cell_class = cell_classify->forward(f);
+  out.state = state_classify->forward(f);
+  const std::int64_t S = out.offsets.size(1) / 2;
+  out.disp = cumulative_displacement(out.offsets).select(1, std::max<std::int64_t>(S / 2, 1) - 1);
+  out.fgbg = torch::stack({out.cell_class.select(1, 0), std::get<0>(out.cell_class.narrow(1, 1, 4).max(1))}, 1);
+  return out;
 }
 
 const Registry<ModelEntry>& models() {
@@ -261,6 +293,8 @@ const Registry<ModelEntry>& models() {
            {[](const ModelOptions& o) -> Network { return std::make_shared<WeakMotionNetImpl>(o); }, true});
     r->add("selfmotionnet", "STPN + motion head (SelfMotion-NG)",
            {[](const ModelOptions& o) -> Network { return std::make_shared<SelfMotionNetImpl>(o); }, true});
+    r->add("motionnet", "STPN + cell class, motion state and 20-step motion heads (fully supervised MotionNet)",
+           {[](const ModelOptions& o) -> Network { return std::make_shared<MotionNetImpl>(o); }, true});
     register_listing("model", [r] { return r->listing(); });
     return r;
   }();
@@ -304,8 +338,8 @@ NetOutput forward_in_precision(NetworkImpl& net, const torch::Tensor& bev, bool 
     Autocast guard;
     out = net.forward(bev);
   }
-  if (out.disp.defined()) out.disp = out.disp.to(torch::kFloat32);
-  if (out.fgbg.defined()) out.fgbg = out.fgbg.to(torch::kFloat32);
+  for (torch::Tensor* t : {&out.disp, &out.fgbg, &out.offsets, &out.cell_class, &out.state})
+    if (t->defined()) *t = t->to(torch::kFloat32);
   return out;
 }
 

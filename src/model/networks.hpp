@@ -18,6 +18,7 @@ struct ModelOptions {
   int height_channels = 13;  // height bins = conv input channels
   double width = 1.0;        // channel multiplier (1 = the reference model)
   int grid_h = 256, grid_w = 256;  // for summaries and input checks; the network itself is fully convolutional
+  int future_steps = 20;     // MotionNet: future sweeps its motion head predicts (offsets per sweep)
 };
 
 int scaled(int channels, double width);  // max(1, round(channels * width))
@@ -90,6 +91,9 @@ TORCH_MODULE(Head);
 struct NetOutput {
   torch::Tensor disp;  // (B, 2, H, W): dx, dy for the next 0.5 s; undefined for PreSegNet
   torch::Tensor fgbg;  // (B, 2, H, W) logits, channel 0 = BG; undefined for SelfMotionNet
+  // MotionNet only: per-sweep offsets (B, 2S, H, W; sweep s at channels 2s, 2s+1), the 5-class cell logits
+  // (bg, vehicle, pedestrian, bike, other) and the 2-class motion state logits (static, moving).
+  torch::Tensor offsets, cell_class, state;
 };
 
 // Base of every network: input (B, T, H, W, C) occupancy, oldest frame first.
@@ -142,6 +146,19 @@ class SelfMotionNetImpl : public NetworkImpl {
   explicit SelfMotionNetImpl(ModelOptions o);
   NetOutput forward(const torch::Tensor& bev) override;
 };
+
+// MotionNet (Wu et al., CVPR 2020), the fully supervised baseline: STPN + cell class (5), motion state (2)
+// and motion (2 x future_steps offsets) heads. disp is the cumulative offset at the sweep nearest 0.5 s;
+// fgbg is (bg logit, the largest non-bg logit), so argmax over it is "argmax of the classes is bg".
+class MotionNetImpl : public NetworkImpl {
+ public:
+  explicit MotionNetImpl(ModelOptions o);
+  NetOutput forward(const torch::Tensor& bev) override;
+  Head cell_classify{nullptr}, state_classify{nullptr};
+};
+
+// (B, 2S, H, W) per-sweep offsets -> (B, S, 2, H, W) cumulative displacements.
+torch::Tensor cumulative_displacement(const torch::Tensor& offsets);
 
 struct ModelEntry {
   std::function<Network(const ModelOptions&)> make;

@@ -1,7 +1,6 @@
-// Training and evaluation of the paper's methods: the method registry (WeakMotion-FB with its PreSegNet
-// stage, WeakMotion-NG, SelfMotion-NG, raw points, the CVPR WeakMotion), the trainer (Adam with the step
-// schedule, prefetching loader, seeded determinism, per-epoch checkpoints with automatic resume, NaN guard,
-// JSONL log) and the evaluation of a run folder by the reference protocol.
+// Training and evaluation of a run: the run folder (lock, config, status, metrics) around the method's
+// stages (src/train/method.hpp, src/train/stage.hpp), and the evaluation of a run folder by the reference
+// protocol (src/train/evaluate.cpp).
 #pragma once
 
 #include <filesystem>
@@ -9,21 +8,8 @@
 #include <string>
 
 #include "core/config/experiment.hpp"
-#include "core/registry.hpp"
 
 namespace motionlab::train {
-
-enum class PointSet { kForeground, kNonGround, kRaw };
-
-struct Method {
-  std::string name;
-  std::string model;       // network of the motion stage ("" = the config's model.name)
-  PointSet points = PointSet::kForeground;
-  bool seg_loss = true;    // train the FG/BG head with the partial labels
-  bool presegnet = false;  // stage 1 PreSegNet predicts the FG masks when labels are partial
-  std::string doc;
-};
-const Registry<Method>& methods();
 
 // Checks what the config layer cannot (names in torch-side registries: loss.penalty.name); InputError naming
 // the key otherwise. train_run calls it before any work.

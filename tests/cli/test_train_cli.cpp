@@ -176,6 +176,23 @@ TEST(CliTrain, RawPointsTrains) {
 }
 TEST(CliTrain, WeakMotionCvprTrains) { train_method("weakmotion_cvpr", true); }
 
+// The fully supervised MotionNet: one motion stage on GT motion, category and state; its terms are logged,
+// it is evaluated by the same protocol (its class head gives the FG/BG accuracy) and its export round-trips.
+TEST(CliTrain, MotionNetTrainsOnGtAndEvaluates) {
+  train_method("motionnet", true, [](const TempDir& d, const fs::path& run) {
+    std::istringstream lines(read_file(run / "train.jsonl"));
+    int epochs = 0;
+    for (std::string line; std::getline(lines, line); ++epochs) {
+      const auto j = nlohmann::json::parse(line);
+      EXPECT_EQ(j["stage"], "motion");
+      for (const char* t : {"disp", "cls", "state"}) EXPECT_TRUE(j["terms"].contains(t)) << line;
+    }
+    EXPECT_EQ(epochs, 2);
+    EXPECT_FALSE(fs::exists(run / "checkpoints/presegnet_last.pt"));
+    expect_export_round_trip(d, run, true);
+  });
+}
+
 // A loss that no preset names (the options as config keys) trains, and its run records the options.
 TEST(CliTrain, ALossVariantThatIsNoPresetTrains) {
   TempDir d;

@@ -2,12 +2,13 @@
 
 #include <sstream>
 
+#include "core/config/methods.hpp"
 #include "core/sha256.hpp"
 
 namespace motionlab::config {
 
 bool method_has_presegnet_stage(const std::string& method) {
-  return method == "weakmotion_fb" || method == "weakmotion_cvpr";
+  return method_catalog().contains(method) && method_catalog().get(method).presegnet_stage;
 }
 
 namespace {

@@ -7,6 +7,7 @@
 #include <string>
 #include <vector>
 
+#include "core/config/methods.hpp"
 #include "core/config/schema.hpp"
 #include "core/profiles.hpp"
 #include "loss/options.hpp"
@@ -62,7 +63,7 @@ struct ModelConfig {
 
   template <class V>
   void visit(V& v) {
-    v("name", name, Rule().one_of({"presegnet", "weakmotionnet", "selfmotionnet"}).doc("network"));
+    v("name", name, Rule().one_of({"presegnet", "weakmotionnet", "selfmotionnet", "motionnet"}).doc("network"));
     v("width", width, Rule().greater_than(0).at_most(4).doc("channel width multiplier (1 = the paper's model)"));
   }
 };
@@ -168,8 +169,8 @@ struct ExperimentConfig {
   void visit(V& v) {
     v("method", method,
       Rule()
-          .one_of({"weakmotion_fb", "weakmotion_ng", "selfmotion_ng", "raw_points", "weakmotion_cvpr"})
-          .doc("training method"));
+          .one_of(method_catalog().names())
+          .doc("training method (motionlab list method)"));
     v("profile", profile, Rule().one_of(profiles().names()).doc("size profile the config was written for"));
     v("seed", seed, Rule().at_least(0).doc("global seed (the run id changes with it, the group id does not)"));
     v("data", data);

@@ -1,0 +1,85 @@
+#include "train/context.hpp"
+
+#include <algorithm>
+#include <random>
+
+#include "core/threads.hpp"
+#include "data/cache.hpp"
+#include "data/sample_record.hpp"
+#include "train/method.hpp"
+#include "train/trainer.hpp"
+
+namespace motionlab::train {
+
+std::uint64_t mix(std::uint64_t a, std::uint64_t b) {
+  std::uint64_t z = a * 0x9E3779B97F4A7C15ull + b + 0x632BE59BD9B4E019ull;
+  z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
+  z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
+  return z ^ (z >> 31);
+}
+
+std::uint64_t str_hash(const std::string& s) {
+  std::uint64_t h = 1469598103934665603ull;
+  for (unsigned char c : s) h = (h ^ c) * 1099511628211ull;
+  return h;
+}
+
+model::NetOutput forward(const Context& c, model::NetworkImpl& net, const torch::Tensor& x) {
+  return model::forward_in_precision(net, x, c.cfg.train.precision == "bf16");
+}
+
+model::ModelOptions model_options(const Context& c, bool single_frame) {
+  model::ModelOptions o;
+  o.frames = single_frame ? 1 : c.cfg.data.num_frames;
+  o.height_channels = int(c.grid.size_z());
+  o.width = c.cfg.model.width;
+  o.grid_h = int(c.grid.size_x());
+  o.grid_w = int(c.grid.size_y());
+  o.future_steps = c.cfg.data.future_sweeps;
+  return o;
+}
+
+Context make_context(const config::ResolvedExperiment& exp, const std::filesystem::path& cache_override) {
+  check_experiment(exp);
+  Context c;
+  c.cfg = exp.config;
+  c.method = &method(c.cfg.method);
+  c.network = c.method->network(c.cfg);
+  c.seg_head = c.method->trains_seg_head(c.cfg, c.network);
+  c.grid = data::grid_of(c.cfg.data);
+  c.hash = data::data_config_hash(c.cfg.data, c.cfg.data.dataset, c.cfg.data.version);
+  const std::filesystem::path cache =
+      cache_override.empty() ? data::default_cache_dir(c.cfg.runtime.cache_dir, c.cfg.data) : cache_override;
+  c.cache = data::open_cache(cache, c.hash);
+  c.threads = ThreadBudget::resolve(c.cfg.runtime.threads).total;
+  return c;
+}
+
+void assign_annotations(Context& c, const std::vector<data::CacheEntry>& train) {
+  auto headers = [&c](const data::CacheEntry& e) {
+    data::SampleParts none;
+    none.voxels = none.frame_points = none.gt_motion = false;
+    return data::read_sample(data::CacheFile::open(e.file, c.hash, false), none).frames;
+  };
+  if (c.cfg.data.annotation_mode == "per_frame") {
+    for (const auto& e : train)
+      for (const auto& f : headers(e))
+        if (f.present) c.annotated.insert(f.token);
+    return;
+  }
+  // one_frame_per_sequence: chunks of 10 consecutive training samples of a scene, one seeded pick each.
+  std::map<int, std::vector<const data::CacheEntry*>> by_scene;
+  for (const auto& e : train) by_scene[e.scene].push_back(&e);
+  for (auto& [scene, list] : by_scene) {
+    std::sort(list.begin(), list.end(), [](auto* a, auto* b) { return a->k < b->k; });
+    for (std::size_t i = 0; i < list.size(); i += 10) {
+      const std::size_t n = std::min<std::size_t>(10, list.size() - i);
+      std::mt19937_64 rng(mix(std::uint64_t(c.cfg.data.annotation_seed), mix(std::uint64_t(scene), i)));
+      const std::size_t pick = i + std::uniform_int_distribution<std::size_t>(0, n - 1)(rng);
+      for (std::size_t j = i; j < i + n; ++j) c.omega[list[j]->name] = j == pick ? 1.0 : 0.0;
+      c.annotated.insert(headers(*list[pick])[data::kCurFrame].token);
+    }
+  }
+}
+
+}  // namespace motionlab::train

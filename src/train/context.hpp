@@ -1,0 +1,51 @@
+// What every stage of a training run shares: the resolved config, the method and the network it trains,
+// the grid, the opened sample cache, and the per-run supervision state (which keyframes carry partial
+// labels, omega per sample, PreSegNet's predicted FG masks).
+#pragma once
+
+#include <array>
+#include <filesystem>
+#include <map>
+#include <set>
+#include <string>
+#include <vector>
+
+#include "core/config/experiment.hpp"
+#include "data/bev_grid.hpp"
+#include "data/prepare.hpp"
+#include "model/networks.hpp"
+
+namespace motionlab::train {
+
+class Method;
+
+struct Context {
+  config::ExperimentConfig cfg;
+  const Method* method = nullptr;
+  std::string network;    // the network of the motion stage
+  bool seg_head = false;  // the motion stage trains the FG/BG head (L_cls)
+  data::BevGrid grid;
+  std::string hash;       // data config hash of the cache
+  data::CacheIndex cache;
+  int threads = 1;
+  std::set<std::string> annotated;      // keyframe tokens carrying partial labels (all of them in per_frame mode)
+  std::map<std::string, double> omega;  // sample name -> omega (one_frame_per_sequence)
+  std::map<std::string, std::array<std::vector<std::uint8_t>, 3>> predicted_fg;  // PreSegNet masks per sample
+};
+
+// Resolves the method and its network (InputError naming model.name or method), opens the cache.
+Context make_context(const config::ResolvedExperiment& exp, const std::filesystem::path& cache_override);
+
+// Which keyframes carry partial labels, and omega per training sample (spec section 4 and Q9).
+void assign_annotations(Context& c, const std::vector<data::CacheEntry>& train);
+
+// One forward pass in the run's precision (train.precision; outputs fp32).
+model::NetOutput forward(const Context& c, model::NetworkImpl& net, const torch::Tensor& x);
+
+model::ModelOptions model_options(const Context& c, bool single_frame);
+
+// Seeds of the sample draws: splitmix64 of two values, FNV-1a of a name.
+std::uint64_t mix(std::uint64_t a, std::uint64_t b);
+std::uint64_t str_hash(const std::string& s);
+
+}  // namespace motionlab::train

@@ -1,0 +1,38 @@
+// The methods by name. A new method: its file in this folder, its factory in methods.hpp, one line here and
+// its catalogue entry (name, description, networks) in core/config/methods.cpp.
+#include <map>
+
+#include "core/config/methods.hpp"
+#include "core/error.hpp"
+#include "train/methods/methods.hpp"
+
+namespace motionlab::train {
+
+namespace {
+
+const std::map<std::string, std::shared_ptr<const Method>>& implementations() {
+  static const auto* impl = new std::map<std::string, std::shared_ptr<const Method>>{
+      {"weakmotion_fb", methods::weakmotion_fb()},   {"weakmotion_cvpr", methods::weakmotion_cvpr()},
+      {"weakmotion_ng", methods::weakmotion_ng()},   {"selfmotion_ng", methods::selfmotion_ng()},
+      {"raw_points", methods::raw_points()},         {"motionnet", methods::motionnet()},
+  };
+  return *impl;
+}
+
+}  // namespace
+
+const Method& method(const std::string& name) {
+  (void)config::method_catalog().get(name);  // InputError listing the valid names
+  const auto& impl = implementations();
+  auto it = impl.find(name);
+  if (it == impl.end()) throw std::logic_error("method '" + name + "' is in the catalogue but has no implementation");
+  return *it->second;
+}
+
+std::vector<std::string> method_names() {
+  std::vector<std::string> names;
+  for (const auto& [k, v] : implementations()) names.push_back(k);
+  return names;
+}
+
+}  // namespace motionlab::train

@@ -1,0 +1,168 @@
+#include "train/presegnet.hpp"
+
+#include <torch/torch.h>
+
+#include <chrono>
+#include <future>
+
+#include "core/error.hpp"
+#include "eval/metrics.hpp"
+#include "model/checkpoint.hpp"
+#include "train/stage.hpp"
+#include "train/supervision.hpp"
+
+namespace motionlab::train {
+
+namespace {
+
+// PreSegNet's validation score for model selection: FG accuracy + overall accuracy of the FG/BG map of
+// each val sample's current keyframe, by the evaluator's cell rule (non-empty ROI cells, hard categories).
+double val_score(const Context& c, model::NetworkImpl& net, const std::vector<data::CacheEntry>& entries) {
+  net.eval();
+  torch::NoGradGuard ng;
+  eval::Evaluator ev;
+  const std::int64_t H = c.grid.size_x(), W = c.grid.size_y();
+  std::vector<float> zeros(std::size_t(2 * H * W), 0.0f);
+  for (const auto& e : entries) {
+    const Sample s = load_sample(c, e, true);
+    const auto bev = occupancy_tensor(s.frame(data::kCurFrame).xyz, c.grid).unsqueeze(0);
+    const auto fgbg = forward(c, net, bev).fgbg[0].contiguous();
+    eval::EvalSample es;
+    es.steps = s.gt.steps, es.H = int(H), es.W = int(W);
+    es.gt_disp = s.gt.disp.data(), es.valid = s.gt.valid.data(), es.pred = zeros.data();
+    es.category = s.gt.category.data(), es.non_empty = s.gt.non_empty.data(), es.fgbg = fgbg.data_ptr<float>();
+    ev.add(es);
+  }
+  const auto m = ev.result();
+  return m.fg_acc + m.overall_acc;
+}
+
+struct LabelledFrame {
+  data::CacheEntry sample;
+  int frame = data::kCurFrame;
+};
+
+}  // namespace
+
+bool presegnet_stage(Context& c, const RunFolder& run) {
+  const auto& train_items = c.cache.split("train");
+  torch::manual_seed(std::uint64_t(c.cfg.seed) + 17);
+  auto seg_net = model::make_network("presegnet", model_options(c, true));
+  // Items: the (sample, keyframe) pairs whose keyframe carries labels.
+  auto frames = std::make_shared<std::vector<LabelledFrame>>();
+  for (const auto& e : train_items) {
+    data::SampleParts headers;
+    headers.voxels = headers.frame_points = headers.gt_motion = false;
+    const auto rec = data::read_sample(data::CacheFile::open(e.file, c.hash, false), headers);
+    for (int k = 0; k < 3; ++k) {
+      const auto& f = rec.frames[std::size_t(k)];
+      if (f.present && f.labelled && c.annotated.count(f.token)) frames->push_back({e, k});
+    }
+  }
+  if (frames->empty()) throw InputError("no labelled keyframes in the training split for PreSegNet");
+  StageSpec st;
+  st.name = "presegnet";
+  st.epochs = c.cfg.train.stage1_epochs;
+  st.batch_size = c.cfg.train.stage1_batch_size;
+  st.per_epoch = c.cfg.train.stage1_samples_per_epoch;
+  st.order_salt = 1000000;
+  st.items = frames->size();
+  st.make = [&c, frames](const std::vector<std::size_t>& picks, int epoch) {
+    const auto t0 = std::chrono::steady_clock::now();
+    Batch b;
+    std::vector<torch::Tensor> bevs;
+    for (std::size_t i : picks) {
+      const LabelledFrame& lf = (*frames)[i];
+      const Sample s = load_sample(c, lf.sample, false);
+      const auto& f = s.frame(lf.frame);
+      bevs.push_back(occupancy_tensor(f.xyz, c.grid));
+      // The draw's seed names the keyframe as "<sample>#<frame>" (the run ids' results depend on it).
+      const std::string item = lf.sample.name + "#" + std::to_string(lf.frame);
+      b.seg.push_back(seg_sample(c, f, std::max(c.cfg.data.seg_point_cap, 1) * 4 / 3,
+                                 mix(mix(std::uint64_t(c.cfg.seed), std::uint64_t(epoch)), str_hash(item)), 1.0));
+    }
+    b.bev = torch::stack(bevs);
+    b.load_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    return b;
+  };
+  st.step = [&c](model::NetworkImpl& net, Batch& b, int, Terms& terms, StageTimes& t) {
+    const auto f0 = std::chrono::steady_clock::now();
+    const auto out = forward(c, net, b.bev);
+    const auto f1 = std::chrono::steady_clock::now();
+    auto l = loss::fgbg_seg_loss(out.fgbg, b.seg, c.cfg.loss.alpha_bg, c.grid);
+    t.forward += std::chrono::duration<double>(f1 - f0).count();
+    t.loss += std::chrono::duration<double>(std::chrono::steady_clock::now() - f1).count();
+    terms["cls"] = l.item<double>();
+    return l;
+  };
+  // Model selection by the validation FG + overall accuracy over the last 10 epochs (spec Q23).
+  const auto val_items = c.cache.split("val");
+  st.select_last = 10;
+  st.select = [&c, val_items](model::NetworkImpl& net) { return val_score(c, net, val_items); };
+  if (!run_stage(c, seg_net, st, run)) return false;
+  if (run.summary && run.summary->contains("presegnet")) {
+    const auto b = model::load_checkpoint(run.dir / "checkpoints" / "presegnet_best.pt", "presegnet");
+    (*run.summary)["presegnet"]["selected_epoch"] = b.meta.value("epoch", 0);
+    (*run.summary)["presegnet"]["select_score"] = b.meta.value("select_score", 0.0);
+  }
+  predict_fg_masks(c, *seg_net, train_items);
+  return true;
+}
+
+void predict_fg_masks(Context& c, model::NetworkImpl& net, const std::vector<data::CacheEntry>& items) {
+  const bool bn_train = c.cfg.train.presegnet_bn_train_mode;
+  if (bn_train) net.train();
+  else net.eval();
+  torch::NoGradGuard ng;
+  if (items.empty()) return;
+  const std::int64_t H = c.grid.size_x(), W = c.grid.size_y();
+  struct Loaded {
+    Sample s;
+    std::vector<int> frames;  // present, non-empty keyframes
+    torch::Tensor bev;        // (frames, 1, H, W, C)
+  };
+  // Loading and voxelising the next sample overlaps the forward pass of this one.
+  auto load = [&c](const data::CacheEntry& e) {
+    Loaded l{load_sample(c, e, false), {}, {}};
+    std::vector<torch::Tensor> bevs;
+    for (int k = 0; k < 3; ++k) {
+      const auto& f = l.s.frame(k);
+      if (!f.present || f.size() == 0) continue;
+      bevs.push_back(occupancy_tensor(f.xyz, c.grid));
+      l.frames.push_back(k);
+    }
+    if (!bevs.empty()) l.bev = torch::stack(bevs);
+    return l;
+  };
+  std::future<Loaded> next = std::async(std::launch::async, load, items[0]);
+  for (std::size_t n = 0; n < items.size(); ++n) {
+    Loaded l = next.get();
+    if (n + 1 < items.size()) next = std::async(std::launch::async, load, items[n + 1]);
+    std::array<std::vector<std::uint8_t>, 3> masks;
+    if (!l.frames.empty()) {
+      // The three keyframes in one batch (eval-mode BatchNorm makes that exact); with the train-mode quirk
+      // each frame alone, so that its batch statistics are its own as in the reference.
+      torch::Tensor fgbg;  // (frames, 2, H, W)
+      if (bn_train) {
+        std::vector<torch::Tensor> outs;
+        for (std::int64_t q = 0; q < l.bev.size(0); ++q) outs.push_back(forward(c, net, l.bev.narrow(0, q, 1)).fgbg);
+        fgbg = torch::cat(outs);
+      } else {
+        fgbg = forward(c, net, l.bev).fgbg;
+      }
+      const auto fg = (fgbg.select(1, 1) > fgbg.select(1, 0)).to(torch::kUInt8).contiguous();  // (frames, H, W)
+      for (std::size_t q = 0; q < l.frames.size(); ++q) {
+        const int k = l.frames[q];
+        const auto& f = l.s.frame(k);
+        const auto* fp = fg.data_ptr<std::uint8_t>() + std::int64_t(q) * H * W;
+        masks[std::size_t(k)].resize(f.size());
+        for (std::size_t i = 0; i < f.size(); ++i) {
+          masks[std::size_t(k)][i] = fp[c.grid.cell_x(f.xyz[3 * i]) * W + c.grid.cell_y(f.xyz[3 * i + 1])];
+        }
+      }
+    }
+    c.predicted_fg[items[n].name] = std::move(masks);
+  }
+}
+
+}  // namespace motionlab::train

@@ -1,0 +1,222 @@
+#include "train/stage.hpp"
+
+#include <spdlog/spdlog.h>
+#include <torch/torch.h>
+
+#include <chrono>
+#include <csignal>
+#include <fstream>
+#include <future>
+#include <numeric>
+#include <optional>
+#include <random>
+
+#include "core/fs.hpp"
+#include "core/progress.hpp"
+#include "model/checkpoint.hpp"
+
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+namespace motionlab::train {
+
+json StageTimes::to_json() const {
+  return {{"data_wait_s", data}, {"forward_s", forward}, {"loss_s", loss}, {"backward_s", backward}, {"optimizer_s", step}};
+}
+
+void write_status(const fs::path& dir, const json& status) { write_file_atomic(dir / "status.json", status.dump(2) + "\n"); }
+
+namespace {
+
+void set_lr(torch::optim::Adam& opt, double lr) {
+  for (auto& g : opt.param_groups()) static_cast<torch::optim::AdamOptions&>(g.options()).lr(lr);
+}
+
+double lr_at(const config::TrainConfig& t, int epoch) {  // epoch 1-based; decays after each milestone epoch
+  double lr = t.lr;
+  for (int m : t.milestones)
+    if (epoch > m) lr *= t.gamma;
+  return lr;
+}
+
+void append_line(const fs::path& p, const json& j) {
+  std::ofstream f(p, std::ios::app);
+  f << j.dump() << "\n";
+  f.flush();
+}
+
+// Copies the weights (parameters and buffers) of `from` into `to`.
+void copy_weights(model::NetworkImpl& from, model::NetworkImpl& to) {
+  torch::NoGradGuard ng;
+  auto src = model::state_dict(from);
+  auto dst = model::state_dict(to);
+  for (std::size_t i = 0; i < dst.size(); ++i) dst[i].second.copy_(src[i].second);
+}
+
+// Epochs logged by a killed attempt after its last checkpoint are redone: drop their lines.
+void drop_lines_from(const fs::path& log, const std::string& stage, int start) {
+  if (!fs::exists(log)) return;
+  std::ifstream in(log);
+  std::string kept, line;
+  while (std::getline(in, line)) {
+    if (line.empty()) continue;
+    try {
+      const json j = json::parse(line);
+      if (j.value("stage", "") == stage && j.value("epoch", 0) >= start) continue;
+    } catch (const json::exception&) {
+      continue;  // a line cut by the kill
+    }
+    kept += line + "\n";
+  }
+  write_file_atomic(log, kept);
+}
+
+// Crash injection for the resume tests: MOTIONLAB_TEST_KILL_AT=<stage>:<epoch>:<batch> sends SIGKILL there.
+std::optional<std::pair<int, int>> kill_point(const std::string& stage) {
+  const char* k = std::getenv("MOTIONLAB_TEST_KILL_AT");
+  if (!k) return std::nullopt;
+  const std::string spec = k;
+  const auto a = spec.find(':'), b = spec.rfind(':');
+  if (a == std::string::npos || b <= a || spec.substr(0, a) != stage) return std::nullopt;
+  return std::make_pair(std::stoi(spec.substr(a + 1, b - a - 1)), std::stoi(spec.substr(b + 1)));
+}
+
+}  // namespace
+
+bool run_stage(const Context& c, model::Network net, const StageSpec& st, const RunFolder& run) {
+  const fs::path& dir = run.dir;
+  const fs::path ckpt = dir / "checkpoints" / (st.name + "_last.pt");
+  const fs::path best_ckpt = dir / "checkpoints" / (st.name + "_best.pt");
+  fs::create_directories(dir / "checkpoints");
+  torch::optim::Adam opt(net->parameters(), torch::optim::AdamOptions(c.cfg.train.lr).betas({0.9, 0.999}).eps(1e-8));
+  int start = 1;
+  double best_score = -1;
+  int best_epoch = 0;
+  if (fs::exists(ckpt)) {
+    auto loaded = model::load_checkpoint(ckpt, net->name());
+    copy_weights(*loaded.net, *net);
+    model::load_optimizer_state(ckpt, opt);
+    start = loaded.meta.value("epoch", 0) + 1;
+    spdlog::info("{}: resuming {} from epoch {}", dir.string(), st.name, start);
+    if (st.select && fs::exists(best_ckpt)) {
+      const auto best = model::load_checkpoint(best_ckpt, net->name());
+      best_score = best.meta.value("select_score", -1.0);
+      best_epoch = best.meta.value("epoch", 0);
+    }
+  }
+  const fs::path log = dir / "train.jsonl";
+  drop_lines_from(log, st.name, start);
+  const auto kill_at = kill_point(st.name);
+  StageTimes total;
+  std::size_t total_samples = 0;
+  double total_s = 0;
+  for (int epoch = start; epoch <= st.epochs; ++epoch) {
+    const double lr = lr_at(c.cfg.train, epoch);
+    set_lr(opt, lr);
+    net->train();
+    // The order of the epoch is a function of (seed, epoch): a resumed run sees the same batches.
+    std::vector<std::size_t> order(st.items);
+    std::iota(order.begin(), order.end(), 0);
+    std::mt19937_64 rng(mix(std::uint64_t(c.cfg.seed), std::uint64_t(epoch) + std::uint64_t(st.order_salt)));
+    std::shuffle(order.begin(), order.end(), rng);
+    if (st.per_epoch > 0 && std::size_t(st.per_epoch) < order.size()) order.resize(std::size_t(st.per_epoch));
+    std::vector<std::vector<std::size_t>> batches;
+    for (std::size_t i = 0; i < order.size(); i += std::size_t(st.batch_size)) {
+      batches.emplace_back(order.begin() + std::ptrdiff_t(i),
+                           order.begin() + std::ptrdiff_t(std::min(order.size(), i + std::size_t(st.batch_size))));
+    }
+    std::unique_ptr<Progress> bar;
+    if (run.progress) {
+      ProgressOptions po;
+      po.unit = "batches";
+      bar = std::make_unique<Progress>(st.name + " epoch " + std::to_string(epoch) + "/" + std::to_string(st.epochs),
+                                       std::int64_t(batches.size()), po);
+    }
+    StageTimes times;
+    Terms sums;
+    double loss_sum = 0;
+    int counted = 0, skipped = 0;
+    const auto e0 = std::chrono::steady_clock::now();
+    // Prefetch: the next batch is assembled on a worker while this one trains.
+    std::future<Batch> next = std::async(std::launch::async, st.make, batches[0], epoch);
+    for (std::size_t bi = 0; bi < batches.size(); ++bi) {
+      const auto w0 = std::chrono::steady_clock::now();
+      Batch batch = next.get();
+      times.data += std::chrono::duration<double>(std::chrono::steady_clock::now() - w0).count();
+      if (bi + 1 < batches.size()) next = std::async(std::launch::async, st.make, batches[bi + 1], epoch);
+      Terms terms;
+      opt.zero_grad();
+      torch::Tensor loss = st.step(*net, batch, epoch, terms, times);
+      if (!loss.defined()) {  // nothing supervises this batch (no valid GT cell): no optimizer step
+        ++skipped;
+        if (bar) bar->advance();
+        continue;
+      }
+      const double value = loss.item<double>();
+      if (!std::isfinite(value)) {
+        if (bi + 1 < batches.size()) next.wait();
+        write_status(dir, {{"state", "diverged"}, {"data_hash", c.hash}, {"stage", st.name}, {"epoch", epoch}, {"batch", bi},
+                           {"reason", "non-finite loss (" + std::to_string(value) + ")"}});
+        spdlog::error("{}: {} loss is not finite at epoch {} batch {}: run diverged", dir.string(), st.name, epoch, bi);
+        return false;
+      }
+      if (kill_at && kill_at->first == epoch && kill_at->second == int(bi)) {
+        spdlog::warn("MOTIONLAB_TEST_KILL_AT: killing the process at epoch {} batch {}", epoch, bi);
+        std::raise(SIGKILL);
+      }
+      const auto b0 = std::chrono::steady_clock::now();
+      if (loss.requires_grad()) loss.backward();
+      const auto b1 = std::chrono::steady_clock::now();
+      opt.step();
+      const auto b2 = std::chrono::steady_clock::now();
+      times.backward += std::chrono::duration<double>(b1 - b0).count();
+      times.step += std::chrono::duration<double>(b2 - b1).count();
+      loss_sum += value;
+      ++counted;
+      for (const auto& [k, v] : terms) sums[k] += v;
+      if (bar) {
+        char buf[64];
+        std::snprintf(buf, sizeof buf, "loss %.4f lr %.2g", loss_sum / counted, lr);
+        bar->set_status(buf);
+        bar->advance();
+      }
+    }
+    if (bar) bar->finish();
+    const double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - e0).count();
+    json terms = json::object();
+    for (const auto& [k, v] : sums) terms[k] = v / std::max(1, counted);
+    json line = {{"stage", st.name}, {"epoch", epoch}, {"lr", lr}, {"loss", loss_sum / std::max(1, counted)},
+                 {"terms", terms}, {"items", order.size()}, {"seconds", secs}, {"samples_per_s", double(order.size()) / secs},
+                 {"times", times.to_json()}};
+    if (skipped > 0) line["skipped_batches"] = skipped;
+    if (st.select && epoch > st.epochs - st.select_last) {
+      const double score = st.select(*net);
+      line["select_score"] = score;
+      if (score > best_score) {
+        best_score = score, best_epoch = epoch;
+        model::save_checkpoint(best_ckpt, *net, {{"epoch", epoch}, {"stage", st.name}, {"select_score", score}});
+      }
+    }
+    append_line(log, line);
+    total.data += times.data, total.forward += times.forward, total.loss += times.loss, total.backward += times.backward,
+        total.step += times.step;
+    total_samples += order.size();
+    total_s += secs;
+    model::save_checkpoint(ckpt, *net, {{"epoch", epoch}, {"stage", st.name}}, &opt);
+  }
+  if (st.select && fs::exists(best_ckpt)) {
+    const auto best = model::load_checkpoint(best_ckpt, net->name());
+    copy_weights(*best.net, *net);
+    spdlog::info("{}: {} ends with epoch {} (best validation score {:.4f})", dir.string(), st.name, best_epoch, best_score);
+  }
+  if (run.summary) {
+    (*run.summary)[st.name] = {
+        {"epochs", st.epochs}, {"items", st.items},
+        {"items_per_epoch", total_samples / std::size_t(std::max(1, st.epochs - start + 1))},
+        {"samples_per_s", total_s > 0 ? double(total_samples) / total_s : 0.0}, {"seconds", total_s},
+        {"times", total.to_json()}};
+  }
+  return true;
+}
+
+}  // namespace motionlab::train

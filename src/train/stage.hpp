@@ -1,0 +1,43 @@
+// One training stage (PreSegNet or the motion network): Adam with the step schedule, the epoch's seeded
+// draw, a prefetching loader, the NaN guard, per-epoch checkpoints with automatic resume, model selection
+// over the last epochs, and the JSONL log.
+#pragma once
+
+#include <functional>
+#include <map>
+#include <nlohmann/json.hpp>
+#include <string>
+#include <vector>
+
+#include "train/method.hpp"
+
+namespace motionlab::train {
+
+struct StageTimes {
+  double data = 0, forward = 0, loss = 0, backward = 0, step = 0;
+  nlohmann::json to_json() const;
+};
+
+struct StageSpec {
+  std::string name;  // "presegnet" | "motion": checkpoint names and the train.jsonl "stage" field
+  int epochs = 1, batch_size = 1;
+  int per_epoch = 0;     // items drawn per epoch (a fresh subset each epoch); 0 = all
+  int order_salt = 0;    // added to the epoch in the seed of the draw (PreSegNet: 1000000)
+  std::size_t items = 0;  // what an epoch draws from; make gets indices into the stage's own item list
+  std::function<Batch(const std::vector<std::size_t>& items, int epoch)> make;
+  // The loss of a batch after forward (undefined: skip the batch); timings of forward and loss go to t.
+  std::function<torch::Tensor(model::NetworkImpl&, Batch&, int epoch, Terms&, StageTimes& t)> step;
+  // Model selection (spec Q23): a validation score computed after each of the last `select_last` epochs;
+  // the best epoch's weights (<stage>_best.pt) end the stage instead of the last ones.
+  std::function<double(model::NetworkImpl&)> select;
+  int select_last = 0;
+};
+
+// Trains `net` through the stage in run.dir (resuming from its last checkpoint); false when the loss
+// diverged (status.json then says where).
+bool run_stage(const Context& c, model::Network net, const StageSpec& st, const RunFolder& run);
+
+// Writes status.json of a run folder atomically.
+void write_status(const std::filesystem::path& dir, const nlohmann::json& status);
+
+}  // namespace motionlab::train
