@@ -14,20 +14,46 @@
 #include "data/prepare.hpp"
 #include "data/pointcloud.hpp"
 #include "data/synth/synth.hpp"
-#include "geometry/ransac.hpp"
+#include "geometry/ground.hpp"
 
 namespace motionlab::cli {
 
 struct DataGroundOptions {
-  std::string points, out;
+  std::string points, out, metrics;
   geometry::GroundOptions ransac;
-  int threads = 0;
+  int threads = 0, fields = 0;
 };
 
+// IoU, precision and recall of a ground mask against per-point 0/1 labels, on all points and in a box.
+void print_ground_metrics(const DataGroundOptions& opt, const data::PointCloud& cloud, const std::vector<std::uint8_t>& mask) {
+  const NpyArray labels = read_npy(opt.metrics);
+  if (labels.shape.size() != 1 || labels.shape[0] != std::int64_t(cloud.size()))
+    throw InputError(opt.metrics + ": shape " + shape_string(labels.shape) + ", expected " + shape_string({std::int64_t(cloud.size())}) +
+                     " (one 0/1 label per point of " + opt.points + ")");
+  if (labels.dtype != DType::kUInt8 && labels.dtype != DType::kBool)
+    throw InputError(opt.metrics + ": expected uint8 or bool labels (1 = ground)");
+  const auto& o = opt.ransac;
+  for (int region = 0; region < 2; ++region) {
+    std::int64_t tp = 0, fp = 0, fn = 0;
+    for (std::size_t i = 0; i < cloud.size(); ++i) {
+      const float x = cloud.xyz[3 * i], y = cloud.xyz[3 * i + 1];
+      if (region == 1 && !(x > o.x_range[0] && x < o.x_range[1] && y > o.y_range[0] && y < o.y_range[1])) continue;
+      const bool g = labels.data[i] != 0, m = mask[i] != 0;
+      tp += g && m, fp += !g && m, fn += g && !m;
+    }
+    const auto ratio = [](std::int64_t a, std::int64_t b) { return b > 0 ? double(a) / double(b) : 0.0; };
+    std::printf("%s: IoU %.4f, precision %.4f, recall %.4f (%lld labelled ground)\n",
+                region == 0 ? "all points" : "inside the fit box (x, y)", ratio(tp, tp + fp + fn), ratio(tp, tp + fp),
+                ratio(tp, tp + fn), (long long)(tp + fn));
+  }
+}
+
 int run_data_ground(const DataGroundOptions& opt) {
-  const data::PointCloud cloud = data::read_pcd_bin(opt.points);
+  const data::PointCloud cloud =
+      data::read_pcd_bin(opt.points, opt.fields > 0 ? opt.fields : data::point_fields_of(opt.points));
   const auto r =
-      geometry::segment_ground(cloud.xyz.data(), cloud.size(), opt.ransac, ThreadBudget::resolve(opt.threads).total);
+      geometry::segment(cloud.xyz.data(), cloud.size(), opt.ransac, ThreadBudget::resolve(opt.threads).total);
+  if (!opt.metrics.empty()) print_ground_metrics(opt, cloud, r.mask);  // before writing: a bad label file writes nothing
   NpyArray mask = NpyArray::zeros(DType::kUInt8, {std::int64_t(cloud.size())});
   std::copy(r.mask.begin(), r.mask.end(), mask.data.begin());
   write_npy(opt.out, mask);
@@ -155,6 +181,15 @@ void add_data_command(CLI::App& app, Action& action) {
   g->add_option("--candidate-max-z", o->ransac.candidate_max_z, "Candidates lie below this height (m)")->capture_default_str();
   g->add_option("--max-angle", o->ransac.max_angle_deg, "Max tilt of the plane (degrees)")->capture_default_str()->check(CLI::Range(0.0, 90.0));
   g->add_option("--seed", o->ransac.seed, "RNG seed")->capture_default_str();
+  g->add_option("--method", o->ransac.method, "Segmenter (motionlab list ground)")->capture_default_str();
+  g->add_option("--zone-distance", o->ransac.zone_distance, "zones: inlier distance to a bin's plane (m)")->capture_default_str();
+  g->add_option("--zone-seed", o->ransac.zone_seed, "zones: seed band above the lowest points (m)")->capture_default_str();
+  g->add_option("--zone-max-tilt", o->ransac.zone_max_tilt_deg, "zones: largest tilt of a bin's plane (degrees)")->capture_default_str();
+  g->add_option("--zone-max-elevation", o->ransac.zone_max_elevation, "zones: largest height of a bin's plane off the prior (m)")->capture_default_str();
+  g->add_option("--refit", o->ransac.refit, "Least-squares refits of the best plane (0 = none)")->capture_default_str()->check(CLI::Range(0, 100));
+  g->add_flag("--crop", o->ransac.crop, "Leave points outside the fit box non-ground");
+  g->add_option("--fields", o->fields, "float32 per point: 5 (.pcd.bin) or 4 (KITTI .bin); default from the name")->check(CLI::Range(4, 5));
+  g->add_option("--metrics", o->metrics, "LABELS.npy (uint8, 1 = ground per point): print IoU, precision, recall");
   g->add_option("--threads", o->threads, "Threads (0 = the budget)")->capture_default_str();
   g->callback([&action, o] { action = [o] { return run_data_ground(*o); }; });
 }

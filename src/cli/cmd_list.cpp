@@ -9,6 +9,7 @@
 #include "loss/registries.hpp"
 #include "model/networks.hpp"
 #include "core/config/methods.hpp"
+#include "geometry/ground.hpp"
 
 namespace motionlab::cli {
 
@@ -22,6 +23,7 @@ int run_list(const ListOptions& opt) {
   loss::ensure_registries();
   model::models();
   config::method_catalog();
+  geometry::ground_segmenters();
   data::synth::synth_profiles();
   bool any = false;
   for (const auto& l : all_listings()) {

@@ -8,11 +8,13 @@
 
 namespace motionlab::data {
 
-PointCloud parse_pcd_bin(const std::string& bytes, const std::string& name) {
-  constexpr std::size_t kStride = 5 * sizeof(float);
+PointCloud parse_pcd_bin(const std::string& bytes, const std::string& name, int fields) {
+  if (fields != 4 && fields != 5) throw InputError(name + ": point files hold 4 or 5 float32 per point, not " + std::to_string(fields));
+  const std::size_t kStride = std::size_t(fields) * sizeof(float);
   if (bytes.size() % kStride != 0)
-    throw InputError(name + ": " + std::to_string(bytes.size()) + " bytes is not a whole number of 20-byte points "
-                     "(x, y, z, intensity, ring float32): truncated or not a nuScenes .pcd.bin");
+    throw InputError(name + ": " + std::to_string(bytes.size()) + " bytes is not a whole number of " + std::to_string(kStride) +
+                     "-byte points (" + (fields == 5 ? "x, y, z, intensity, ring" : "x, y, z, reflectance") +
+                     " float32): truncated or not a " + (fields == 5 ? "nuScenes .pcd.bin" : "KITTI velodyne .bin"));
   const std::size_t n = bytes.size() / kStride;
   if (n == 0) throw InputError(name + ": empty sweep (no points)");
   PointCloud c;
@@ -21,7 +23,7 @@ PointCloud parse_pcd_bin(const std::string& bytes, const std::string& name) {
   c.ring.resize(n);
   const char* p = bytes.data();
   for (std::size_t i = 0; i < n; ++i) {
-    float v[5];
+    float v[5] = {0, 0, 0, 0, 0};
     std::memcpy(v, p + i * kStride, kStride);
     if (!std::isfinite(v[0]) || !std::isfinite(v[1]) || !std::isfinite(v[2]))
       throw InputError(name + ": point " + std::to_string(i) + " has a non-finite coordinate");
@@ -34,7 +36,14 @@ PointCloud parse_pcd_bin(const std::string& bytes, const std::string& name) {
   return c;
 }
 
-PointCloud read_pcd_bin(const std::filesystem::path& path) { return parse_pcd_bin(read_file(path), path.string()); }
+PointCloud read_pcd_bin(const std::filesystem::path& path, int fields) {
+  return parse_pcd_bin(read_file(path), path.string(), fields);
+}
+
+int point_fields_of(const std::filesystem::path& path) {
+  const std::string n = path.filename().string();
+  return n.size() >= 8 && n.compare(n.size() - 8, 8, ".pcd.bin") == 0 ? 5 : 4;
+}
 
 std::string serialize_pcd_bin(const PointCloud& c) {
   std::string out(c.size() * 20, '\0');

@@ -16,10 +16,13 @@ struct PointCloud {
   std::size_t size() const { return intensity.size(); }
 };
 
-// Reads a .pcd.bin. InputError naming the file when its size is not a whole number of 20-byte points,
-// when it is empty, or when a coordinate is not finite.
-PointCloud read_pcd_bin(const std::filesystem::path& path);
-PointCloud parse_pcd_bin(const std::string& bytes, const std::string& name);
+// Reads a .pcd.bin (fields = 5), or a KITTI velodyne .bin (fields = 4: x, y, z, reflectance; ring 0).
+// InputError naming the file when its size is not a whole number of points, when it is empty, or when a
+// coordinate is not finite.
+PointCloud read_pcd_bin(const std::filesystem::path& path, int fields = 5);
+PointCloud parse_pcd_bin(const std::string& bytes, const std::string& name, int fields = 5);
+// 5 for a name ending in .pcd.bin (nuScenes), 4 otherwise (KITTI's .bin).
+int point_fields_of(const std::filesystem::path& path);
 std::string serialize_pcd_bin(const PointCloud& cloud);
 
 }  // namespace motionlab::data

@@ -18,6 +18,7 @@
 #include "data/labels.hpp"
 #include "data/pointcloud.hpp"
 #include "data/sample_record.hpp"
+#include "geometry/ground.hpp"
 #include "geometry/transform.hpp"
 
 namespace fs = std::filesystem;
@@ -90,7 +91,17 @@ std::vector<SampleSpec> select_samples(const nuscenes::Tables& t, const Splits& 
   return out;
 }
 
-geometry::GroundOptions ground_options_for(const config::DataConfig&) { return geometry::GroundOptions{}; }
+geometry::GroundOptions ground_options_for(const config::DataConfig& d) {
+  const auto& g = d.ground;
+  geometry::GroundOptions o;
+  o.method = g.method;
+  o.distance = g.distance, o.iterations = g.iterations, o.candidate_max_z = g.candidate_max_z;
+  o.max_angle_deg = g.max_angle_deg, o.refit = g.refit;
+  o.x_range = g.fit_x_range, o.y_range = g.fit_y_range, o.z_range = g.fit_z_range, o.crop = g.crop;
+  o.zone_distance = g.zone_distance, o.zone_seed = g.zone_seed, o.zone_max_tilt_deg = g.zone_max_tilt_deg;
+  o.zone_max_elevation = g.zone_max_elevation, o.zone_min_points = g.zone_min_points;
+  return o;
+}
 
 std::string data_config_hash(const config::DataConfig& d, const fs::path& root, const std::string& version) {
   const auto g = ground_options_for(d);
@@ -104,9 +115,12 @@ std::string data_config_hash(const config::DataConfig& d, const fs::path& root, 
          {"future_sweeps", d.future_sweeps},
          {"legacy_close_removal", d.legacy_close_removal},
          {"annotation_seed", d.annotation_seed},
-         {"ground", {{"iterations", g.iterations}, {"candidate_max_z", g.candidate_max_z}, {"distance", g.distance},
-                     {"max_angle_deg", g.max_angle_deg}, {"close", g.close}, {"x_range", g.x_range},
-                     {"y_range", g.y_range}, {"z_range", g.z_range}}},
+         {"ground", {{"method", g.method}, {"iterations", g.iterations}, {"candidate_max_z", g.candidate_max_z},
+                     {"distance", g.distance}, {"max_angle_deg", g.max_angle_deg}, {"close", g.close},
+                     {"x_range", g.x_range}, {"y_range", g.y_range}, {"z_range", g.z_range}, {"crop", g.crop},
+                     {"refit", g.refit}, {"zone_distance", g.zone_distance}, {"zone_seed", g.zone_seed},
+                     {"zone_max_tilt_deg", g.zone_max_tilt_deg}, {"zone_max_elevation", g.zone_max_elevation},
+                     {"zone_min_points", g.zone_min_points}}},
          {"version", version}};
   // Dataset fingerprint: the scene table's bytes and the sizes of the big tables (moving the folder keeps it).
   const fs::path tables = root / version;
@@ -300,7 +314,7 @@ CacheWriter build_sample(const nuscenes::Tables& t, const SampleSpec& spec, cons
       const auto ranks = annotation_ranks(n, sd.token, std::uint64_t(d.annotation_seed));
       auto g = gopt;
       g.seed = token_seed(sd.token);
-      const auto gr = geometry::segment_ground(c.xyz.data(), n, g, 1);
+      const auto gr = geometry::segment(c.xyz.data(), n, g, 1);
       std::vector<char> own_close(n);
       for (std::size_t i = 0; i < n; ++i) own_close[i] = is_close_point(c.xyz[3 * i], c.xyz[3 * i + 1]);
       geometry::transform_points(to_ref(sd), c.xyz.data(), n, c.xyz.data());

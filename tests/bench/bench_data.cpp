@@ -14,7 +14,7 @@
 #include "data/bev.hpp"
 #include "data/pointcloud.hpp"
 #include "eval/metrics.hpp"
-#include "geometry/ransac.hpp"
+#include "geometry/ground.hpp"
 #include "support/testing.hpp"
 
 using namespace motionlab;
@@ -39,6 +39,27 @@ void BM_RansacGround(benchmark::State& state) {
   state.counters["points"] = double(c.size());
 }
 BENCHMARK(BM_RansacGround)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime();
+
+const data::PointCloud& kitti_scan() {
+  static const data::PointCloud c =
+      data::read_pcd_bin(test::data_path("real/mmdet3d-semantickitti/sequences/00/velodyne/000000.bin"), 4);
+  return c;
+}
+
+// Each segmenter with its defaults on 2 threads: BM_GroundSegment/<method>/<scan> (0 = the 124,668-point KITTI
+// scan, 1 = the 34,688-point nuScenes sweep).
+void BM_GroundSegment(benchmark::State& state, const std::string& method) {
+  const auto& c = state.range(0) == 0 ? kitti_scan() : real_sweep();
+  geometry::GroundOptions o;
+  o.method = method;
+  for (auto _ : state) {
+    auto r = geometry::segment(c.xyz.data(), c.size(), o, 2);
+    benchmark::DoNotOptimize(r.mask.data());
+  }
+  state.counters["points"] = double(c.size());
+}
+BENCHMARK_CAPTURE(BM_GroundSegment, ransac, std::string("ransac"))->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK_CAPTURE(BM_GroundSegment, zones, std::string("zones"))->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond)->UseRealTime();
 
 void BM_Voxelize(benchmark::State& state) {
   const auto& c = real_sweep();

@@ -1,9 +1,12 @@
 // The motionlab executable as a user runs it: help, version, list, config show, and bad input.
 #include <gtest/gtest.h>
 
+#include <cstring>
+
 #include <fstream>
 
 #include "core/fs.hpp"
+#include "core/npy.hpp"
 #include "core/strings.hpp"
 #include "support/testing.hpp"
 
@@ -31,13 +34,15 @@ TEST(Cli, ListPrintsRegistries) {
   EXPECT_EQ(r.exit_code, 0) << r.err;
   EXPECT_NE(r.out.find("profile:\n  cpu"), std::string::npos) << r.out;
   // Every registry is listed, and each can be listed alone.
-  for (const char* kind : {"profile", "penalty", "loss", "model", "method", "synth profile"}) {
+  for (const char* kind : {"profile", "penalty", "loss", "model", "method", "synth profile", "ground"}) {
     EXPECT_NE(r.out.find(std::string(kind) + ":\n"), std::string::npos) << kind;
     const auto one = run_motionlab({"list", kind});
     EXPECT_EQ(one.exit_code, 0) << kind << ": " << one.err;
     EXPECT_EQ(one.out.rfind(std::string(kind) + ":\n", 0), 0u) << one.out;
   }
   EXPECT_NE(run_motionlab({"list", "method"}).out.find("weakmotion_fb"), std::string::npos);
+  EXPECT_NE(run_motionlab({"list", "method"}).out.find("motionnet"), std::string::npos);
+  EXPECT_NE(run_motionlab({"list", "ground"}).out.find("zones"), std::string::npos);
   const auto bad = run_motionlab({"list", "nonsense"});
   EXPECT_EQ(bad.exit_code, 2);
   EXPECT_EQ(bad.err_lines().size(), 1u);
@@ -170,4 +175,50 @@ TEST(CliData, GroundOnTheRealSweepWritesOneBytePerPoint) {
   ASSERT_EQ(bad.err_lines().size(), 1u);
   EXPECT_NE(bad.err.find("odd.pcd.bin: 39 bytes is not a whole number of 20-byte points"), std::string::npos);
   EXPECT_FALSE(std::filesystem::exists(d / "m2.npy"));
+}
+
+// A user scores a segmenter on their own labelled scan: --method, --metrics LABELS.npy; bad input is one line.
+TEST(CliData, GroundScoresASegmenterAgainstPerPointLabels) {
+  TempDir d;
+  const std::string dir = data_path("real/mmdet3d-semantickitti/sequences/00/").string();
+  const std::string scan = dir + "velodyne/000000.bin";
+  // The labels as a 0/1 npy (ground = road, parking, sidewalk, other-ground, lane marking, terrain).
+  const std::string raw = motionlab::read_file(dir + "labels/000000.label");
+  motionlab::NpyArray labels = motionlab::NpyArray::zeros(motionlab::DType::kUInt8, {std::int64_t(raw.size() / 4)});
+  for (std::size_t i = 0; i < raw.size() / 4; ++i) {
+    std::uint32_t l;
+    std::memcpy(&l, raw.data() + 4 * i, 4);
+    const std::uint32_t c = l & 0xFFFF;
+    labels.data[i] = c == 40 || c == 44 || c == 48 || c == 49 || c == 60 || c == 72;
+  }
+  motionlab::write_npy(d / "labels.npy", labels);
+  for (const char* method : {"ransac", "zones"}) {
+    const auto r = run_motionlab({"data", "ground", "--method", method, "--points", scan, "--out", (d / "m.npy").string(),
+                                  "--metrics", (d / "labels.npy").string()});
+    ASSERT_EQ(r.exit_code, 0) << r.err;
+    EXPECT_NE(r.out.find("124668 points"), std::string::npos) << r.out;
+    const auto at = r.out.find("all points: IoU ");
+    ASSERT_NE(at, std::string::npos) << r.out;
+    EXPECT_GE(std::stod(r.out.substr(at + 16, 6)), std::string(method) == "zones" ? 0.90 : 0.849) << r.out;
+  }
+  auto expect_refused = [&](std::vector<std::string> args, const std::string& what) {
+    const auto r = run_motionlab(args);
+    EXPECT_EQ(r.exit_code, 2) << what;
+    EXPECT_EQ(r.err_lines().size(), 1u) << r.err;
+    EXPECT_NE(r.err.find(what), std::string::npos) << r.err;
+    EXPECT_FALSE(std::filesystem::exists(d / "x.npy"));
+  };
+  expect_refused({"data", "ground", "--method", "patchwork", "--points", scan, "--out", (d / "x.npy").string()},
+                 "unknown ground 'patchwork'");
+  motionlab::write_npy(d / "short.npy", motionlab::NpyArray::zeros(motionlab::DType::kUInt8, {10}));
+  expect_refused({"data", "ground", "--points", scan, "--out", (d / "x.npy").string(), "--metrics", (d / "short.npy").string()},
+                 "short.npy: shape (10,), expected (124668,)");
+  d.write("empty.pcd.bin", "");
+  expect_refused({"data", "ground", "--points", (d / "empty.pcd.bin").string(), "--out", (d / "x.npy").string()},
+                 "empty.pcd.bin: empty sweep");
+  // A bad ground key of the data config: file, key and range.
+  d.write("c.yaml", "base: " + (source_dir() / "experiments/tiny/weakmotion_ng.yaml").string() +
+                        "\ndata:\n  ground: {distance: -1}\n");
+  expect_refused({"config", "show", (d / "c.yaml").string()}, "c.yaml:3: data.ground.distance: expected a number in (0, 10]");
+  expect_refused({"config", "show", (d / "c.yaml").string(), "data.ground.method=patch"}, "data.ground.method");
 }

@@ -3,6 +3,8 @@
 // RANSAC ground against the generator's terrain labels.
 #include <gtest/gtest.h>
 
+#include <functional>
+
 #include <cmath>
 
 #include "core/error.hpp"
@@ -256,6 +258,14 @@ TEST(Prepare, CacheIsIncrementalChecksummedAndTiedToItsConfig) {
   EXPECT_NE(test::input_error_of([&] { open_cache(o.out, data_config_hash(other.data, o.dataset, o.version)); })
                 .find("another data config"),
             std::string::npos);
+  // The ground settings are part of the data hash: another distance or segmenter is another cache.
+  for (auto change : std::vector<std::function<void(config::DataConfig&)>>{
+           [](config::DataConfig& c) { c.ground.distance = 0.3; }, [](config::DataConfig& c) { c.ground.method = "zones"; },
+           [](config::DataConfig& c) { c.ground.crop = true; }, [](config::DataConfig& c) { c.ground.refit = 0; }}) {
+    config::DataConfig g = o.data;
+    change(g);
+    EXPECT_NE(data_config_hash(g, o.dataset, o.version), s.hash);
+  }
   EXPECT_NE(test::input_error_of([&] { open_cache(d / "nothing", ""); }).find("run: motionlab data prepare"), std::string::npos);
   EXPECT_NE(test::input_error_of([&] { (void)idx.split("nope"); }).find("no samples for split 'nope'"), std::string::npos);
 }

@@ -3,10 +3,13 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstring>
 #include <random>
 
 #include "data/pointcloud.hpp"
-#include "geometry/ransac.hpp"
+#include "core/error.hpp"
+#include "core/fs.hpp"
+#include "geometry/ground.hpp"
 #include "support/testing.hpp"
 
 using namespace motionlab;
@@ -65,8 +68,11 @@ TEST(Ransac, DeterministicAndIndependentOfThreads) {
   EXPECT_EQ(a.plane, b.plane);
   GroundOptions other;
   other.seed = 99;
-  const GroundResult c = segment_ground(p.data(), p.size() / 3, other, 2);
-  EXPECT_NE(a.plane, c.plane);  // another seed samples other planes
+  other.refit = 0;  // [R]: the winning 3-point plane as it is
+  GroundOptions r0 = other;
+  r0.seed = 1234;
+  EXPECT_NE(segment_ground(p.data(), p.size() / 3, r0, 2).plane,
+            segment_ground(p.data(), p.size() / 3, other, 2).plane);  // another seed samples other planes
 }
 
 TEST(Ransac, NoCandidatesOrNoHorizontalPlaneMeansAllNonGround) {
@@ -97,4 +103,94 @@ TEST(Ransac, RealNuScenesSweepHasAPlausibleGround) {
   const double frac = double(r.ground) / double(cloud.size());
   EXPECT_GT(frac, 0.3);
   EXPECT_LT(frac, 0.8);
+}
+
+namespace {
+
+// The labelled SemanticKITTI scan (sequence 00, scan 0; CC BY-NC-SA): x, y, z, reflectance and the ground
+// classes road, parking, sidewalk, other-ground, lane marking, terrain.
+struct LabelledScan {
+  data::PointCloud cloud;
+  std::vector<std::uint8_t> ground;
+};
+const LabelledScan& kitti() {
+  static const LabelledScan scan = [] {
+    LabelledScan s;
+    const std::string dir = "real/mmdet3d-semantickitti/sequences/00/";
+    s.cloud = data::read_pcd_bin(test::data_path(dir + "velodyne/000000.bin"), 4);
+    const std::string labels = read_file(test::data_path(dir + "labels/000000.label"));
+    EXPECT_EQ(labels.size(), 4 * s.cloud.size());
+    for (std::size_t i = 0; i < s.cloud.size(); ++i) {
+      std::uint32_t l;
+      std::memcpy(&l, labels.data() + 4 * i, 4);
+      const std::uint32_t c = l & 0xFFFF;
+      s.ground.push_back(c == 40 || c == 44 || c == 48 || c == 49 || c == 60 || c == 72);
+    }
+    return s;
+  }();
+  return scan;
+}
+
+// IoU of a mask against the labels, on every point or inside +-32 m (x and y).
+double iou(const LabelledScan& s, const std::vector<std::uint8_t>& mask, bool box) {
+  std::int64_t tp = 0, fp = 0, fn = 0;
+  for (std::size_t i = 0; i < s.ground.size(); ++i) {
+    if (box && !(std::abs(s.cloud.xyz[3 * i]) < 32 && std::abs(s.cloud.xyz[3 * i + 1]) < 32)) continue;
+    tp += mask[i] && s.ground[i], fp += mask[i] && !s.ground[i], fn += !mask[i] && s.ground[i];
+  }
+  return double(tp) / double(tp + fp + fn);
+}
+
+}  // namespace
+
+// The public RANSAC of the authors' code gives IoU 0.849 on all points and 0.858 inside +-32 m of this scan
+// (measured outside the project with the paper's settings). The paper's RANSAC here, with the same
+// settings and its least-squares refits, must do at least as well; the zone model at least 0.90.
+TEST(GroundKitti, ThePapersRansacWithRefitsBeatsThePublicOne) {
+  const auto& s = kitti();
+  ASSERT_EQ(s.cloud.size(), 124668u);
+  const GroundResult r = segment(s.cloud.xyz.data(), s.cloud.size(), GroundOptions{}, 2);
+  ASSERT_TRUE(r.found);
+  EXPECT_GE(iou(s, r.mask, false), 0.849);
+  EXPECT_GE(iou(s, r.mask, true), 0.858);
+  EXPECT_NEAR(r.plane[3] / r.plane[2], 1.73, 0.05);  // KITTI's sensor height above the road
+  // Without the refits ([R] as it is) the 3-point plane that wins on count rides on the low clutter.
+  GroundOptions bare;
+  bare.refit = 0;
+  const GroundResult b = segment(s.cloud.xyz.data(), s.cloud.size(), bare, 2);
+  EXPECT_LT(iou(s, b.mask, false), iou(s, r.mask, false) - 0.02);
+  // crop: nothing outside the fit box is ground; without it the plane labels the whole scan.
+  GroundOptions cropped;
+  cropped.crop = true;
+  const GroundResult c = segment(s.cloud.xyz.data(), s.cloud.size(), cropped, 2);
+  std::int64_t outside = 0, outside_ground = 0;
+  for (std::size_t i = 0; i < s.cloud.size(); ++i) {
+    if (std::abs(s.cloud.xyz[3 * i]) < 32 && std::abs(s.cloud.xyz[3 * i + 1]) < 32) continue;
+    ++outside, outside_ground += r.mask[i];
+    EXPECT_EQ(c.mask[i], 0);
+  }
+  EXPECT_GT(outside, 1000);
+  EXPECT_GT(outside_ground, 100);
+}
+
+TEST(GroundKitti, TheZoneModelReachesPointNine) {
+  const auto& s = kitti();
+  GroundOptions o;
+  o.method = "zones";
+  const GroundResult z1 = segment(s.cloud.xyz.data(), s.cloud.size(), o, 1);
+  const GroundResult z2 = segment(s.cloud.xyz.data(), s.cloud.size(), o, 2);
+  EXPECT_EQ(z1.mask, z2.mask);  // independent of the thread count
+  EXPECT_GE(iou(s, z1.mask, false), 0.90);
+  EXPECT_GE(iou(s, z1.mask, true), 0.90);
+  const GroundResult r = segment(s.cloud.xyz.data(), s.cloud.size(), GroundOptions{}, 2);
+  EXPECT_GT(iou(s, z1.mask, false), iou(s, r.mask, false) + 0.02);
+}
+
+TEST(GroundKitti, AnUnknownSegmenterIsOneClearError) {
+  GroundOptions o;
+  o.method = "patchwork";
+  const float p[9] = {0, 0, -2, 1, 0, -2, 0, 1, -2};
+  const std::string e = test::input_error_of([&] { segment(p, 3, o, 1); });
+  EXPECT_NE(e.find("unknown ground 'patchwork'"), std::string::npos) << e;
+  EXPECT_NE(e.find("ransac"), std::string::npos) << e;
 }

@@ -10,11 +10,46 @@
 #include "core/config/methods.hpp"
 #include "core/config/schema.hpp"
 #include "core/profiles.hpp"
+#include "geometry/ground.hpp"
 #include "loss/options.hpp"
 
 namespace motionlab::config {
 
 // BEV grid and frames (spec sections 1-2; defaults = the paper's nuScenes settings).
+// data.ground: the ground segmenter of `data prepare` (NG methods' supervision). Every key is part of the
+// data hash (a change rebuilds the cache); keys left at their defaults stay out of the run id.
+struct GroundConfig {
+  std::string method = "ransac";
+  double distance = 0.4;
+  int iterations = 2000;
+  double candidate_max_z = -1.0;
+  double max_angle_deg = 10.0;
+  int refit = 3;
+  std::array<double, 2> fit_x_range{-32.0, 32.0}, fit_y_range{-32.0, 32.0}, fit_z_range{-3.0, 2.0};
+  bool crop = false;
+  double zone_distance = 0.125, zone_seed = 0.3, zone_max_tilt_deg = 30.0, zone_max_elevation = 0.6;
+  int zone_min_points = 10;
+
+  template <class V>
+  void visit(V& v) {
+    v("method", method, Rule().one_of(geometry::ground_segmenters().names()).added_later("ransac").doc("ground segmenter (motionlab list ground)"));
+    v("distance", distance, Rule().greater_than(0).at_most(10).added_later(0.4).doc("inlier distance to the plane, m"));
+    v("iterations", iterations, Rule().between(1, 1000000).added_later(2000).doc("RANSAC iterations"));
+    v("candidate_max_z", candidate_max_z, Rule().added_later(-1.0).doc("RANSAC candidates lie below this height (sensor frame), m"));
+    v("max_angle_deg", max_angle_deg, Rule().between(0, 90).added_later(10.0).doc("largest tilt of the RANSAC plane, degrees"));
+    v("refit", refit, Rule().between(0, 100).added_later(3).doc("least-squares refits of the RANSAC plane to its inliers (0 = none)"));
+    v("fit_x_range", fit_x_range, Rule().strictly_increasing().added_later(nlohmann::json::array({-32.0, 32.0})).doc("RANSAC candidates: x box, m"));
+    v("fit_y_range", fit_y_range, Rule().strictly_increasing().added_later(nlohmann::json::array({-32.0, 32.0})).doc("RANSAC candidates: y box, m"));
+    v("fit_z_range", fit_z_range, Rule().strictly_increasing().added_later(nlohmann::json::array({-3.0, 2.0})).doc("RANSAC candidates: z box, m"));
+    v("crop", crop, Rule().added_later(false).doc("points outside the fit box are never ground (else every point is labelled)"));
+    v("zone_distance", zone_distance, Rule().greater_than(0).at_most(10).added_later(0.125).doc("zones: inlier distance to a bin's plane, m"));
+    v("zone_seed", zone_seed, Rule().greater_than(0).at_most(10).added_later(0.3).doc("zones: seed band above a bin's lowest points, m"));
+    v("zone_max_tilt_deg", zone_max_tilt_deg, Rule().between(0, 90).added_later(30.0).doc("zones: largest tilt of a bin's plane, degrees"));
+    v("zone_max_elevation", zone_max_elevation, Rule().greater_than(0).added_later(0.6).doc("zones: largest height of a bin's plane off the RANSAC prior, m"));
+    v("zone_min_points", zone_min_points, Rule().between(3, 1000000).added_later(10).doc("zones: fewest points a bin fits a plane to"));
+  }
+};
+
 struct DataConfig {
   std::string dataset = "results/data/synth-cpu";  // nuScenes-format dataroot
   std::string version = "v1.0-synth";
@@ -31,6 +66,7 @@ struct DataConfig {
   int seg_point_cap = 30000;
   bool legacy_close_removal = false;
   std::int64_t annotation_seed = 0;
+  GroundConfig ground;
 
   template <class V>
   void visit(V& v) {
@@ -54,6 +90,7 @@ struct DataConfig {
       Rule().doc("remove close points of the +-0.5 s frames in the current frame, as the CVPR code"));
     v("annotation_seed", annotation_seed,
       Rule().at_least(0).doc("seed of the partial-annotation permutations (fixed across training seeds)"));
+    v("ground", ground, Rule().added_later(nlohmann::json::object()).doc("ground segmentation of the keyframes"));
   }
 };
 
