@@ -54,6 +54,7 @@ struct SampleParts {
   bool voxels = true;
   bool frame_points = true;  // the keyframes' arrays (the header fields are always read)
   bool gt_motion = true;     // disp, valid, category
+  static SampleParts headers() { return {false, false, false}; }  // the frames' header fields alone
 };
 // InputError naming the file for a missing array or a shape that does not match the header.
 SampleRecord read_sample(const CacheFile& f, const SampleParts& parts = {});

@@ -1,10 +1,10 @@
 #include "geometry/ransac.hpp"
 
-#include <Eigen/Dense>
 #include <cmath>
 #include <random>
 
 #include "core/threads.hpp"
+#include "geometry/plane_fit.hpp"
 
 namespace motionlab::geometry {
 
@@ -61,11 +61,9 @@ Plane refit_plane(const Plane& pl, const std::vector<double>& x, const std::vect
   }
   Eigen::Matrix3d cov;
   cov << c[0], c[1], c[2], c[1], c[3], c[4], c[2], c[4], c[5];
-  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> es(cov);
-  Eigen::Vector3d n = es.eigenvectors().col(0);  // eigenvalues ascending
-  if (n.z() < 0) n = -n;
-  if (n.z() < cos_max) return {0, 0, 0, 0, false};
-  return {n.x(), n.y(), n.z(), -(n.x() * m[0] + n.y() * m[1] + n.z() * m[2]), true};
+  const PlaneFit f = least_squares_plane(Eigen::Vector3d(m[0], m[1], m[2]), cov);
+  if (f.normal.z() < cos_max) return {0, 0, 0, 0, false};
+  return {f.normal.x(), f.normal.y(), f.normal.z(), f.d, true};
 }
 
 }  // namespace

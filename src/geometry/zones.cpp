@@ -5,6 +5,7 @@
 #include <cmath>
 
 #include "core/threads.hpp"
+#include "geometry/plane_fit.hpp"
 
 namespace motionlab::geometry {
 
@@ -35,11 +36,8 @@ LocalPlane fit(const float* xyz, const std::vector<std::uint32_t>& idx) {
     const Eigen::Vector3d u = Eigen::Vector3d(xyz[3 * i], xyz[3 * i + 1], xyz[3 * i + 2]) - m;
     c += u * u.transpose();
   }
-  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> es(c);
-  p.n = es.eigenvectors().col(0);
-  if (p.n.z() < 0) p.n = -p.n;
-  p.d = -p.n.dot(m);
-  p.valid = true;
+  const PlaneFit f = least_squares_plane(m, c);
+  p.n = f.normal, p.d = f.d, p.valid = true;
   return p;
 }
 

@@ -46,6 +46,7 @@ Context make_context(const config::ResolvedExperiment& exp, const std::filesyste
   c.method = &method(c.cfg.method);
   c.network = c.method->network(c.cfg);
   c.seg_head = c.method->trains_seg_head(c.cfg, c.network);
+  c.motion_loss = c.cfg.loss.options();
   c.grid = data::grid_of(c.cfg.data);
   c.hash = data::data_config_hash(c.cfg.data, c.cfg.data.dataset, c.cfg.data.version);
   const std::filesystem::path cache =
@@ -57,9 +58,7 @@ Context make_context(const config::ResolvedExperiment& exp, const std::filesyste
 
 void assign_annotations(Context& c, const std::vector<data::CacheEntry>& train) {
   auto headers = [&c](const data::CacheEntry& e) {
-    data::SampleParts none;
-    none.voxels = none.frame_points = none.gt_motion = false;
-    return data::read_sample(data::CacheFile::open(e.file, c.hash, false), none).frames;
+    return data::read_sample(data::CacheFile::open(e.file, c.hash, false), data::SampleParts::headers()).frames;
   };
   if (c.cfg.data.annotation_mode == "per_frame") {
     for (const auto& e : train)

@@ -25,6 +25,7 @@ struct Context {
   std::string network;    // the network of the motion stage
   bool seg_head = false;  // the motion stage trains the FG/BG head (L_cls)
   data::BevGrid grid;
+  loss::MotionLossOptions motion_loss;  // the resolved loss options (cfg.loss.options(), once)
   std::string hash;       // data config hash of the cache
   data::CacheIndex cache;
   int threads = 1;

@@ -53,7 +53,7 @@ Batch Method::make_batch(const Context& c, const std::vector<data::CacheEntry>& 
 }
 
 torch::Tensor Method::loss(const Context& c, const model::NetOutput& out, const Batch& b, int epoch, Terms& terms) const {
-  auto ml = loss::motion_loss(out.disp, b.motion, c.cfg.loss.options(), c.grid, epoch, c.threads);
+  auto ml = loss::motion_loss(out.disp, b.motion, c.motion_loss, c.grid, epoch, c.threads);
   const double w = motion_weight(c);
   torch::Tensor total = w == 1.0 ? ml.total : w * ml.total;
   for (const auto& [k, v] : ml.terms) terms[k] = v;

@@ -51,9 +51,7 @@ bool presegnet_stage(Context& c, const RunFolder& run) {
   // Items: the (sample, keyframe) pairs whose keyframe carries labels.
   auto frames = std::make_shared<std::vector<LabelledFrame>>();
   for (const auto& e : train_items) {
-    data::SampleParts headers;
-    headers.voxels = headers.frame_points = headers.gt_motion = false;
-    const auto rec = data::read_sample(data::CacheFile::open(e.file, c.hash, false), headers);
+    const auto rec = data::read_sample(data::CacheFile::open(e.file, c.hash, false), data::SampleParts::headers());
     for (int k = 0; k < 3; ++k) {
       const auto& f = rec.frames[std::size_t(k)];
       if (f.present && f.labelled && c.annotated.count(f.token)) frames->push_back({e, k});
