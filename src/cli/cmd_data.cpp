@@ -170,6 +170,10 @@ void add_data_command(CLI::App& app, Action& action) {
     c->add_option("--dataset", co->check.root, "Dataroot (holds the version folder, samples/, sweeps/)")->required();
     c->add_option("--version", co->version, "Table folder (default: the only one under the dataroot)");
     c->add_option("--threads", co->check.threads, "Threads (0 = the budget)")->capture_default_str();
+    c->add_option("--ground-keyframes", co->check.ground_keyframes,
+                  "Keyframes the paper's RANSAC labels for the ground share (0 = skip)")
+        ->capture_default_str()
+        ->check(CLI::Range(0, 1000000));
     c->callback([&action, co] { action = [co] { return run_data_check(*co); }; });
   }
   auto o = std::make_shared<DataGroundOptions>();

@@ -22,6 +22,12 @@ namespace {
 
 int run_sweep_run(const sweep::RunnerOptions& o) {
   const auto s = sweep::run(o);
+  if (s.held_by != 0) {
+    std::printf("sweep %s is already running (pid %s holds %s): nothing to do; --join adds a worker\n",
+                sweep::read_sweep(o.spec).name.c_str(), s.held_by > 0 ? std::to_string(s.held_by).c_str() : "?",
+                s.lock_file.c_str());
+    return 0;
+  }
   std::printf("%d of %d runs done (%d ran now, %d already done), %d failed, %d diverged; %.0f s wall, CPU use %.0f%% of the cores given to jobs\n",
               s.done, s.total, s.ran, s.skipped, s.failed, s.diverged, s.wall_s, 100 * s.cpu_utilisation);
   return s.failed + s.diverged > 0 ? 1 : 0;
@@ -120,6 +126,8 @@ void add_sweep_commands(CLI::App& app, Action& action) {
     r->add_flag("--rerun-failed", o->rerun_failed, "Also rerun failed runs");
     r->add_flag("--force", o->force, "Rerun every run, done ones included");
     r->add_flag("--fail-fast", o->fail_fast, "Stop claiming new runs after the first failure");
+    r->add_flag("--join", o->join,
+                "Work beside a running `sweep run` of this spec (default: exit 0 when one holds the spec's lock)");
     r->add_option("--max-attempts", o->max_attempts, "Attempts per run before it is marked failed")->capture_default_str();
     r->add_option("--stale-after", o->stale_s, "Seconds without heartbeat before a lease is taken over")->capture_default_str();
     r->callback([&action, o] { action = [o] { return run_sweep_run(*o); }; });

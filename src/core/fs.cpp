@@ -64,10 +64,11 @@ void write_file_atomic(const fs::path& path, std::string_view bytes) {
   }
 }
 
-std::optional<FolderLock> FolderLock::try_acquire(const std::filesystem::path& folder, long* holder) {
+std::optional<FolderLock> FolderLock::try_acquire(const std::filesystem::path& folder, long* holder,
+                                                  const std::string& name) {
   if (holder) *holder = 0;
   if (!std::filesystem::is_directory(folder)) throw InputError(folder.string() + ": no such folder to lock");
-  const std::string file = (folder / ".lock").string();
+  const std::string file = (folder / name).string();
   const int fd = ::open(file.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0644);
   if (fd < 0) throw RuntimeFailure(file + ": cannot open: " + std::strerror(errno));
   if (::flock(fd, LOCK_EX | LOCK_NB) != 0) {

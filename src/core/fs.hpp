@@ -15,13 +15,15 @@ std::string read_file(const std::filesystem::path& path);
 // Writes `bytes` to `path` atomically: a reader sees the old file or the new one, never a partial one.
 void write_file_atomic(const std::filesystem::path& path, std::string_view bytes);
 
-// An exclusive flock(2) on FOLDER/.lock, held while the object lives (the kernel drops it when the process
+// An exclusive flock(2) on FOLDER/.lock (or another file name), held while the object lives (the kernel drops it when the process
 // dies, so a killed process never leaves a stale lock). The file records the holder's pid.
 class FolderLock {
  public:
   // The lock, or nullopt when another open file (this or another process) holds it; `holder` then gets
   // the pid recorded in the file (0 if unknown). InputError if the folder does not exist.
-  static std::optional<FolderLock> try_acquire(const std::filesystem::path& folder, long* holder = nullptr);
+  // `name` is the lock file's name inside the folder.
+  static std::optional<FolderLock> try_acquire(const std::filesystem::path& folder, long* holder = nullptr,
+                                               const std::string& name = ".lock");
   FolderLock(FolderLock&& o) noexcept : fd_(o.fd_) { o.fd_ = -1; }
   FolderLock& operator=(FolderLock&& o) noexcept;
   FolderLock(const FolderLock&) = delete;

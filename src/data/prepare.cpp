@@ -441,6 +441,17 @@ const std::vector<CacheEntry>& CacheIndex::split(const std::string& name) const 
   return it->second;
 }
 
+bool cache_ready(const fs::path& root, const std::string& hash) {
+  std::error_code ec;
+  if (!fs::is_regular_file(root / "manifest.json", ec)) return false;
+  try {
+    const json m = json::parse(read_file(root / "manifest.json"));
+    return m.value("config_hash", "") == hash && m.value("state", "") == "complete";
+  } catch (const std::exception&) {
+    return false;
+  }
+}
+
 CacheIndex open_cache(const fs::path& root, const std::string& expected_hash) {
   const fs::path manifest = root / "manifest.json";
   if (!fs::exists(manifest)) {

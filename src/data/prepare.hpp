@@ -76,6 +76,9 @@ struct PrepareSummary {
 // and at the end ("complete"), each sample file atomically.
 PrepareSummary prepare_cache(const PrepareOptions& options);
 
+// True when root holds a complete cache of the data config with this hash (what open_cache accepts).
+bool cache_ready(const std::filesystem::path& root, const std::string& hash);
+
 // The default cache folder of a data config: <cache_dir>/<dataset folder name>-<hash prefix>.
 std::filesystem::path default_cache_dir(const std::filesystem::path& cache_dir, const config::DataConfig& d);
 

@@ -167,6 +167,39 @@ int run_child(const RunnerOptions& o, const SweepSpec& spec, const Job& j, int t
   return run_process(std::move(args), dir / "sweep.log");
 }
 
+// The sample caches of the runs still to do, each data config once, before any training starts: a
+// missing or incomplete one is built by a child `data prepare` with the first such run's config (its
+// output in that run's folder, prepare.log). Runs whose cache cannot be built fail with that log named.
+// Two workers that prepare one cache at once both write the same files atomically (prepare is
+// incremental), so a SLURM array needs no extra lock.
+void prepare_caches(const RunnerOptions& o, const SweepSpec& spec, const std::vector<Job>& jobs, store::Store& db,
+                    int threads) {
+  std::map<fs::path, std::vector<const Job*>> need;
+  for (const auto& j : jobs) {
+    const auto r = db.run(j.experiment.run_id);
+    if (r && !o.force && (r->state == "done" || r->state == "diverged" || (r->state == "failed" && !o.rerun_failed)))
+      continue;
+    const auto& d = j.experiment.config.data;
+    const fs::path cache = data::default_cache_dir(j.experiment.config.runtime.cache_dir, d);
+    if (!data::cache_ready(cache, data::data_config_hash(d, d.dataset, d.version))) need[cache].push_back(&j);
+  }
+  for (const auto& [cache, users] : need) {
+    const Job& j = *users.front();
+    const fs::path dir = run_dir(j), log = dir / "prepare.log";
+    fs::create_directories(dir);
+    std::vector<std::string> args{o.executable.string(), "data", "prepare", "--config", fs::absolute(spec.base).string(),
+                                  "--threads", std::to_string(threads)};
+    for (const auto& ov : j.overrides) args.push_back(ov);
+    spdlog::info("sweep {}: preparing the sample cache {} for {} run(s) (log: {})", spec.name, cache.string(),
+                 users.size(), log.string());
+    const int rc = run_process(std::move(args), log);
+    if (rc == 0) continue;
+    spdlog::warn("sweep {}: data prepare of {} failed (exit {}; log: {})", spec.name, cache.string(), rc, log.string());
+    for (const Job* u : users)
+      db.set_state(u->experiment.run_id, "failed", "data prepare failed (log: " + log.string() + ")");
+  }
+}
+
 // `eval RUN_DIR` on the test and val splits of every finished run of the sweep (each run once), so that a
 // newer evaluator's metrics reach the reports; the children's output goes to the run's sweep.log.
 void reevaluate(const RunnerOptions& o, std::ostream& out, CollectSummary& sum) {
@@ -237,6 +270,24 @@ RunnerSummary run(const RunnerOptions& opt) {
   if (o.jobs < 1 || o.jobs > 256) throw InputError("--jobs: " + std::to_string(o.jobs) + " is out of range (1..256)");
   const int cores = ThreadBudget::resolve(0).total;
   const int threads = o.threads_per_job > 0 ? o.threads_per_job : std::max(1, cores / o.jobs);
+  // The spec's lock first: a second invocation touches nothing.
+  std::optional<FolderLock> lock;
+  {
+    const SweepSpec peek = read_sweep(o.spec);
+    const fs::path folder = o.db.has_parent_path() ? o.db.parent_path() : fs::path(".");
+    fs::create_directories(folder);
+    const std::string name = ".sweep-" + peek.name + ".lock";
+    if (!o.join) {
+      long holder = 0;
+      lock = FolderLock::try_acquire(folder, &holder, name);
+      if (!lock) {
+        RunnerSummary held;
+        held.held_by = holder > 0 ? holder : -1;
+        held.lock_file = (folder / name).string();
+        return held;
+      }
+    }
+  }
   store::Store db(o.db);
   SweepSpec spec;
   const auto jobs = register_jobs(o, db, spec);
@@ -260,6 +311,7 @@ RunnerSummary run(const RunnerOptions& opt) {
       }
     }
   }
+  prepare_caches(o, spec, jobs, db, cores);
   RunnerSummary sum;
   sum.total = int(jobs.size());
   const auto t0 = std::chrono::steady_clock::now();
@@ -390,7 +442,8 @@ SubmitResult submit(const RunnerOptions& o, const SubmitOptions& so, std::ostrea
   sh << "set -euo pipefail\n"
      << "exec " << shell_quote(exe.string()) << " sweep run " << shell_quote(fs::absolute(o.spec).string()) << " --db "
      << shell_quote(fs::absolute(o.db).string()) << " --jobs 1 --threads-per-job \"${SLURM_CPUS_PER_TASK:-" << cpus << "}\""
-     << " --max-attempts " << o.max_attempts << " --stale-after " << o.stale_s << (o.rerun_failed ? " --rerun-failed" : "")
+     << " --max-attempts " << o.max_attempts << " --stale-after " << o.stale_s << " --join"
+     << (o.rerun_failed ? " --rerun-failed" : "")
      << "\n";
   res.script = dir / "submit.sh";
   write_file_atomic(res.script, sh.str());

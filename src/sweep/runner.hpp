@@ -22,11 +22,17 @@ struct RunnerOptions {
   double heartbeat_s = 5.0;
   std::filesystem::path executable;  // the motionlab binary (default: this process's)
   bool reevaluate = false;  // collect: score every finished run again (test and val) before importing it
+  // run: a sweep holds an exclusive lock on its spec name (<database folder>/.sweep-<name>.lock) while it
+  // runs, and a second `sweep run` of it exits at once (cron-safe). join = true skips the lock and works as
+  // one more worker beside the holder (the runs' leases keep each run single); SLURM array tasks join.
+  bool join = false;
 };
 
 struct RunnerSummary {
   int total = 0, done = 0, failed = 0, diverged = 0, ran = 0, skipped = 0;
   double wall_s = 0, cpu_utilisation = 0;  // children's CPU time / (wall x cores used)
+  long held_by = 0;  // > 0: another `sweep run` of this spec (this pid) holds the lock; nothing was done
+  std::string lock_file;
 };
 
 // SLURM: `sweep submit` writes an sbatch array script whose tasks are `sweep run --jobs 1` workers on the

@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 #include <signal.h>
 #include <sqlite3.h>
+#include <sys/wait.h>
 #include <unistd.h>
 
 #include <chrono>
@@ -164,11 +165,76 @@ TEST(CliSweep, TwoConcurrentRunnersExecuteEachRunOnce) {
   TempDir d;
   write_spec(d);
   const int a = spawn_motionlab(sweep_args(d, "run", {"--threads-per-job", "1"}), d / "a.log");
-  const int b = spawn_motionlab(sweep_args(d, "run", {"--threads-per-job", "1"}), d / "b.log");
+  const int b = spawn_motionlab(sweep_args(d, "run", {"--threads-per-job", "1", "--join"}), d / "b.log");
   EXPECT_EQ(wait_process(a), 0) << read_file(d / "a.log");
   EXPECT_EQ(wait_process(b), 0) << read_file(d / "b.log");
   expect_each_run_trained_once(d);
   EXPECT_EQ(query_int(d / "r.sqlite", "SELECT MAX(attempts) FROM runs"), 1);
+}
+
+// A sweep over a data key builds the sample cache of each data config before training; a data config whose
+// cache cannot be built fails its runs with the prepare log named.
+TEST(CliSweep, ASweepPreparesTheCachesItsRunsNeed) {
+  TempDir d;
+  auto spec = [&](const std::string& name, const std::string& dataset) {
+    d.write(name + ".yaml", "name: " + name + "\nbase: " +
+                                (fs::path(MOTIONLAB_SOURCE_DIR) / "experiments/tiny/selfmotion_ng.yaml").string() +
+                                "\noverrides:\n  data.dataset: " + dataset + "\n  runtime.cache_dir: " +
+                                (d / "cache").string() + "\n  runtime.runs_dir: " + (d / "runs").string() + R"(
+  train.epochs: 1
+axes:
+  - grid:
+      data.ground.method: [ransac, zones]
+)");
+  };
+  spec("ground", synth_fixture().string());
+  const std::string db = (d / "r.sqlite").string();
+  const auto r = run_motionlab({"--threads", "2", "sweep", "run", (d / "ground.yaml").string(), "--db", db});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.out.find("2 of 2 runs done"), std::string::npos) << r.out;
+  int caches = 0;
+  for (const auto& e : fs::directory_iterator(d / "cache")) caches += fs::exists(e.path() / "manifest.json");
+  EXPECT_EQ(caches, 2);
+  int logs = 0;
+  for (const auto& e : fs::directory_iterator(d / "runs")) logs += fs::exists(e.path() / "prepare.log");
+  EXPECT_EQ(logs, 2);
+
+  // No dataset there: prepare fails, the runs fail naming the log, nothing trains.
+  spec("broken", (d / "no-such-dataset").string());
+  const auto b = run_motionlab({"--threads", "2", "sweep", "run", (d / "broken.yaml").string(), "--db", db});
+  EXPECT_EQ(b.exit_code, 1) << b.out << b.err;
+  EXPECT_NE(b.out.find("0 of 2 runs done"), std::string::npos) << b.out;
+  EXPECT_EQ(query_int(d / "r.sqlite", "SELECT COUNT(*) FROM runs WHERE state = 'failed' AND reason LIKE 'data prepare failed (log: %prepare.log)'"), 2);
+}
+
+// Cron-safe: while one `sweep run` of a spec holds its lock, a second one exits 0 at once naming the holder
+// and touches nothing; the first finishes unaffected.
+TEST(CliSweep, ASecondRunOfARunningSpecExitsAtOnceNamingTheHolder) {
+  TempDir d;
+  write_spec(d);
+  {
+    auto held = FolderLock::try_acquire(d.path(), nullptr, ".sweep-tiny.lock");
+    ASSERT_TRUE(held.has_value());
+    const auto r = run_motionlab(sweep_args(d, "run"));
+    EXPECT_EQ(r.exit_code, 0) << r.err;
+    EXPECT_NE(r.out.find("sweep tiny is already running (pid " + std::to_string(::getpid()) + " holds "), std::string::npos)
+        << r.out;
+    EXPECT_FALSE(fs::exists(d / "r.sqlite")) << "a refused invocation created the database";
+    EXPECT_FALSE(fs::exists(d / "runs"));
+  }
+  const int a = spawn_motionlab(sweep_args(d, "run", {"--jobs", "2"}), d / "a.log");
+  // Wait until the first invocation holds the lock (at most 30 s).
+  for (int i = 0; i < 300; ++i) {
+    if (!FolderLock::try_acquire(d.path(), nullptr, ".sweep-tiny.lock")) break;
+    std::this_thread::sleep_for(std::chrono::milliseconds(100));
+  }
+  const auto second = run_motionlab(sweep_args(d, "run"));
+  EXPECT_EQ(second.exit_code, 0) << second.err;
+  EXPECT_NE(second.out.find("already running (pid " + std::to_string(a) + " holds "), std::string::npos) << second.out;
+  int st = 0;
+  EXPECT_EQ(::waitpid(pid_t(a), &st, WNOHANG), 0) << "the second invocation waited for the first to end";
+  EXPECT_EQ(wait_process(a), 0) << read_file(d / "a.log");
+  expect_each_run_trained_once(d);
 }
 
 TEST(CliSweep, KilledRunnerRestartedFinishesEverythingOnce) {

@@ -13,6 +13,7 @@
 #include "data/nuscenes/tables.hpp"
 #include "data/pointcloud.hpp"
 #include "data/synth/synth.hpp"
+#include "geometry/ransac.hpp"
 #include "geometry/transform.hpp"
 #include "support/testing.hpp"
 
@@ -108,8 +109,17 @@ TEST(Synth, NoPointLiesBehindACloserSurfaceAndGroundIsOnTheTerrain) {
       const synth::Caster caster(world, t, sensor, prof.lidar);
       ASSERT_GT(sweep.size(), 3000u);
       std::size_t ground = 0, on_terrain = 0;
+      ASSERT_EQ(sweep.size(), std::size_t(prof.lidar.beams * prof.lidar.azimuth_steps)) << "one point per ray";
       for (std::size_t i = 0; i < sweep.size(); ++i) {
         const Eigen::Vector3d p(sweep.points[5 * i], sweep.points[5 * i + 1], sweep.points[5 * i + 2]);
+        if (sweep.labels[i] == synth::cls::kEgo) {
+          // The roof (0.35 m below the sensor) or a ray without a return (z = 0): inside the close square.
+          ASSERT_LT(std::abs(p.x()), 1.0);
+          ASSERT_LT(std::abs(p.y()), 1.0);
+          ASSERT_TRUE(p.z() == 0.0 || std::abs(p.z() + prof.lidar.roof_drop) < 0.06) << p.transpose();
+          ASSERT_EQ(sweep.agents[i], -1);
+          continue;
+        }
         const Eigen::Vector3d d = sensor.R * p.normalized();
         const auto oracle = caster.cast_brute_force(d);
         ASSERT_GT(oracle.range, 0) << "a point where no surface is";
@@ -217,4 +227,98 @@ TEST(DataCheck, NamesBrokenLinksAndLabelCounts) {
   ASSERT_FALSE(rep.ok());
   EXPECT_NE(rep.problems[0].find("missing point file"), std::string::npos);
   EXPECT_EQ(rep.problem_count, 303u - 33u);
+}
+
+namespace {
+
+const fs::path kRealSweeps[2] = {
+    "real/mmdet3d-nuscenes-demo/nuscenes_n008-2018-08-01-15-16-36-0400__LIDAR_TOP__1533151603597909.pcd.bin",
+    "real/mmdet3d-nuscenes-demo/n015-2018-07-24-11-22-45+0800__LIDAR_TOP__1532402927647951.pcd.bin"};
+
+// Per beam, the share of a sweep's points that are the roof: inside the close square, below the sensor.
+std::vector<double> roof_share_by_ring(const PointCloud& c, int beams) {
+  std::vector<double> n(std::size_t(beams), 0), roof(std::size_t(beams), 0);
+  for (std::size_t i = 0; i < c.size(); ++i) {
+    const auto k = std::size_t(c.ring[i]);
+    n[k] += 1;
+    const float* p = &c.xyz[3 * i];
+    if (std::abs(p[0]) < 1 && std::abs(p[1]) < 1 && p[2] < -0.1f) roof[k] += 1;
+  }
+  for (std::size_t k = 0; k < n.size(); ++k) roof[k] /= std::max(1.0, n[k]);
+  return roof;
+}
+
+}  // namespace
+
+TEST(CheckGround, RealRangesAreTheRansacSharesOfTheRealSweeps) {
+  // kRealGroundShare's figures are what the paper's RANSAC gives on the two real keyframes today.
+  for (int v = 0; v < 3; ++v) {
+    double lo = 1, hi = 0;
+    for (const auto& rel : kRealSweeps) {
+      const auto c = read_pcd_bin(test::test_data_dir() / rel);
+      ASSERT_EQ(c.size() % 32, 0u) << "a real LIDAR_TOP sweep holds one point per ray";
+      const double s = nuscenes::ground_share_counts(c.xyz.data(), c.size()).share(v);
+      lo = std::min(lo, s), hi = std::max(hi, s);
+    }
+    EXPECT_NEAR(lo, nuscenes::kRealGroundShare[v].lo, 0.001) << nuscenes::kRealGroundShare[v].what;
+    EXPECT_NEAR(hi, nuscenes::kRealGroundShare[v].hi, 0.001) << nuscenes::kRealGroundShare[v].what;
+  }
+}
+
+TEST(Synth, EgoRoofBlocksTheLowerBeamsAsOnTheRealCar) {
+  // Ring by ring, the share of rays the roof returns matches the real nuScenes car (0.69 on the lowest
+  // beam down to 0.03 on the ninth; the mean of the two real sweeps) within 0.1 (the rectangle roof's
+  // largest gap is 0.10, on ring 5).
+  std::vector<double> real(32, 0.0);
+  for (const auto& rel : kRealSweeps) {
+    const auto r = roof_share_by_ring(read_pcd_bin(test::test_data_dir() / rel), 32);
+    for (std::size_t k = 0; k < 32; ++k) real[k] += r[k] / 2;
+  }
+  const auto& prof = synth::synth_profiles().get("cpu");
+  synth::SceneOptions so = prof.scene;
+  so.duration_s = prof.duration_s;
+  const synth::World world(synth::scene_seed(0, 0), so);
+  const auto sw = synth::simulate_sweep(world, 0.0, synth::sensor_pose(world.ego_pose(0.0)), prof.lidar, 5);
+  PointCloud c;
+  for (std::size_t i = 0; i < sw.size(); ++i) {
+    for (int j = 0; j < 3; ++j) c.xyz.push_back(sw.points[5 * i + std::size_t(j)]);
+    c.ring.push_back(sw.points[5 * i + 4]);
+    c.intensity.push_back(sw.points[5 * i + 3]);
+  }
+  const auto synth_roof = roof_share_by_ring(c, 32);
+  for (std::size_t k = 0; k < 12; ++k) EXPECT_NEAR(synth_roof[k], real[k], 0.105) << "ring " << k;
+  EXPECT_GT(real[0], 0.6);
+  EXPECT_LT(real[9], 0.05);
+}
+
+TEST(Synth, ProfilesGroundShareIsNearTheRealKeyframes) {
+  // Every profile's keyframes, labelled by the paper's RANSAC: the mean ground share over all points and
+  // over the points left by close removal lies within 0.05 of the real keyframes' range (two real sweeps
+  // set that range; the synthetic keyframes spread over +-7 points around their mean).
+  for (const std::string name : {"tiny", "cpu", "paper"}) {
+    const auto& prof = synth::synth_profiles().get(name);
+    synth::SceneOptions so = prof.scene;
+    so.duration_s = prof.duration_s;
+    double sum[3] = {0, 0, 0};
+    int n = 0;
+    for (int scene = 0; scene < 4; ++scene) {
+      const synth::World world(synth::scene_seed(0, scene), so);
+      for (double t : {0.0, 2.5, 4.5}) {
+        const auto sw = synth::simulate_sweep(world, t, synth::sensor_pose(world.ego_pose(t)), prof.lidar, 11 + n);
+        std::vector<float> xyz;
+        for (std::size_t i = 0; i < sw.size(); ++i)
+          for (int j = 0; j < 3; ++j) xyz.push_back(sw.points[5 * i + std::size_t(j)]);
+        const auto c = nuscenes::ground_share_counts(xyz.data(), sw.size());
+        for (int v = 0; v < 3; ++v) sum[v] += c.share(v);
+        ++n;
+      }
+    }
+    for (int v = 0; v < 2; ++v) {
+      const double mean = sum[v] / n;
+      const auto& r = nuscenes::kRealGroundShare[v];
+      std::printf("%s: %s %.3f (real %.3f-%.3f)\n", name.c_str(), r.what, mean, r.lo, r.hi);
+      EXPECT_GE(mean, r.lo - 0.05) << name << ", " << r.what;
+      EXPECT_LE(mean, r.hi + 0.05) << name << ", " << r.what;
+    }
+  }
 }

@@ -15,6 +15,8 @@
 #include "data/labels.hpp"
 #include "data/nuscenes/tables.hpp"
 #include "data/splits.hpp"
+#include "data/pointcloud.hpp"
+#include "geometry/ground.hpp"
 
 namespace fs = std::filesystem;
 
@@ -61,6 +63,23 @@ std::string pct(double x) {
 }
 
 }  // namespace
+
+GroundShareCounts ground_share_counts(const float* xyz, std::size_t n) {
+  const geometry::GroundOptions go;
+  const auto g = geometry::segment(xyz, n, go, 1);
+  GroundShareCounts c;
+  for (std::size_t i = 0; i < n; ++i) {
+    const float* p = xyz + 3 * i;
+    const std::size_t gi = g.mask[i];
+    c.points[0] += 1, c.ground[0] += gi;
+    if (std::abs(p[0]) < go.close && std::abs(p[1]) < go.close) continue;
+    c.points[1] += 1, c.ground[1] += gi;
+    if (p[0] > go.x_range[0] && p[0] < go.x_range[1] && p[1] > go.y_range[0] && p[1] < go.y_range[1] &&
+        p[2] > go.z_range[0] && p[2] < go.z_range[1])
+      c.points[2] += 1, c.ground[2] += gi;
+  }
+  return c;
+}
 
 CheckReport check_dataset(const CheckOptions& opt) {
   CheckReport rep;
@@ -159,6 +178,44 @@ CheckReport check_dataset(const CheckOptions& opt) {
   });
   if (progress) progress->finish();
 
+  // Ground share by the paper's RANSAC on evenly spaced keyframes.
+  std::vector<std::size_t> keys;
+  for (std::size_t i = 0; i < t.lidar.size(); ++i)
+    if (t.lidar[i].is_key_frame) keys.push_back(i);
+  std::vector<std::size_t> picked;
+  const std::size_t want = std::min(keys.size(), std::size_t(std::max(0, opt.ground_keyframes)));
+  for (std::size_t k = 0; k < want; ++k) picked.push_back(keys[k * keys.size() / want]);
+  std::vector<GroundShareCounts> per(picked.size());
+  parallel_for(picked.size(), ThreadBudget::resolve(opt.threads).total, [&](std::size_t k) {
+    try {
+      const PointCloud cloud = read_pcd_bin(opt.root / t.lidar[picked[k]].filename);
+      if (cloud.size() > 0) per[k] = ground_share_counts(cloud.xyz.data(), cloud.size());
+    } catch (const InputError&) {
+      // Reported by the file pass above (missing or malformed point file).
+    }
+  });
+  std::vector<double> shares[3];
+  double ng_sum = 0;
+  for (const GroundShareCounts& c : per) {
+    if (c.points[0] == 0) continue;
+    for (int v = 0; v < 3; ++v) shares[v].push_back(c.share(v));
+    ng_sum += double(c.points[1] - c.ground[1]);
+  }
+  if (!shares[0].empty()) {
+    rep.ransac_keyframes = shares[0].size();
+    rep.ransac_nonground_points = ng_sum / double(shares[0].size());
+    for (int v = 0; v < 3; ++v) {
+      auto& x = shares[v];
+      double sum = 0;
+      for (double y : x) sum += y;
+      GroundShare& out = rep.ransac_share[v];
+      out.mean = sum / double(x.size());
+      std::sort(x.begin(), x.end());
+      out.p10 = x[(x.size() - 1) / 10];
+      out.p90 = x[(x.size() - 1) * 9 / 10];
+    }
+  }
+
   // Instances by class and speed group, from box motion between consecutive keyframes.
   std::map<std::string, std::string> scene_split;
   try {
@@ -208,13 +265,27 @@ CheckReport check_dataset(const CheckOptions& opt) {
     << " boxes, " << t.instances.size() << " instances";
   if (t.dangling_links) s << ", " << t.dangling_links << " chain links to rows not in the tables";
   s << "\n";
-  char line[256];
+  char line[512];
   std::snprintf(line, sizeof line, "points per keyframe: %.0f\n", rep.points_per_keyframe);
   s << line;
   if (seg_keyframes.load()) {
     s << "lidarseg (" << seg_keyframes.load() << " keyframes): ground " << pct(rep.ground_fraction) << ", static structure "
       << pct(rep.structure_fraction) << ", foreground " << pct(rep.foreground_fraction) << ", other "
       << pct(labelled ? double(counts[0]) / double(labelled) : 0) << "\n";
+  }
+  if (rep.ransac_keyframes) {
+    std::snprintf(line, sizeof line,
+                  "ground by the paper's RANSAC (%zu keyframes; %.0f non-ground points per keyframe after close removal):\n",
+                  rep.ransac_keyframes, rep.ransac_nonground_points);
+    s << line;
+    for (int v = 0; v < 3; ++v) {
+      const GroundShare& g = rep.ransac_share[v];
+      const RealRange& r = kRealGroundShare[v];
+      const char* where = g.mean < r.lo ? "below" : g.mean > r.hi ? "above" : "inside";
+      std::snprintf(line, sizeof line, "  %-34s %5.1f%% (p10 %4.1f%%, p90 %4.1f%%); real nuScenes %4.1f-%4.1f%%: %s\n",
+                    r.what, 100 * g.mean, 100 * g.p10, 100 * g.p90, 100 * r.lo, 100 * r.hi, where);
+      s << line;
+    }
   }
   if (!by_class.empty()) {
     s << "box motion between consecutive keyframes (static < 0.1 m/s, slow <= 5 m/s, fast > 5 m/s):\n";

@@ -141,16 +141,36 @@ Sweep simulate_sweep(const World& world, double t, const SensorPose& sensor, con
   for (int a = 0; a < spec.azimuth_steps; ++a) {
     for (int b = 0; b < spec.beams; ++b) {
       const Eigen::Vector3d ds = beam_direction(spec, b, a);
-      const Hit hit = caster.cast(sensor.R * ds);
+      Hit hit = caster.cast(sensor.R * ds);
       const double u_drop = uniform(rng), noise = normal(rng), u_int = uniform(rng);
-      if (hit.range < 0) continue;
+      // The roof is nearer than anything in the world (agents never enter the ego's box).
+      bool roof = false;
+      if (spec.ego_roof && ds.z() < 0) {
+        const double t_roof = spec.roof_drop / -ds.z();
+        if (std::abs(t_roof * ds.x()) < spec.roof_half_x && std::abs(t_roof * ds.y()) < spec.roof_half_y) {
+          hit.range = t_roof, hit.label = cls::kEgo, hit.agent = -1, roof = true;
+        }
+      }
       const double frac = hit.range / spec.max_range;
-      if (u_drop < spec.dropout + 0.1 * frac * frac) continue;
+      if (hit.range < 0 || (!roof && u_drop < spec.dropout + 0.1 * frac * frac)) {
+        if (!spec.no_return_points) continue;
+        // No return: a point on the ray's azimuth in the sensor's horizontal plane, 0.05-0.95 m out.
+        const double h = std::max(1e-9, std::hypot(ds.x(), ds.y())), r0 = 0.05 + 0.9 * u_int;
+        out.points.push_back(float(r0 * ds.x() / h));
+        out.points.push_back(float(r0 * ds.y() / h));
+        out.points.push_back(0.0f);
+        out.points.push_back(0.0f);
+        out.points.push_back(float(b));
+        out.labels.push_back(cls::kEgo);
+        out.agents.push_back(-1);
+        continue;
+      }
       const double r = std::max(0.05, hit.range + spec.range_noise * noise);
-      const float refl = hit.agent >= 0 ? 40.0f
+      const float refl = roof                             ? 8.0f
+                         : hit.agent >= 0                 ? 40.0f
                          : hit.label == cls::kVegetation ? 10.0f
-                         : hit.label == cls::kManmade ? 30.0f
-                         : 6.0f;
+                         : hit.label == cls::kManmade    ? 30.0f
+                                                          : 6.0f;
       out.points.push_back(float(r * ds.x()));
       out.points.push_back(float(r * ds.y()));
       out.points.push_back(float(r * ds.z()));

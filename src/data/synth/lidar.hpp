@@ -18,6 +18,14 @@ struct LidarSpec {
   double max_range = 70.0;
   double range_noise = 0.012;  // metres (1 sigma)
   double dropout = 0.02;       // base probability of a lost return; grows with range
+  // What the real LIDAR_TOP records besides the world: the ego vehicle's roof under the sensor (a
+  // rectangle roof_drop below it, roof_half_x across and roof_half_y along the car, sensor frame) returns
+  // points on the lower beams, and a ray without a return (a miss or a dropout) is still written, as a
+  // point at z = 0 within 1 m of the sensor, as nuScenes does (32 x 1084 points in every real sweep). Both
+  // are labelled vehicle.ego and fall inside the close-point square that every pipeline removes.
+  bool ego_roof = true;
+  double roof_drop = 0.35, roof_half_x = 0.5, roof_half_y = 0.8;
+  bool no_return_points = true;
 };
 
 // Sensor pose in the global frame: p_global = R p_sensor + t. Sensor frame: x right, y forward, z up.
@@ -65,7 +73,8 @@ struct Sweep {
   std::size_t size() const { return labels.size(); }
 };
 
-// One full turn at time t (all rays at the same instant: no rolling-shutter distortion).
+// One full turn at time t (all rays at the same instant: no rolling-shutter distortion). World hits carry
+// their class and agent; roof and no-return points are labelled cls::kEgo with agent -1.
 Sweep simulate_sweep(const World& world, double t, const SensorPose& sensor, const LidarSpec& spec, std::uint64_t seed);
 
 // The unit ray of (beam, azimuth step) in the sensor frame.

@@ -390,7 +390,8 @@ SynthSummary generate_dataset(const SynthOptions& opt) {
   write_file_atomic(tmp / "splits.txt", split);
   const ojson info{{"generator", "motionlab data synth"}, {"profile", opt.profile}, {"seed", opt.seed},
                    {"scenes", scenes},                    {"version", opt.version}, {"duration_s", prof.duration_s},
-                   {"azimuth_steps", prof.lidar.azimuth_steps}, {"max_range", prof.lidar.max_range}};
+                   {"azimuth_steps", prof.lidar.azimuth_steps}, {"max_range", prof.lidar.max_range},
+                   {"ego_roof", prof.lidar.ego_roof},       {"no_return_points", prof.lidar.no_return_points}};
   write_file_atomic(tmp / "synth.json", info.dump(2) + "\n");
 
   // Swap into place: an old folder is moved aside first and deleted only once the new one is there.
