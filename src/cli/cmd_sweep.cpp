@@ -11,6 +11,7 @@
 #include "core/strings.hpp"
 #include "data/prepare.hpp"
 #include "data/synth/synth.hpp"
+#include "report/compare.hpp"
 #include "report/report.hpp"
 #include "sweep/runner.hpp"
 
@@ -34,8 +35,8 @@ int run_sweep_run(const sweep::RunnerOptions& o) {
 }
 
 struct ReportCmd {
-  std::string db = "results/motionlab.sqlite", sweep, formats = "md,tex,html", out = "report";
-  bool no_figures = false;
+  std::string db = "results/motionlab.sqlite", sweep, formats = "md,tex,html", out = "report", compare;
+  bool no_figures = false, fail_on_regression = false;
 };
 
 // gnuplot for the figures, or empty (with a warning) when it is not installed.
@@ -47,6 +48,18 @@ std::string figure_tool(bool wanted) {
 }
 
 int run_report(const ReportCmd& o) {
+  if (!o.compare.empty()) {
+    if (o.sweep.empty()) throw InputError("--compare: needs --sweep NAME");
+    const auto c = report::compare_versions(o.db, o.sweep, o.compare);
+    std::cout << report::render_comparison(c);
+    if (o.fail_on_regression && c.worse > 0) {
+      std::cerr << o.sweep << ": " << c.worse << " change(s) from " << c.before << " to " << c.after
+                << " worse beyond the seed noise\n";
+      return 1;
+    }
+    return 0;
+  }
+  if (o.fail_on_regression) throw InputError("--fail-on-regression: needs --compare OLD..NEW");
   for (const auto& p : report::write_reports(o.db, o.sweep, split(o.formats, ','), o.out, figure_tool(!o.no_figures)))
     std::cout << p.string() << "\n";
   return 0;
@@ -126,6 +139,8 @@ void add_sweep_commands(CLI::App& app, Action& action) {
     r->add_flag("--rerun-failed", o->rerun_failed, "Also rerun failed runs");
     r->add_flag("--force", o->force, "Rerun every run, done ones included");
     r->add_flag("--fail-fast", o->fail_fast, "Stop claiming new runs after the first failure");
+    r->add_flag("--rerun-on-new-code", o->rerun_on_new_code,
+                "Runs done by another code version train again (both results stay in the store)");
     r->add_flag("--join", o->join,
                 "Work beside a running `sweep run` of this spec (default: exit 0 when one holds the spec's lock)");
     r->add_option("--max-attempts", o->max_attempts, "Attempts per run before it is marked failed")->capture_default_str();
@@ -182,6 +197,9 @@ void add_sweep_commands(CLI::App& app, Action& action) {
     r->add_option("--sweep", o->sweep, "Sweep name (default: every sweep)");
     r->add_option("--format", o->formats, "Comma-separated: md, tex, html")->capture_default_str();
     r->add_option("--out", o->out, "Output folder")->capture_default_str();
+    r->add_option("--compare", o->compare,
+                  "OLD..NEW: two code versions of the sweep side by side (recorded versions, prefixes or git revisions)");
+    r->add_flag("--fail-on-regression", o->fail_on_regression, "With --compare: exit 1 when a change is worse beyond the seed noise");
     r->add_option("--db", o->db, "Results database")->capture_default_str();
     r->add_flag("--no-figures", o->no_figures, "Tables only (no gnuplot figures)");
     r->callback([&action, o] { action = [o] { return run_report(*o); }; });

@@ -2,6 +2,8 @@
 
 #include <unistd.h>
 
+#include <cstdlib>
+
 #include "motionlab_version.h"
 #ifdef MOTIONLAB_WITH_TORCH
 #include <torch/version.h>
@@ -10,8 +12,8 @@
 namespace motionlab {
 
 nlohmann::json Provenance::to_json() const {
-  return {{"version", version}, {"git_sha", git_sha}, {"git_dirty", git_dirty}, {"libtorch", libtorch},
-          {"compiler", compiler}, {"host", host}};
+  return {{"version", version},   {"git_sha", git_sha},   {"git_dirty", git_dirty}, {"git_diff_sha256", git_diff_sha256},
+          {"code_version", code_version}, {"libtorch", libtorch}, {"compiler", compiler}, {"host", host}};
 }
 
 Provenance provenance() {
@@ -19,6 +21,13 @@ Provenance provenance() {
   p.version = MOTIONLAB_VERSION;
   p.git_sha = MOTIONLAB_GIT_SHA;
   p.git_dirty = MOTIONLAB_GIT_DIRTY != 0;
+  p.git_diff_sha256 = MOTIONLAB_GIT_DIFF_SHA256;
+  if (const char* v = std::getenv("MOTIONLAB_CODE_VERSION"); v && *v) {
+    p.code_version = v;
+  } else {
+    p.code_version = p.git_sha.empty() || p.git_sha == "unknown" ? "unknown" : p.git_sha.substr(0, 12);
+    if (p.git_dirty && !p.git_diff_sha256.empty()) p.code_version += "+" + p.git_diff_sha256.substr(0, 12);
+  }
 #ifdef MOTIONLAB_WITH_TORCH
   p.libtorch = TORCH_VERSION;
 #else
@@ -35,6 +44,8 @@ Provenance provenance() {
   if (::gethostname(host, sizeof host - 1) == 0) p.host = host;
   return p;
 }
+
+std::string git_diff() { return reinterpret_cast<const char*>(kMotionlabGitDiff); }
 
 std::string version_line() {
   const Provenance p = provenance();

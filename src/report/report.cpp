@@ -17,25 +17,7 @@ using nlohmann::json;
 
 namespace motionlab::report {
 
-namespace {
-
-constexpr double kSignificance = 0.05;  // a change with p >= this is marked "n.s."
-
 bool higher_is_better(const std::string& metric) { return metric.find("acc") != std::string::npos; }
-
-std::string header_of(const std::string& c) {
-  static const std::map<std::string, std::string> names{
-      {"static.mean", "Static mean"}, {"static.median", "Static median"}, {"slow.mean", "Slow mean"},
-      {"slow.median", "Slow median"}, {"fast.mean", "Fast mean"},         {"fast.median", "Fast median"},
-      {"bg_acc", "BG acc"},           {"fg_acc", "FG acc"},               {"overall_acc", "Overall acc"},
-      {"static_bg", "Static from BG cells"}, {"static_fg", "Static from still objects"},
-      {"static_bg_near_moving", "Static from BG cells near moving objects"},
-      {"oracle_fgbg.static", "Static, GT FG/BG"}, {"oracle_fgbg.slow", "Slow, GT FG/BG"},
-      {"oracle_fgbg.fast", "Fast, GT FG/BG"}, {"no_zeroing.static", "Static, no BG zeroing"},
-      {"no_zeroing.slow", "Slow, no BG zeroing"}, {"no_zeroing.fast", "Fast, no BG zeroing"}};
-  auto it = names.find(c);
-  return it == names.end() ? c : it->second;
-}
 
 std::string num(double v, const std::string& metric) {
   char b[32];
@@ -56,6 +38,22 @@ std::string pm(const Cell& c, const std::string& metric) {
   return s;
 }
 
+namespace {
+
+std::string header_of(const std::string& c) {
+  static const std::map<std::string, std::string> names{
+      {"static.mean", "Static mean"}, {"static.median", "Static median"}, {"slow.mean", "Slow mean"},
+      {"slow.median", "Slow median"}, {"fast.mean", "Fast mean"},         {"fast.median", "Fast median"},
+      {"bg_acc", "BG acc"},           {"fg_acc", "FG acc"},               {"overall_acc", "Overall acc"},
+      {"static_bg", "Static from BG cells"}, {"static_fg", "Static from still objects"},
+      {"static_bg_near_moving", "Static from BG cells near moving objects"},
+      {"oracle_fgbg.static", "Static, GT FG/BG"}, {"oracle_fgbg.slow", "Slow, GT FG/BG"},
+      {"oracle_fgbg.fast", "Fast, GT FG/BG"}, {"no_zeroing.static", "Static, no BG zeroing"},
+      {"no_zeroing.slow", "Slow, no BG zeroing"}, {"no_zeroing.fast", "Fast, no BG zeroing"}};
+  auto it = names.find(c);
+  return it == names.end() ? c : it->second;
+}
+
 std::string delta(const Cell& c) {
   if (!c.has_delta) return "";
   char b[32];
@@ -70,7 +68,7 @@ std::string paper_num(const Cell& c, const std::string& metric) { return c.has_p
 
 }  // namespace
 
-Table build_table(const fs::path& db_path, const std::string& sweep) {
+Table build_table(const fs::path& db_path, const std::string& sweep, const std::string& version) {
   if (!fs::exists(db_path)) throw InputError(db_path.string() + ": no results database");
   store::Store db(db_path);
   const json spec = db.sweep_spec(sweep);
@@ -95,11 +93,13 @@ Table build_table(const fs::path& db_path, const std::string& sweep) {
   sqlite3_stmt* s = nullptr;
   sqlite3_prepare_v2(h,
                      "SELECT w.row, w.label, r.state, m.name, m.value, w.seed FROM sweep_runs w JOIN runs r ON r.run_id = w.run_id "
-                     "LEFT JOIN metrics m ON m.run_id = w.run_id AND m.split = ?2 AND r.state = 'done' "
+                     "LEFT JOIN metrics m ON m.run_id = w.run_id AND m.split = ?2 AND "
+                     "((?3 = '' AND r.state = 'done' AND m.version = r.version) OR (?3 != '' AND m.version = ?3)) "
                      "WHERE w.sweep = ?1 ORDER BY w.row, w.seed",
                      -1, &s, nullptr);
   sqlite3_bind_text(s, 1, sweep.c_str(), -1, SQLITE_TRANSIENT);
   sqlite3_bind_text(s, 2, t.split.c_str(), -1, SQLITE_TRANSIENT);
+  sqlite3_bind_text(s, 3, version.c_str(), -1, SQLITE_TRANSIENT);
   std::vector<Observation> obs;
   struct Acc {
     std::string label;
@@ -125,9 +125,11 @@ Table build_table(const fs::path& db_path, const std::string& sweep) {
     }
   }
   sqlite3_finalize(s);
-  sqlite3_prepare_v2(h, "SELECT w.row, COUNT(*), SUM(r.state = 'done') FROM sweep_runs w JOIN runs r ON r.run_id = w.run_id "
+  sqlite3_prepare_v2(h, "SELECT w.row, COUNT(*), SUM(CASE WHEN ?2 = '' THEN r.state = 'done' ELSE EXISTS (SELECT 1 FROM results x "
+                        "WHERE x.run_id = r.run_id AND x.version = ?2) END) FROM sweep_runs w JOIN runs r ON r.run_id = w.run_id "
                         "WHERE w.sweep = ?1 GROUP BY w.row", -1, &s, nullptr);
   sqlite3_bind_text(s, 1, sweep.c_str(), -1, SQLITE_TRANSIENT);
+  sqlite3_bind_text(s, 2, version.c_str(), -1, SQLITE_TRANSIENT);
   while (sqlite3_step(s) == SQLITE_ROW) {
     runs_per_row[sqlite3_column_int(s, 0)] = sqlite3_column_int(s, 1);
     done_per_row[sqlite3_column_int(s, 0)] = sqlite3_column_int(s, 2);

@@ -42,8 +42,15 @@ struct Table {
   std::optional<FactorialAnalysis> factorial;  // grid sweeps: main effects and two-way interactions
 };
 
-// InputError when the database has no such sweep.
-Table build_table(const std::filesystem::path& db, const std::string& sweep);
+constexpr double kSignificance = 0.05;  // Welch's p below this: a change beyond the seed noise
+
+bool higher_is_better(const std::string& metric);          // accuracies; errors are lower-is-better
+std::string num(double v, const std::string& metric);      // "0.1234" or "93.1%"
+std::string pm(const Cell& c, const std::string& metric);  // "0.1234 ± 0.0100"; "-" without values
+
+// InputError when the database has no such sweep. `version` empty: each run's newest result; else the
+// results of that code version only.
+Table build_table(const std::filesystem::path& db, const std::string& sweep, const std::string& version = "");
 
 std::string render_markdown(const Table& t);
 std::string render_latex(const Table& t);

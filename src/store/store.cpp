@@ -95,9 +95,58 @@ CREATE TABLE figures (run_id TEXT NOT NULL, name TEXT NOT NULL, data_json TEXT N
     R"(
 CREATE TABLE submissions (sweep TEXT NOT NULL, job_id TEXT NOT NULL, script TEXT NOT NULL, workers INTEGER NOT NULL,
   submitted REAL NOT NULL, PRIMARY KEY (sweep, job_id));
+)",
+    // 4: results per code version. Every finished result of a run id is kept with the code version that
+    // produced it (results, metrics.version); runs.version names the newest, the one reports show by
+    // default. Recorded results become the version their provenance names: the sha's first 12 digits,
+    // "+dirty" for a dirty tree of before diff hashes, "unrecorded" without a sha.
+    R"(
+ALTER TABLE runs ADD COLUMN version TEXT NOT NULL DEFAULT '';
+UPDATE runs SET version = CASE WHEN COALESCE(git_sha, '') IN ('', 'unknown') THEN 'unrecorded'
+  ELSE substr(git_sha, 1, 12) || CASE WHEN git_dirty = 1 THEN '+dirty' ELSE '' END END
+  WHERE state = 'done' OR run_id IN (SELECT run_id FROM metrics);
+CREATE TABLE results (run_id TEXT NOT NULL, version TEXT NOT NULL, finished REAL, train_seconds REAL, git_sha TEXT,
+  git_dirty INTEGER, diff_sha256 TEXT, libtorch TEXT, precision TEXT, host TEXT, dataset_hash TEXT, provenance_json TEXT,
+  PRIMARY KEY (run_id, version));
+INSERT INTO results SELECT run_id, version, finished, train_seconds, git_sha, git_dirty, '', libtorch,
+  COALESCE(json_extract(config_json, '$.train.precision'), ''), host, dataset_hash, provenance_json
+  FROM runs WHERE version != '';
+CREATE TABLE metrics_v4 (run_id TEXT NOT NULL, version TEXT NOT NULL, split TEXT NOT NULL, name TEXT NOT NULL,
+  value REAL, PRIMARY KEY (run_id, version, split, name));
+INSERT INTO metrics_v4 SELECT m.run_id, COALESCE(r.version, ''), m.split, m.name, m.value
+  FROM metrics m LEFT JOIN runs r ON r.run_id = m.run_id;
+DROP VIEW group_metrics;
+DROP TABLE metrics;
+ALTER TABLE metrics_v4 RENAME TO metrics;
+CREATE VIEW group_metrics AS
+  SELECT r.group_id AS group_id, m.split AS split, m.name AS metric, COUNT(*) AS n, AVG(m.value) AS mean,
+         CASE WHEN COUNT(*) > 1 THEN ml_sqrt((SUM(m.value * m.value) - COUNT(*) * AVG(m.value) * AVG(m.value)) / (COUNT(*) - 1))
+              ELSE 0 END AS std
+  FROM metrics m JOIN runs r ON r.run_id = m.run_id AND m.version = r.version WHERE r.state = 'done'
+  GROUP BY r.group_id, m.split, m.name;
 )"};
 
 }  // namespace
+
+void create_database_at_schema(const fs::path& path, int version) {
+  if (version < 1 || version > kSchemaVersion) throw InputError("schema version " + std::to_string(version) + " does not exist");
+  if (fs::exists(path)) throw InputError(path.string() + ": exists");
+  sqlite3* db = nullptr;
+  if (sqlite3_open(path.c_str(), &db) != SQLITE_OK) {
+    sqlite3_close(db);
+    throw InputError(path.string() + ": cannot create");
+  }
+  sqlite3_create_function(db, "ml_sqrt", 1, SQLITE_UTF8 | SQLITE_DETERMINISTIC, nullptr, sql_sqrt, nullptr, nullptr);
+  std::string sql;
+  for (int k = 0; k < version; ++k) sql += kMigrations[k];
+  sql += "PRAGMA user_version = " + std::to_string(version) + ";";
+  char* err = nullptr;
+  const int rc = sqlite3_exec(db, sql.c_str(), nullptr, nullptr, &err);
+  const std::string msg = err ? err : "";
+  sqlite3_free(err);
+  sqlite3_close(db);
+  if (rc != SQLITE_OK) throw RuntimeFailure(path.string() + ": " + msg);
+}
 
 Store::Store(const fs::path& path) : path_(path) {
   if (!path.parent_path().empty()) fs::create_directories(path.parent_path());
@@ -141,9 +190,12 @@ void Store::exec(const std::string& sql) {
 
 void Store::migrate() {
   transaction([&] {
-    Stmt v(db_, "PRAGMA user_version");
-    v.step();
-    const int version = v.integer(0);
+    int version = 0;
+    {
+      Stmt v(db_, "PRAGMA user_version");  // finalized before the migrations (DROP TABLE needs no open statement)
+      v.step();
+      version = v.integer(0);
+    }
     if (version > kSchemaVersion) {
       throw InputError(path_.string() + ": database schema version " + std::to_string(version) +
                        " is newer than this build's (" + std::to_string(kSchemaVersion) + "); use a newer motionlab");
@@ -194,18 +246,19 @@ static RunRow read_run(const Stmt& s) {
   RunRow r;
   r.run_id = s.text(0), r.group_id = s.text(1), r.state = s.text(2), r.attempts = s.integer(3);
   r.lease_owner = s.text(4), r.heartbeat = s.real(5), r.reason = s.text(6), r.config_json = s.text(7);
+  r.version = s.text(8);
   return r;
 }
 
 std::optional<RunRow> Store::run(const std::string& run_id) {
-  Stmt s(db_, "SELECT run_id, group_id, state, attempts, lease_owner, heartbeat, reason, config_json FROM runs WHERE run_id = ?1");
+  Stmt s(db_, "SELECT run_id, group_id, state, attempts, lease_owner, heartbeat, reason, config_json, version FROM runs WHERE run_id = ?1");
   s.bind(1, run_id);
   if (!s.step()) return std::nullopt;
   return read_run(s);
 }
 
 std::vector<RunRow> Store::sweep_runs(const std::string& sweep) {
-  Stmt s(db_, "SELECT r.run_id, r.group_id, r.state, r.attempts, r.lease_owner, r.heartbeat, r.reason, r.config_json "
+  Stmt s(db_, "SELECT r.run_id, r.group_id, r.state, r.attempts, r.lease_owner, r.heartbeat, r.reason, r.config_json, r.version "
               "FROM sweep_runs w JOIN runs r ON r.run_id = w.run_id WHERE w.sweep = ?1 ORDER BY w.row, w.seed");
   s.bind(1, sweep);
   std::vector<RunRow> out;
@@ -263,16 +316,23 @@ void Store::import_run(const std::string& run_id, const fs::path& dir) {
   }
   std::string figure;
   if (fs::exists(dir / "bev_figure.json")) figure = read_file(dir / "bev_figure.json");
+  const json prov = status.value("provenance", json::object());
+  const std::string version = result_version(prov);
+  std::string precision;
+  if (fs::exists(dir / "config.json")) {
+    const json cfg = json::parse(read_file(dir / "config.json"));
+    precision = cfg.value("full", json::object()).value("train", json::object()).value("precision", "");
+  }
   transaction([&] {
-    Stmt(db_, "DELETE FROM metrics WHERE run_id = ?1").bind(1, run_id).step();
+    Stmt(db_, "DELETE FROM metrics WHERE run_id = ?1 AND version = ?2").bind(1, run_id).bind(2, version).step();
     Stmt(db_, "DELETE FROM figures WHERE run_id = ?1").bind(1, run_id).step();
     if (!figure.empty())
       Stmt(db_, "INSERT INTO figures(run_id, name, data_json) VALUES (?1, 'bev', ?2)").bind(1, run_id).bind(2, figure).step();
     Stmt(db_, "DELETE FROM curves WHERE run_id = ?1").bind(1, run_id).step();
     auto put = [&](const std::string& split, const json& m) {
       auto one = [&](const std::string& name, double v) {
-        Stmt(db_, "INSERT INTO metrics(run_id, split, name, value) VALUES (?1, ?2, ?3, ?4)")
-            .bind(1, run_id).bind(2, split).bind(3, name).bind(4, v).step();
+        Stmt(db_, "INSERT INTO metrics(run_id, version, split, name, value) VALUES (?1, ?5, ?2, ?3, ?4)")
+            .bind(1, run_id).bind(2, split).bind(3, name).bind(4, v).bind(5, version).step();
       };
       for (const char* g : {"static", "slow", "fast"}) {
         if (!m.contains(g)) continue;
@@ -308,15 +368,37 @@ void Store::import_run(const std::string& run_id, const fs::path& dir) {
       if (c.contains("terms"))
         for (const auto& [k, v] : c["terms"].items()) one(k, v.get<double>());
     }
-    const json prov = status.value("provenance", json::object());
     Stmt(db_, "UPDATE runs SET state = 'done', reason = '', lease_owner = '', finished = COALESCE(finished, ?2), "
               "train_seconds = ?3, git_sha = ?4, git_dirty = ?5, libtorch = ?6, host = ?7, provenance_json = ?8, "
-              "dataset_hash = ?9 WHERE run_id = ?1")
+              "dataset_hash = ?9, version = ?10 WHERE run_id = ?1")
         .bind(1, run_id).bind(2, now_seconds()).bind(3, metrics.value("train_seconds", 0.0))
         .bind(4, prov.value("git_sha", "")).bind(5, prov.value("git_dirty", false) ? 1 : 0)
         .bind(6, prov.value("libtorch", "")).bind(7, prov.value("host", "")).bind(8, prov.dump())
-        .bind(9, metrics.value("data_hash", "")).step();
+        .bind(9, metrics.value("data_hash", "")).bind(10, version).step();
+    Stmt(db_, "INSERT OR REPLACE INTO results(run_id, version, finished, train_seconds, git_sha, git_dirty, diff_sha256, "
+              "libtorch, precision, host, dataset_hash, provenance_json) VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10, ?11, ?12)")
+        .bind(1, run_id).bind(2, version).bind(3, now_seconds()).bind(4, metrics.value("train_seconds", 0.0))
+        .bind(5, prov.value("git_sha", "")).bind(6, prov.value("git_dirty", false) ? 1 : 0)
+        .bind(7, prov.value("git_diff_sha256", "")).bind(8, prov.value("libtorch", "")).bind(9, precision)
+        .bind(10, prov.value("host", "")).bind(11, metrics.value("data_hash", "")).bind(12, prov.dump()).step();
   });
+}
+
+std::string result_version(const json& provenance) {
+  const std::string v = provenance.value("code_version", "");
+  if (!v.empty()) return v;
+  const std::string sha = provenance.value("git_sha", "");
+  if (sha.empty() || sha == "unknown") return "unrecorded";
+  return sha.substr(0, 12) + (provenance.value("git_dirty", false) ? "+dirty" : "");
+}
+
+std::vector<VersionRow> Store::versions(const std::string& sweep) {
+  Stmt s(db_, "SELECT x.version, COUNT(*), MIN(x.finished), MAX(x.finished), MAX(x.git_sha) FROM results x "
+              "JOIN sweep_runs w ON w.run_id = x.run_id WHERE w.sweep = ?1 GROUP BY x.version ORDER BY MAX(x.finished)");
+  s.bind(1, sweep);
+  std::vector<VersionRow> out;
+  while (s.step()) out.push_back({s.text(0), s.integer(1), s.real(2), s.real(3), s.text(4)});
+  return out;
 }
 
 void Store::add_submission(const std::string& sweep, const std::string& job_id, const std::string& script, int workers) {

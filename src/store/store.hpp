@@ -15,10 +15,11 @@ struct sqlite3;
 
 namespace motionlab::store {
 
-constexpr int kSchemaVersion = 3;
+constexpr int kSchemaVersion = 4;
 
 struct RunRow {
   std::string run_id, group_id, state, reason, lease_owner, config_json;
+  std::string version;  // code version of the newest result ('' before the first)
   int attempts = 0;
   double heartbeat = 0;
 };
@@ -27,6 +28,13 @@ struct GroupStat {
   std::string group_id, split, metric;
   int n = 0;
   double mean = 0, std = 0;
+};
+
+struct VersionRow {
+  std::string version;
+  int results = 0;
+  double first = 0, last = 0;  // finished times of its oldest and newest result
+  std::string git_sha;
 };
 
 struct Submission {
@@ -69,6 +77,8 @@ class Store {
   std::vector<Submission> submissions(const std::string& sweep);
 
   std::vector<GroupStat> group_stats(const std::string& split);
+  // The code versions with results for runs of a sweep, oldest newest result first.
+  std::vector<VersionRow> versions(const std::string& sweep);
   nlohmann::json sweep_spec(const std::string& name);
   std::vector<std::string> sweeps();
   sqlite3* handle() { return db_; }
@@ -81,5 +91,13 @@ class Store {
 };
 
 double now_seconds();
+
+// A new database at an older schema version (1..kSchemaVersion): what a store written by an earlier
+// motionlab looks like, for the migration tests.
+void create_database_at_schema(const std::filesystem::path& path, int version);
+
+// The code version a run folder's provenance (status.json) names: its code_version, else (folders of
+// before code versions) the sha's first 12 digits with "+dirty" for a dirty tree, else "unrecorded".
+std::string result_version(const nlohmann::json& provenance);
 
 }  // namespace motionlab::store

@@ -9,6 +9,7 @@
 #include <unistd.h>
 
 #include <atomic>
+#include <cctype>
 #include <cerrno>
 #include <cstdlib>
 #include <chrono>
@@ -25,6 +26,7 @@
 #include "core/fs.hpp"
 #include "core/process.hpp"
 #include "core/progress.hpp"
+#include "core/provenance.hpp"
 #include "core/threads.hpp"
 #include "data/prepare.hpp"
 #include "store/store.hpp"
@@ -49,6 +51,28 @@ bool folder_done(const Job& j) {
   } catch (...) {
     return false;
   }
+}
+
+// The code version of a finished run folder ("" when it has none).
+std::string folder_version(const Job& j) {
+  try {
+    const json st = json::parse(read_file(run_dir(j) / "status.json"));
+    return store::result_version(st.value("provenance", json::object()));
+  } catch (...) {
+    return "";
+  }
+}
+
+// --rerun-on-new-code: a run folder of another code version moves aside (<run id>.code-<version>), kept.
+void archive_folder(const Job& j, const std::string& version) {
+  const fs::path dir = run_dir(j);
+  if (!fs::exists(dir)) return;
+  std::string tag;
+  for (char ch : version) tag += std::isalnum(static_cast<unsigned char>(ch)) || ch == '+' || ch == '-' ? ch : '_';
+  fs::path aside = dir.string() + ".code-" + tag;
+  if (fs::exists(aside)) aside = aside.string() + "-" + std::to_string(std::time(nullptr));
+  fs::rename(dir, aside);
+  spdlog::info("run {}: result of code version {} kept in {}", j.experiment.run_id.substr(0, 12), version, aside.string());
 }
 
 // host:pid, plus the SLURM job id when the runner is a SLURM worker (`sweep collect` reads it back).
@@ -293,6 +317,18 @@ RunnerSummary run(const RunnerOptions& opt) {
   const auto jobs = register_jobs(o, db, spec);
   std::map<std::string, const Job*> by_id;
   for (const auto& j : jobs) by_id[j.experiment.run_id] = &j;
+  const std::string code = provenance().code_version;
+  if (o.rerun_on_new_code && !o.force) {
+    int stale = 0;
+    for (const auto& j : jobs) {
+      const auto r = db.run(j.experiment.run_id);
+      if (!r || r->state != "done" || r->version == code) continue;
+      archive_folder(j, r->version);
+      db.reset(j.experiment.run_id);
+      ++stale;
+    }
+    if (stale) spdlog::info("sweep {}: {} run(s) done by other code versions retrain at {}", spec.name, stale, code);
+  }
   if (o.force) {
     for (const auto& j : jobs) db.reset(j.experiment.run_id);
   }
@@ -336,7 +372,9 @@ RunnerSummary run(const RunnerOptions& opt) {
       const auto id = local.claim(spec.name, me, store::now_seconds(), o.stale_s, o.rerun_failed, o.max_attempts);
       if (!id) break;
       const Job& j = *by_id.at(*id);
-      // A folder finished by an earlier (killed) sweep only needs importing.
+      // A folder finished by an earlier (killed) sweep only needs importing; with --rerun-on-new-code, one
+      // of another code version moves aside and the run trains.
+      if (!o.force && folder_done(j) && o.rerun_on_new_code && folder_version(j) != code) archive_folder(j, folder_version(j));
       if (!o.force && folder_done(j)) {
         local.import_run(*id, run_dir(j));
         bar.advance();

@@ -26,6 +26,9 @@ struct RunnerOptions {
   // runs, and a second `sweep run` of it exits at once (cron-safe). join = true skips the lock and works as
   // one more worker beside the holder (the runs' leases keep each run single); SLURM array tasks join.
   bool join = false;
+  // run: a done run counts as done only for the code version running now (provenance.hpp); a result of
+  // another version is kept in the store, its folder moved to <run id>.code-<version>, and the run retrained.
+  bool rerun_on_new_code = false;
 };
 
 struct RunnerSummary {

@@ -115,6 +115,8 @@ RunResult train_run(const config::ResolvedExperiment& exp, const TrainOptions& o
     }
   }
   write_status(res.dir, {{"state", "running"}, {"data_hash", c.hash}, {"started", provenance().to_json()}});
+  // A dirty build: the change it was built from, beside the results it produces.
+  if (const std::string diff = git_diff(); !diff.empty()) write_file_atomic(res.dir / "code.diff", diff);
   assign_annotations(c, train_items);
   const auto t0 = std::chrono::steady_clock::now();
   json summary = json::object();

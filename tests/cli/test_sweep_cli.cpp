@@ -14,6 +14,7 @@
 #include <nlohmann/json.hpp>
 
 #include "core/fs.hpp"
+#include "store/store.hpp"
 #include "support/testing.hpp"
 
 using namespace motionlab;
@@ -205,6 +206,77 @@ axes:
   EXPECT_EQ(b.exit_code, 1) << b.out << b.err;
   EXPECT_NE(b.out.find("0 of 2 runs done"), std::string::npos) << b.out;
   EXPECT_EQ(query_int(d / "r.sqlite", "SELECT COUNT(*) FROM runs WHERE state = 'failed' AND reason LIKE 'data prepare failed (log: %prepare.log)'"), 2);
+}
+
+// Scheduled sweeps across code versions: a sweep done at version A is skipped at version B unless
+// --rerun-on-new-code, which retrains it and keeps both results; --compare shows both, flags nothing when
+// nothing changed, and a planted regression in C is flagged and fails --fail-on-regression. The code
+// versions are $MOTIONLAB_CODE_VERSION (the test's stand-in for commits); C's regression is planted in its
+// results (tiny two-epoch trainings are dominated by their seeds: a loss-weight change moves nothing
+// beyond the seed noise, measured in the closing note of issue 26).
+TEST(CliSweep, ResultsAreKeptPerCodeVersionAndComparedAcrossThem) {
+  TempDir d;
+  write_spec(d);
+  d.write("seeds.yaml", "name: seeds\nbase: " + (fs::path(MOTIONLAB_SOURCE_DIR) / "experiments/tiny/selfmotion_ng.yaml").string() +
+                            "\noverrides:\n  data.dataset: " + synth_fixture().string() + "\n  runtime.cache_dir: " +
+                            (d / "cache").string() + "\n  runtime.runs_dir: " + (d / "runs").string() + R"(
+axes:
+  - variants:
+      - {label: "(h) RCCD + smooth", set: {loss.preset: rccd_smooth}}
+seeds: [0, 1, 2]
+)");
+  const std::string db = (d / "r.sqlite").string(), spec = (d / "seeds.yaml").string();
+  auto at = [&](const std::string& version, const std::vector<std::string>& args) {
+    ::setenv("MOTIONLAB_CODE_VERSION", version.c_str(), 1);
+    auto r = run_motionlab(args);
+    ::unsetenv("MOTIONLAB_CODE_VERSION");
+    return r;
+  };
+  const std::vector<std::string> run{"--threads", "2", "sweep", "run", spec, "--db", db};
+  auto r = at("vA", run);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.out.find("3 of 3 runs done (3 ran now"), std::string::npos) << r.out;
+  r = at("vB", run);
+  EXPECT_NE(r.out.find("(0 ran now, 3 already done)"), std::string::npos) << r.out;
+  auto rerun = run;
+  rerun.push_back("--rerun-on-new-code");
+  r = at("vB", rerun);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.out.find("3 of 3 runs done (3 ran now"), std::string::npos) << r.out;
+  EXPECT_EQ(query_int(d / "r.sqlite", "SELECT COUNT(DISTINCT version) FROM results"), 2);
+  EXPECT_EQ(query_int(d / "r.sqlite", "SELECT COUNT(*) FROM metrics WHERE split = 'test' AND name = 'static.mean'"), 6);
+  int kept = 0;
+  for (const auto& e : fs::directory_iterator(d / "runs")) kept += e.path().filename().string().find(".code-vA") != std::string::npos;
+  EXPECT_EQ(kept, 3) << "the folders of version vA are kept beside the new ones";
+
+  const std::vector<std::string> cmp{"report", "--sweep", "seeds", "--db", db, "--compare", "vA..vB", "--fail-on-regression"};
+  auto c = run_motionlab(cmp);
+  EXPECT_EQ(c.exit_code, 0) << c.out << c.err;
+  EXPECT_NE(c.out.find("vA -> vB"), std::string::npos) << c.out;
+  EXPECT_NE(c.out.find("0 change(s) worse and 0 better"), std::string::npos) << c.out;
+
+  // Version vC: every run's static error 0.5 m worse (its results planted, imported as vC).
+  {
+    store::Store s(d / "r.sqlite");
+    for (const auto& row : s.sweep_runs("seeds")) {
+      const fs::path dir = d / "runs" / row.run_id;
+      auto m = nlohmann::json::parse(read_file(dir / "metrics.json"));
+      m["static"]["mean"] = m["static"]["mean"].get<double>() + 0.5;
+      write_file_atomic(dir / "metrics.json", m.dump());
+      auto st = nlohmann::json::parse(read_file(dir / "status.json"));
+      st["provenance"]["code_version"] = "vC";
+      write_file_atomic(dir / "status.json", st.dump());
+      s.import_run(row.run_id, dir);
+    }
+  }
+  c = run_motionlab({"report", "--sweep", "seeds", "--db", db, "--compare", "vB..vC", "--fail-on-regression"});
+  EXPECT_EQ(c.exit_code, 1) << c.out << c.err;
+  EXPECT_NE(c.out.find("**worse**"), std::string::npos) << c.out;
+  EXPECT_EQ(c.err_lines().size(), 1u) << c.err;
+  EXPECT_NE(c.err.find("seeds: 1 change(s) from vB to vC worse beyond the seed noise"), std::string::npos) << c.err;
+  c = run_motionlab({"report", "--sweep", "seeds", "--db", db, "--compare", "vB..vZ"});
+  EXPECT_EQ(c.exit_code, 2);
+  EXPECT_NE(c.err.find("no results of version 'vZ' (recorded: vA, vB, vC)"), std::string::npos) << c.err;
 }
 
 // Cron-safe: while one `sweep run` of a spec holds its lock, a second one exits 0 at once naming the holder
