@@ -1,13 +1,11 @@
 // `motionlab train CONFIG.yaml [key=value ...]`: trains (or resumes) the run and evaluates it on val and
 // test; `motionlab eval RUN_DIR [--split S]` re-evaluates a finished run.
 #include <CLI/CLI.hpp>
-#include <cstdlib>
 #include <iostream>
 
 #include "cli/cli.hpp"
 #include "core/config/experiment.hpp"
 #include "core/error.hpp"
-#include "core/strings.hpp"
 #include "core/fs.hpp"
 #include "train/trainer.hpp"
 
@@ -55,17 +53,7 @@ void print_metrics(const nlohmann::json& m) {
 }
 
 int run_train(const TrainCmdOptions& o) {
-  auto exp = config::resolve_experiment(o.config, o.overrides);
-  // Test hook standing in for a commit that changes a default: $MOTIONLAB_TEST_CODE_CHANGE = "key=value
-  // [key=value ...]" applies to the training but not to the run id (as a changed default would not).
-  if (const char* change = std::getenv("MOTIONLAB_TEST_CODE_CHANGE"); change && *change) {
-    auto ov = o.overrides;
-    for (const auto& kv : split(change, ' '))
-      if (!kv.empty()) ov.push_back(kv);
-    auto changed = config::resolve_experiment(o.config, ov);
-    changed.run_id = exp.run_id, changed.group_id = exp.group_id, changed.canonical = exp.canonical;
-    exp = std::move(changed);
-  }
+  const auto exp = config::resolve_experiment(o.config, o.overrides);
   try {
     train::check_experiment(exp);
   } catch (const InputError& e) {

@@ -220,6 +220,7 @@ TEST(CliSweep, ResultsAreKeptPerCodeVersionAndComparedAcrossThem) {
   d.write("seeds.yaml", "name: seeds\nbase: " + (fs::path(MOTIONLAB_SOURCE_DIR) / "experiments/tiny/selfmotion_ng.yaml").string() +
                             "\noverrides:\n  data.dataset: " + synth_fixture().string() + "\n  runtime.cache_dir: " +
                             (d / "cache").string() + "\n  runtime.runs_dir: " + (d / "runs").string() + R"(
+  train.epochs: 1
 axes:
   - variants:
       - {label: "(h) RCCD + smooth", set: {loss.preset: rccd_smooth}}
