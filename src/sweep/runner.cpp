@@ -199,13 +199,16 @@ int run_child(const RunnerOptions& o, const SweepSpec& spec, const Job& j, int t
 void prepare_caches(const RunnerOptions& o, const SweepSpec& spec, const std::vector<Job>& jobs, store::Store& db,
                     int threads) {
   std::map<fs::path, std::vector<const Job*>> need;
+  std::map<fs::path, bool> ready;  // per cache folder: the dataset fingerprint and manifest are read once
   for (const auto& j : jobs) {
     const auto r = db.run(j.experiment.run_id);
     if (r && !o.force && (r->state == "done" || r->state == "diverged" || (r->state == "failed" && !o.rerun_failed)))
       continue;
     const auto& d = j.experiment.config.data;
     const fs::path cache = data::default_cache_dir(j.experiment.config.runtime.cache_dir, d);
-    if (!data::cache_ready(cache, data::data_config_hash(d, d.dataset, d.version))) need[cache].push_back(&j);
+    auto it = ready.find(cache);
+    if (it == ready.end()) it = ready.emplace(cache, data::cache_ready(cache, data::data_config_hash(d, d.dataset, d.version))).first;
+    if (!it->second) need[cache].push_back(&j);
   }
   for (const auto& [cache, users] : need) {
     const Job& j = *users.front();
@@ -374,8 +377,12 @@ RunnerSummary run(const RunnerOptions& opt) {
       const Job& j = *by_id.at(*id);
       // A folder finished by an earlier (killed) sweep only needs importing; with --rerun-on-new-code, one
       // of another code version moves aside and the run trains.
-      if (!o.force && folder_done(j) && o.rerun_on_new_code && folder_version(j) != code) archive_folder(j, folder_version(j));
-      if (!o.force && folder_done(j)) {
+      bool finished = !o.force && folder_done(j);
+      if (finished && o.rerun_on_new_code) {
+        const std::string v = folder_version(j);
+        if (v != code) archive_folder(j, v), finished = false;
+      }
+      if (finished) {
         local.import_run(*id, run_dir(j));
         bar.advance();
         continue;
