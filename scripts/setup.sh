@@ -16,6 +16,7 @@ PACKAGES=(
   libgtest-dev libbenchmark-dev
   gnuplot-nox           # report figures (PNG and SVG)
   slurm-wlm munge       # `sweep submit|collect`; the tests start a private one-node cluster
+  clang libclang-rt-14-dev  # libFuzzer for the fuzz targets of the readers (the fuzz preset)
 )
 
 missing=()

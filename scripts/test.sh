@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Builds motionlab and runs its tests: installs missing Debian packages, configures the release preset,
 # builds on every core, runs the fast unit tests and the end-to-end tests (CTest). Then the torch-free
-# core tests again under AddressSanitizer + UBSan.
+# core tests again under AddressSanitizer + UBSan, and a short libFuzzer run of each file reader.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
@@ -28,4 +28,11 @@ if [ "${MOTIONLAB_SKIP_ASAN:-0}" != "1" ]; then
   cmake --preset asan >/dev/null
   cmake --build --preset asan -j "$jobs"
   ctest --preset asan -j "$jobs"
+fi
+
+# A short libFuzzer run of each reader (seconds each, from the seed corpus; clang + ASan + UBSan).
+if [ "${MOTIONLAB_SKIP_FUZZ:-0}" != "1" ]; then
+  cmake --preset fuzz >/dev/null
+  cmake --build --preset fuzz -j "$jobs"
+  ctest --preset fuzz -j "$jobs"
 fi

@@ -13,6 +13,43 @@
 
 namespace motionlab::cli {
 
+namespace {
+
+// For a parse error: the first word that names no subcommand where a subcommand is required, as one line
+// naming the word and the choices ("" when the command words are all known). CLI11 itself reports such a
+// word only as "A subcommand is required".
+std::string unknown_subcommand(CLI::App& app, const std::vector<std::string>& args) {
+  CLI::App* cur = &app;
+  std::string path = "motionlab";
+  for (std::size_t i = 1; i < args.size(); ++i) {
+    const std::string& a = args[i];
+    if (a == "--") return "";
+    if (a.size() > 1 && a[0] == '-') {
+      if (a.find('=') != std::string::npos) continue;
+      for (CLI::App* scope = cur; scope; scope = scope->get_parent()) {
+        if (const CLI::Option* opt = scope->get_option_no_throw(a)) {
+          if (opt->get_type_size_max() > 0) ++i;  // the option's value
+          break;
+        }
+      }
+      continue;
+    }
+    if (cur->get_require_subcommand_min() == 0) return "";
+    CLI::App* next = nullptr;
+    std::string names;
+    for (CLI::App* sub : cur->get_subcommands([](CLI::App*) { return true; })) {
+      if (sub->check_name(a)) next = sub;
+      names += (names.empty() ? "" : ", ") + sub->get_name();
+    }
+    if (!next) return "unknown subcommand '" + a + "' of '" + path + "' (one of: " + names + ")";
+    cur = next;
+    path += " " + a;
+  }
+  return "";
+}
+
+}  // namespace
+
 int run_cli(const std::vector<std::string>& args) {
   tune_allocator();
   CLI::App app{
@@ -50,7 +87,8 @@ int run_cli(const std::vector<std::string>& args) {
   } catch (const CLI::CallForVersion& e) {
     return app.exit(e);
   } catch (const CLI::ParseError& e) {
-    std::cerr << "error: " << e.what() << " (see motionlab --help)\n";
+    const std::string unknown = unknown_subcommand(app, args);
+    std::cerr << "error: " << (unknown.empty() ? std::string(e.what()) : unknown) << " (see motionlab --help)\n";
     return int(ExitCode::kBadInput);
   }
 

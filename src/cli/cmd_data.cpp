@@ -31,7 +31,7 @@ void print_ground_metrics(const DataGroundOptions& opt, const data::PointCloud& 
     throw InputError(opt.metrics + ": shape " + shape_string(labels.shape) + ", expected " + shape_string({std::int64_t(cloud.size())}) +
                      " (one 0/1 label per point of " + opt.points + ")");
   if (labels.dtype != DType::kUInt8 && labels.dtype != DType::kBool)
-    throw InputError(opt.metrics + ": expected uint8 or bool labels (1 = ground)");
+    throw InputError(opt.metrics + ": labels are " + dtype_name(labels.dtype) + ", expected uint8 or bool (1 = ground)");
   const auto& o = opt.ransac;
   for (int region = 0; region < 2; ++region) {
     std::int64_t tp = 0, fp = 0, fn = 0;
@@ -49,6 +49,9 @@ void print_ground_metrics(const DataGroundOptions& opt, const data::PointCloud& 
 }
 
 int run_data_ground(const DataGroundOptions& opt) {
+  if (!geometry::ground_segmenters().contains(opt.ransac.method))
+    throw InputError("--method: unknown ground segmenter '" + opt.ransac.method + "' (one of: " +
+                     join(geometry::ground_segmenters().names(), ", ") + ")");
   const data::PointCloud cloud =
       data::read_pcd_bin(opt.points, opt.fields > 0 ? opt.fields : data::point_fields_of(opt.points));
   const auto r =
@@ -97,11 +100,13 @@ int run_data_check(const DataCheckOptions& o) {
     std::cout << "ok: no problems found\n";
     return 0;
   }
-  for (const auto& p : rep.problems) std::cerr << "problem: " << p << "\n";
+  // The problems are the check's report (stdout); stderr gets the one line of a failing command.
+  for (const auto& p : rep.problems) std::cout << "problem: " << p << "\n";
   if (rep.problem_count > rep.problems.size()) {
-    std::cerr << "... and " << rep.problem_count - rep.problems.size() << " more\n";
+    std::cout << "... and " << rep.problem_count - rep.problems.size() << " more\n";
   }
-  std::cerr << o.check.root.string() << ": " << rep.problem_count << " problem(s)\n";
+  std::cerr << "error: " << o.check.root.string() << ": " << rep.problem_count << " problem(s)"
+            << (rep.problems.empty() ? "" : ", the first: " + rep.problems.front()) << "\n";
   return 2;
 }
 

@@ -107,6 +107,7 @@ int run_model_run(const ModelRunOptions& opt) {
   const NpyArray a = read_npy(opt.input);
   if (a.dtype != DType::kUInt8 && a.dtype != DType::kFloat32)
     throw InputError(opt.input + ": expected uint8 or float32 occupancy, got " + dtype_name(a.dtype));
+  require_finite(a, opt.input);
   const auto& o = loaded.net->options();
   if (a.shape.size() != 4 || a.shape[0] != o.frames || a.shape[3] != o.height_channels)
     throw InputError(opt.input + ": expected shape (" + std::to_string(o.frames) + ", H, W, " +

@@ -1,5 +1,7 @@
 #include "core/npy.hpp"
 
+#include <cmath>
+#include <cstdio>
 #include <cstring>
 #include <stdexcept>
 
@@ -58,6 +60,17 @@ NpyArray NpyArray::zeros(DType dtype, std::vector<std::int64_t> shape) {
     if (d < 0) throw std::invalid_argument("NpyArray::zeros: negative dimension");
   a.data.assign(std::size_t(a.numel()) * dtype_size(dtype), 0);
   return a;
+}
+
+void require_finite(const NpyArray& a, const std::string& name) {
+  auto scan = [&](const auto* v) {
+    for (std::int64_t i = 0; i < a.numel(); ++i)
+      if (!std::isfinite(v[i]))
+        throw InputError(name + ": " + (std::isnan(v[i]) ? "NaN" : "Inf") + " at flat index " + std::to_string(i) + " of " +
+                         shape_string(a.shape));
+  };
+  if (a.dtype == DType::kFloat32) scan(a.as<float>());
+  else if (a.dtype == DType::kFloat64) scan(a.as<double>());
 }
 
 std::string shape_string(const std::vector<std::int64_t>& shape) {
@@ -198,9 +211,12 @@ NpyArray parse_npy(std::string_view bytes, const std::string& name) {
   for (auto d : shape) expected *= static_cast<long double>(d);
   const std::size_t have = bytes.size() - data_offset;
   if (expected != static_cast<long double>(have))
+  {
+    char want[64];  // may exceed 2^64 (a shape the fuzzer made up): printed as a real, never cast
+    std::snprintf(want, sizeof want, "%.0Lf", expected);
     bad(name, "data size " + std::to_string(have) + " bytes does not match shape " + shape_string(shape) +
-                  " of " + dtype_name(a.dtype) + " (" + std::to_string(static_cast<unsigned long long>(expected)) +
-                  " bytes)");
+                  " of " + dtype_name(a.dtype) + " (" + want + " bytes)");
+  }
   a.data.assign(bytes.begin() + data_offset, bytes.end());
   if (a.dtype == DType::kBool)
     for (auto v : a.data)

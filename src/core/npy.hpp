@@ -40,6 +40,8 @@ NpyArray parse_npy(std::string_view bytes, const std::string& name);
 std::string serialize_npy(const NpyArray& array);
 
 NpyArray read_npy(const std::filesystem::path& path);
+// InputError naming `name`, the first NaN or Inf and its index, for a float32 / float64 array; others pass.
+void require_finite(const NpyArray& array, const std::string& name);
 void write_npy(const std::filesystem::path& path, const NpyArray& array);  // atomic
 
 template <class T>

@@ -119,7 +119,9 @@ CacheFile::~CacheFile() {
 }
 
 CacheFile CacheFile::open(const fs::path& path, const std::string& expected_hash, bool verify) {
-  auto fail = [&](const std::string& what) -> CacheFile { throw InputError(path.string() + ": " + what); };
+  auto fail = [&](const std::string& what) -> CacheFile {
+    throw InputError(path.string() + ": " + what + " (motionlab data prepare rebuilds it)");
+  };
   const int fd = ::open(path.c_str(), O_RDONLY);
   if (fd < 0) fail("cannot open the cache entry");
   struct stat st{};
@@ -157,9 +159,21 @@ CacheFile CacheFile::open(const fs::path& path, const std::string& expected_hash
     f.meta_ = header.at("meta");
     const std::size_t data0 = align_up(16 + hlen);
     for (const auto& a : header.at("arrays")) {
-      Array arr{CacheDType(a.at("code").get<int>()), a.at("shape").get<std::vector<std::int64_t>>(),
-                data0 + a.at("offset").get<std::size_t>(), a.at("bytes").get<std::size_t>()};
-      if (arr.offset + arr.bytes > size - 32) fail("array '" + a.at("name").get<std::string>() + "' runs past the end");
+      const int code = a.at("code").get<int>();
+      const std::string name = a.at("name").get<std::string>();
+      if (code < int(CacheDType::kU8) || code > int(CacheDType::kI64)) fail("array '" + name + "' has an unknown dtype code " + std::to_string(code));
+      Array arr{CacheDType(code), a.at("shape").get<std::vector<std::int64_t>>(), a.at("offset").get<std::size_t>(),
+                a.at("bytes").get<std::size_t>()};
+      // Overflow-safe: offset and length inside the data, and the length that of the shape.
+      if (data0 > size - 32 || arr.offset > size - 32 - data0 || arr.bytes > size - 32 - data0 - arr.offset)
+        fail("array '" + name + "' runs past the end");
+      arr.offset += data0;
+      std::size_t n = dtype_size(arr.dtype);
+      for (const auto dim : arr.shape) {
+        if (dim < 0 || (dim > 0 && n > arr.bytes / std::size_t(dim))) fail("array '" + name + "' has a shape larger than its bytes");
+        n *= std::size_t(dim);
+      }
+      if (n != arr.bytes) fail("array '" + name + "' has a shape that does not match its bytes");
       f.arrays_[a.at("name").get<std::string>()] = arr;
     }
   } catch (const nlohmann::json::exception& e) {

@@ -28,7 +28,8 @@ NpyArray load_f32(const fs::path& dir, const char* name, bool required) {
     return {};
   }
   NpyArray a = read_npy(p);
-  if (a.dtype != DType::kFloat32) throw InputError(p.string() + ": expected float32");
+  if (a.dtype != DType::kFloat32) throw InputError(p.string() + ": " + dtype_name(a.dtype) + ", expected float32");
+  require_finite(a, p.string());  // a diverged model's NaN would give NaN metrics without a word
   return a;
 }
 

@@ -333,10 +333,13 @@ std::vector<fs::path> write_reports(const fs::path& db_path, const std::string& 
   } else {
     names = {sweep};
   }
+  // Every table first: a sweep that does not exist writes nothing (not even the folder).
+  std::vector<Table> tables;
+  for (const auto& n : names) tables.push_back(build_table(db_path, n));
   std::vector<fs::path> written;
   fs::create_directories(out);
-  for (const auto& n : names) {
-    Table t = build_table(db_path, n);
+  for (Table& t : tables) {
+    const std::string& n = t.sweep;
     if (!gnuplot.empty()) t.figures = render_figures(db_path, t, out, gnuplot);
     for (const auto& f : formats) {
       const fs::path p = out / (n + "." + f);

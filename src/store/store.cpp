@@ -160,6 +160,15 @@ Store::Store(const fs::path& path) : path_(path) {
   sqlite3_busy_timeout(db_, 30000);
   sqlite3_create_function(db_, "ml_sqrt", 1, SQLITE_UTF8 | SQLITE_DETERMINISTIC, nullptr, sql_sqrt, nullptr, nullptr);
   try {
+    // The schema version first: a store of a newer motionlab is refused before anything (the journal mode
+    // included) is written into it.
+    {
+      Stmt v(db_, "PRAGMA user_version");
+      v.step();
+      if (v.integer(0) > kSchemaVersion)
+        throw InputError(path.string() + ": database schema version " + std::to_string(v.integer(0)) +
+                         " is newer than this build's (" + std::to_string(kSchemaVersion) + "); use a newer motionlab");
+    }
     exec("PRAGMA journal_mode=WAL");
     exec("PRAGMA synchronous=NORMAL");
     exec("PRAGMA foreign_keys=ON");

@@ -16,6 +16,7 @@
 #include <condition_variable>
 #include <iostream>
 #include <map>
+#include <memory>
 #include <set>
 #include <sstream>
 #include <ctime>
@@ -40,14 +41,17 @@ namespace {
 
 fs::path run_dir(const Job& j) { return fs::path(j.experiment.config.runtime.runs_dir) / j.experiment.run_id; }
 
-// Done = status "done" with metrics, trained on the data the job's config describes now.
+// Done = status "done" with readable metrics, trained on the data the job's config describes now (a
+// metrics.json cut short or damaged is not done: `train` evaluates the run again).
 bool folder_done(const Job& j) {
   const fs::path dir = run_dir(j);
   if (!fs::exists(dir / "metrics.json") || !fs::exists(dir / "status.json")) return false;
   try {
     const json st = json::parse(read_file(dir / "status.json"));
     const auto& d = j.experiment.config.data;
-    return st.value("state", "") == "done" && st.value("data_hash", "") == data::data_config_hash(d, d.dataset, d.version);
+    if (st.value("state", "") != "done" || st.value("data_hash", "") != data::data_config_hash(d, d.dataset, d.version))
+      return false;
+    return json::parse(read_file(dir / "metrics.json")).is_object();
   } catch (...) {
     return false;
   }
@@ -299,11 +303,14 @@ RunnerSummary run(const RunnerOptions& opt) {
   const int threads = o.threads_per_job > 0 ? o.threads_per_job : std::max(1, cores / o.jobs);
   // The spec's lock first: a second invocation touches nothing.
   std::optional<FolderLock> lock;
+  fs::path new_lock_file, new_folder;  // what this call created, removed again when the store cannot be opened
   {
     const SweepSpec peek = read_sweep(o.spec);
     const fs::path folder = o.db.has_parent_path() ? o.db.parent_path() : fs::path(".");
+    if (!fs::exists(folder)) new_folder = folder;
     fs::create_directories(folder);
     const std::string name = ".sweep-" + peek.name + ".lock";
+    if (!fs::exists(folder / name)) new_lock_file = folder / name;
     if (!o.join) {
       long holder = 0;
       lock = FolderLock::try_acquire(folder, &holder, name);
@@ -315,7 +322,17 @@ RunnerSummary run(const RunnerOptions& opt) {
       }
     }
   }
-  store::Store db(o.db);
+  std::unique_ptr<store::Store> opened;
+  try {
+    opened = std::make_unique<store::Store>(o.db);
+  } catch (...) {
+    std::error_code ec;
+    if (!new_lock_file.empty()) fs::remove(new_lock_file, ec);
+    lock.reset();
+    if (!new_folder.empty()) fs::remove(new_folder, ec);  // only when empty
+    throw;
+  }
+  store::Store& db = *opened;
   SweepSpec spec;
   const auto jobs = register_jobs(o, db, spec);
   std::map<std::string, const Job*> by_id;

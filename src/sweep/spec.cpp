@@ -2,9 +2,12 @@
 
 #include <yaml-cpp/yaml.h>
 
+#include <algorithm>
 #include <set>
 
 #include "core/error.hpp"
+#include "core/fs.hpp"
+#include "core/strings.hpp"
 
 namespace fs = std::filesystem;
 using nlohmann::json;
@@ -109,11 +112,31 @@ json SweepSpec::to_json() const {
           {"axes", axes_j}, {"seeds", seeds}, {"exclude", exclude}, {"report", report}};
 }
 
+static SweepSpec read_sweep_checked(const fs::path& file);
+
 SweepSpec read_sweep(const fs::path& file) {
+  // Whatever a value's YAML shape (a mapping where a name is expected, a text that is no number), the
+  // answer is one InputError naming the file and the line (found by the spec fuzz target).
+  try {
+    return read_sweep_checked(file);
+  } catch (const YAML::Exception& e) {
+    throw InputError(file.string() + (e.mark.line >= 0 ? ":" + std::to_string(e.mark.line + 1) : "") + ": " + e.msg);
+  } catch (const nlohmann::json::exception& e) {
+    throw InputError(file.string() + ": " + e.what());
+  }
+}
+
+static SweepSpec read_sweep_checked(const fs::path& file) {
   if (!fs::exists(file)) throw InputError(file.string() + ": no such sweep spec");
+  if (fs::is_directory(file)) throw InputError(file.string() + ": a folder, not a sweep spec");
+  const std::string text = read_file(file);
+  if (const auto bad = find_invalid_utf8(text)) {
+    const int line = 1 + int(std::count(text.begin(), text.begin() + std::ptrdiff_t(*bad), '\n'));
+    throw InputError(file.string() + ":" + std::to_string(line) + ": invalid UTF-8 at byte " + std::to_string(*bad));
+  }
   YAML::Node root;
   try {
-    root = YAML::LoadFile(file.string());
+    root = YAML::Load(text);
   } catch (const YAML::Exception& e) {
     throw InputError(file.string() + ":" + std::to_string(e.mark.line + 1) + ": YAML syntax error: " + e.msg);
   }

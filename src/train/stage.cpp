@@ -4,13 +4,16 @@
 #include <torch/torch.h>
 
 #include <chrono>
+#include <cerrno>
 #include <csignal>
+#include <cstring>
 #include <fstream>
 #include <future>
 #include <numeric>
 #include <optional>
 #include <random>
 
+#include "core/error.hpp"
 #include "core/fs.hpp"
 #include "core/progress.hpp"
 #include "model/checkpoint.hpp"
@@ -43,6 +46,7 @@ void append_line(const fs::path& p, const json& j) {
   std::ofstream f(p, std::ios::app);
   f << j.dump() << "\n";
   f.flush();
+  if (!f) throw RuntimeFailure(p.string() + ": write failed (" + std::strerror(errno) + ")");
 }
 
 // Copies the weights (parameters and buffers) of `from` into `to`.
@@ -81,27 +85,64 @@ std::optional<std::pair<int, int>> kill_point(const std::string& stage) {
   return std::make_pair(std::stoi(spec.substr(a + 1, b - a - 1)), std::stoi(spec.substr(b + 1)));
 }
 
+// Moves an unreadable file aside (<file>.corrupt, kept for a look) with one warning.
+void set_aside(const fs::path& file, const std::string& why, const std::string& then) {
+  std::string reason = why.substr(0, why.find('\n'));
+  const fs::path aside = file.string() + ".corrupt";
+  std::error_code ec;
+  fs::rename(file, aside, ec);
+  spdlog::warn("{}: unreadable ({}); moved to {}, {}", file.string(), reason, aside.filename().string(), then);
+}
+
+// Loads a stage checkpoint's weights and optimizer state into `net` and `opt`; its epoch, or nothing (the
+// file set aside, `net` and `opt` as they were) when it is missing or unreadable.
+std::optional<int> resume_from(const fs::path& path, model::NetworkImpl& net, torch::optim::Adam& opt, const std::string& then) {
+  if (!fs::exists(path)) return std::nullopt;
+  try {
+    auto loaded = model::load_checkpoint(path, net.name());
+    torch::optim::Adam probe(loaded.net->parameters(), static_cast<const torch::optim::AdamOptions&>(opt.defaults()));
+    if (!model::load_optimizer_state(path, probe)) throw InputError("no optimizer state");
+    copy_weights(*loaded.net, net);
+    if (!model::load_optimizer_state(path, opt)) throw InputError("no optimizer state");
+    return loaded.meta.value("epoch", 0);
+  } catch (const std::exception& e) {
+    set_aside(path, e.what(), then);
+    return std::nullopt;
+  }
+}
+
 }  // namespace
 
 bool run_stage(const Context& c, model::Network net, const StageSpec& st, const RunFolder& run) {
   const fs::path& dir = run.dir;
   const fs::path ckpt = dir / "checkpoints" / (st.name + "_last.pt");
+  const fs::path prev_ckpt = dir / "checkpoints" / (st.name + "_prev.pt");
   const fs::path best_ckpt = dir / "checkpoints" / (st.name + "_best.pt");
   fs::create_directories(dir / "checkpoints");
   torch::optim::Adam opt(net->parameters(), torch::optim::AdamOptions(c.cfg.train.lr).betas({0.9, 0.999}).eps(1e-8));
   int start = 1;
   double best_score = -1;
   int best_epoch = 0;
-  if (fs::exists(ckpt)) {
-    auto loaded = model::load_checkpoint(ckpt, net->name());
-    copy_weights(*loaded.net, *net);
-    model::load_optimizer_state(ckpt, opt);
-    start = loaded.meta.value("epoch", 0) + 1;
-    spdlog::info("{}: resuming {} from epoch {}", dir.string(), st.name, start);
-    if (st.select && fs::exists(best_ckpt)) {
+  // The best-so-far checkpoint first: when it cannot be read, the selection over the last epochs cannot be
+  // resumed either, so the stage starts again from its first epoch.
+  bool resumable = true;
+  if (st.select && fs::exists(best_ckpt)) {
+    try {
       const auto best = model::load_checkpoint(best_ckpt, net->name());
       best_score = best.meta.value("select_score", -1.0);
       best_epoch = best.meta.value("epoch", 0);
+    } catch (const std::exception& e) {
+      set_aside(best_ckpt, e.what(), "starting the stage again");
+      resumable = false;
+    }
+  }
+  // The last checkpoint, else the one before it (a last one cut by a full disk or damaged is set aside).
+  for (const fs::path& p : {ckpt, prev_ckpt}) {
+    if (!resumable) break;
+    if (const auto epoch = resume_from(p, *net, opt, p == ckpt ? "trying the previous checkpoint" : "starting the stage again")) {
+      start = *epoch + 1;
+      spdlog::info("{}: resuming {} from epoch {}{}", dir.string(), st.name, start, p == prev_ckpt ? " (the previous checkpoint)" : "");
+      break;
     }
   }
   const fs::path log = dir / "train.jsonl";
@@ -202,6 +243,10 @@ bool run_stage(const Context& c, model::Network net, const StageSpec& st, const 
         total.step += times.step;
     total_samples += order.size();
     total_s += secs;
+    // The last checkpoint becomes the previous one before the new one is written: a kill or a full disk
+    // at any moment leaves at least one readable checkpoint.
+    std::error_code ec;
+    if (fs::exists(ckpt)) fs::rename(ckpt, prev_ckpt, ec);
     model::save_checkpoint(ckpt, *net, {{"epoch", epoch}, {"stage", st.name}}, &opt);
   }
   if (st.select && fs::exists(best_ckpt)) {

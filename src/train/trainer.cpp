@@ -95,8 +95,17 @@ RunResult train_run(const config::ResolvedExperiment& exp, const TrainOptions& o
   write_file_atomic(res.dir / "config.yaml", config::to_yaml(exp.full));
   write_file_atomic(res.dir / "config.json", json{{"run_id", exp.run_id}, {"group_id", exp.group_id}, {"canonical", exp.canonical},
                                                   {"full", exp.full}}.dump(2) + "\n");
+  json st;
   if (fs::exists(res.dir / "status.json")) {
-    const json st = json::parse(read_file(res.dir / "status.json"));
+    try {
+      st = json::parse(read_file(res.dir / "status.json"));
+    } catch (const json::exception& e) {
+      // Nothing tells what the folder holds: it is set aside (kept) like a run on other data.
+      spdlog::warn("{}: status.json is unreadable ({})", res.dir.string(), std::string(e.what()).substr(0, 80));
+      st = json{{"data_hash", "?"}};
+    }
+  }
+  if (!st.is_null()) {
     if (st.value("data_hash", std::string()) != c.hash) {
       // The dataset or its cache changed under the same config: the old run no longer describes it.
       // Keep it (renamed), start afresh.
@@ -108,10 +117,16 @@ RunResult train_run(const config::ResolvedExperiment& exp, const TrainOptions& o
       lock = lock_run(res.dir);  // the old lock moved with the old folder
       write_file_atomic(res.dir / "config.yaml", config::to_yaml(exp.full));
     } else if (st.value("state", "") == "done" && fs::exists(res.dir / "metrics.json")) {
-      spdlog::info("{}: already done", res.dir.string());
-      res.state = "done";
-      res.metrics = json::parse(read_file(res.dir / "metrics.json"));
-      return res;
+      try {
+        res.metrics = json::parse(read_file(res.dir / "metrics.json"));
+        spdlog::info("{}: already done", res.dir.string());
+        res.state = "done";
+        return res;
+      } catch (const json::exception& e) {
+        // Cut or damaged: the stages resume from their last checkpoints (no epoch left) and evaluate again.
+        spdlog::warn("{}: metrics.json is unreadable ({}); evaluating the run again", res.dir.string(),
+                     std::string(e.what()).substr(0, 80));
+      }
     }
   }
   write_status(res.dir, {{"state", "running"}, {"data_hash", c.hash}, {"started", provenance().to_json()}});

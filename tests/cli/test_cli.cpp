@@ -209,7 +209,7 @@ TEST(CliData, GroundScoresASegmenterAgainstPerPointLabels) {
     EXPECT_FALSE(std::filesystem::exists(d / "x.npy"));
   };
   expect_refused({"data", "ground", "--method", "patchwork", "--points", scan, "--out", (d / "x.npy").string()},
-                 "unknown ground 'patchwork'");
+                 "--method: unknown ground segmenter 'patchwork'");
   motionlab::write_npy(d / "short.npy", motionlab::NpyArray::zeros(motionlab::DType::kUInt8, {10}));
   expect_refused({"data", "ground", "--points", scan, "--out", (d / "x.npy").string(), "--metrics", (d / "short.npy").string()},
                  "short.npy: shape (10,), expected (124668,)");

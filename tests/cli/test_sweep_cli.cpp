@@ -162,13 +162,37 @@ axes:
   EXPECT_NE(read_file(d / "rep/grid.html").find("<h2>Main effects</h2>"), std::string::npos);
 }
 
+// Two runners write the store while `report` and `sweep status` read it: no reader or writer ever sees a
+// locked database (WAL, busy timeout), and every report renders.
 TEST(CliSweep, TwoConcurrentRunnersExecuteEachRunOnce) {
   TempDir d;
   write_spec(d);
   const int a = spawn_motionlab(sweep_args(d, "run", {"--threads-per-job", "1"}), d / "a.log");
   const int b = spawn_motionlab(sweep_args(d, "run", {"--threads-per-job", "1", "--join"}), d / "b.log");
-  EXPECT_EQ(wait_process(a), 0) << read_file(d / "a.log");
-  EXPECT_EQ(wait_process(b), 0) << read_file(d / "b.log");
+  int status_a = -1, status_b = -1, reads = 0;
+  while (status_a < 0 || status_b < 0) {
+    int st = 0;
+    if (status_a < 0 && ::waitpid(a, &st, WNOHANG) == a) status_a = WIFEXITED(st) ? WEXITSTATUS(st) : 128;
+    if (status_b < 0 && ::waitpid(b, &st, WNOHANG) == b) status_b = WIFEXITED(st) ? WEXITSTATUS(st) : 128;
+    if (!fs::exists(d / "r.sqlite")) {
+      std::this_thread::sleep_for(std::chrono::milliseconds(50));
+      continue;
+    }
+    const auto rep = run_motionlab({"report", "--sweep", "tiny", "--db", (d / "r.sqlite").string(), "--out",
+                                    (d / "rep").string(), "--no-figures"});
+    const auto stat = run_motionlab(sweep_args(d, "status"));
+    ++reads;
+    // Before the runners registered the sweep a report may name it unknown; never a lock or a torn read.
+    if (rep.exit_code != 0) {
+      EXPECT_NE(rep.err.find("no sweep named"), std::string::npos) << rep.err;
+    }
+    EXPECT_EQ(stat.exit_code, 0) << stat.err;
+    for (const auto* r : {&rep, &stat}) EXPECT_EQ(r->err.find("locked"), std::string::npos) << r->err;
+  }
+  EXPECT_EQ(status_a, 0) << read_file(d / "a.log");
+  EXPECT_EQ(status_b, 0) << read_file(d / "b.log");
+  EXPECT_GE(reads, 3);
+  std::printf("%d report + status reads while the two runners wrote\n", reads);
   expect_each_run_trained_once(d);
   EXPECT_EQ(query_int(d / "r.sqlite", "SELECT MAX(attempts) FROM runs"), 1);
 }

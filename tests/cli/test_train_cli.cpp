@@ -5,6 +5,7 @@
 #include <unistd.h>
 
 #include <cmath>
+#include <cstdlib>
 #include <functional>
 #include <iterator>
 #include <sstream>
@@ -356,4 +357,199 @@ TEST(CliTrain, RunOfOtherDataIsKeptAsideAndRetrained) {
   }
   EXPECT_EQ(runs, 2);
   EXPECT_EQ(stale, 1);
+}
+
+// Crash consistency. Every file motionlab writes is written whole and renamed into place, so a kill leaves
+// the old file or the new one; a file cut short anyway (a damaged disk, a copy interrupted) is detected on
+// the next read and handled: a cut last checkpoint is set aside and the previous one resumes the stage, a
+// cut metrics.json is evaluated again, a cut cache entry is rebuilt by `data prepare`. Each ends with the
+// metrics of an uninterrupted run.
+namespace {
+
+void cut_in_half(const fs::path& f) {
+  const std::string bytes = read_file(f);
+  write_file_atomic(f, bytes.substr(0, bytes.size() / 2));
+}
+
+nlohmann::json protocol_metrics(const fs::path& run) {
+  auto m = nlohmann::json::parse(read_file(run / "metrics.json"));
+  return {{"static", m["static"]}, {"slow", m["slow"]}, {"fast", m["fast"]}, {"val", m["val"]["static"]}};
+}
+
+}  // namespace
+
+TEST(CliTrain, ACutCheckpointOrMetricsFileIsDetectedAndTheRunEndsAsIfWhole) {
+  TempDir a, b;
+  prepare(a);
+  prepare(b);
+  const std::vector<std::string> extra{"train.epochs=3", "train.milestones=[2]"};
+  ASSERT_EQ(run_motionlab(tiny_args(a, "selfmotion_ng", extra)).exit_code, 0);
+  const auto want = protocol_metrics(only_run(a));
+
+  // Killed in epoch 3: the epoch-2 checkpoint is the last one, epoch 1's the previous one. Cut the last.
+  setenv("MOTIONLAB_TEST_KILL_AT", "motion:3:1", 1);
+  EXPECT_NE(run_motionlab(tiny_args(b, "selfmotion_ng", extra)).exit_code, 0);
+  unsetenv("MOTIONLAB_TEST_KILL_AT");
+  const fs::path run = only_run(b);
+  ASSERT_TRUE(fs::exists(run / "checkpoints/motion_prev.pt"));
+  cut_in_half(run / "checkpoints/motion_last.pt");
+  auto r = run_motionlab(tiny_args(b, "selfmotion_ng", extra));
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.err.find("motion_last.pt: unreadable"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("resuming motion from epoch 2 (the previous checkpoint)"), std::string::npos) << r.err;
+  EXPECT_TRUE(fs::exists(run / "checkpoints/motion_last.pt.corrupt"));  // kept for a look
+  EXPECT_EQ(protocol_metrics(run), want);
+  // The epochs are logged once each (the redone epoch's old line is dropped).
+  const std::string log = read_file(run / "train.jsonl");
+  EXPECT_EQ(std::count(log.begin(), log.end(), '\n'), 3) << log;
+
+  // Both checkpoints cut: the stage starts again from its first epoch and still ends the same.
+  cut_in_half(run / "checkpoints/motion_last.pt");
+  cut_in_half(run / "checkpoints/motion_prev.pt");
+  cut_in_half(run / "metrics.json");
+  r = run_motionlab(tiny_args(b, "selfmotion_ng", extra));
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.err.find("metrics.json is unreadable"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("motion_prev.pt: unreadable"), std::string::npos) << r.err;
+  EXPECT_EQ(protocol_metrics(run), want);
+
+  // A cut status.json: nothing says what the folder holds; it is kept aside and the run trains afresh.
+  cut_in_half(run / "status.json");
+  r = run_motionlab(tiny_args(b, "selfmotion_ng", extra));
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.err.find("status.json is unreadable"), std::string::npos) << r.err;
+  EXPECT_EQ(protocol_metrics(run), want);
+  int aside = 0;
+  for (const auto& e : fs::directory_iterator(b / "runs")) aside += e.path().string().find(".stale-") != std::string::npos;
+  EXPECT_EQ(aside, 1);
+}
+
+TEST(CliTrain, ACutCacheEntryIsNamedAndRebuiltByPrepare) {
+  TempDir d;
+  prepare(d);
+  fs::path cache;
+  for (const auto& e : fs::directory_iterator(d / "cache")) cache = e.path();
+  std::vector<fs::path> entries;
+  for (const auto& e : fs::directory_iterator(cache / "samples")) entries.push_back(e.path());
+  std::sort(entries.begin(), entries.end());
+  ASSERT_FALSE(entries.empty());
+  const fs::path victim = entries.front();  // every entry is read: by the training or by the evaluation
+  cut_in_half(victim);
+  auto r = run_motionlab(tiny_args(d, "selfmotion_ng", {"train.epochs=1"}));
+  EXPECT_EQ(r.exit_code, 2) << r.err;
+  ASSERT_EQ(r.err_lines().size(), 1u) << r.err;
+  EXPECT_NE(r.err.find(victim.filename().string()), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("motionlab data prepare"), std::string::npos) << r.err;
+  const auto p = run_motionlab({"data", "prepare", "--profile", "tiny", "--dataset", synth_fixture().string(),
+                                "runtime.cache_dir=" + (d / "cache").string()});
+  ASSERT_EQ(p.exit_code, 0) << p.err;
+  EXPECT_NE(p.out.find(": 1 built, "), std::string::npos) << p.out;
+  EXPECT_NE(p.err.find(victim.filename().string() + ": rebuilding"), std::string::npos) << p.err;
+  r = run_motionlab(tiny_args(d, "selfmotion_ng", {"train.epochs=1"}));
+  EXPECT_EQ(r.exit_code, 0) << r.err;
+}
+
+// A full disk, on a small tmpfs (root only: mount): the write that does not fit stops the command with one
+// error line naming the file and the reason, the state before it stays readable (the previous checkpoint,
+// status.json, the cache entries already built), and once there is room the same command goes on from there.
+namespace {
+
+class SmallDisk {
+ public:
+  SmallDisk(const fs::path& dir, std::uintmax_t bytes) : dir_(dir) {
+    fs::create_directories(dir);
+    mounted_ = std::system(("mount -t tmpfs -o size=" + std::to_string(bytes / 1024 + 1) + "k motionlab-test " + dir.string() +
+                            " 2>/dev/null").c_str()) == 0;
+  }
+  ~SmallDisk() {
+    if (mounted_) (void)std::system(("umount " + dir_.string()).c_str());
+  }
+  bool mounted() const { return mounted_; }
+  bool grow(std::uintmax_t bytes) const {
+    return std::system(("mount -o remount,size=" + std::to_string(bytes / 1024 + 1) + "k " + dir_.string()).c_str()) == 0;
+  }
+
+ private:
+  fs::path dir_;
+  bool mounted_ = false;
+};
+
+std::vector<std::string> error_lines(const ProcessResult& r) {
+  std::vector<std::string> out;
+  for (const auto& l : r.err_lines())
+    if (l.rfind("error: ", 0) == 0) out.push_back(l);
+  return out;
+}
+
+}  // namespace
+
+TEST(CliTrain, AFullDiskStopsWithOneLineKeepsThePreviousStateAndResumesWhenThereIsRoom) {
+  if (::geteuid() != 0) GTEST_SKIP() << "needs root to mount a small tmpfs";
+  TempDir a, b;
+  prepare(a);
+  prepare(b);
+  const std::vector<std::string> extra{"train.epochs=3", "train.milestones=[2]"};
+  ASSERT_EQ(run_motionlab(tiny_args(a, "selfmotion_ng", extra)).exit_code, 0);
+  const fs::path calm = only_run(a);
+  const auto want = protocol_metrics(calm);
+  const std::uintmax_t ckpt = fs::file_size(calm / "checkpoints/motion_last.pt");
+  std::uintmax_t rest = 0;
+  for (const auto& e : fs::recursive_directory_iterator(calm))
+    if (e.is_regular_file() && e.path().extension() != ".pt") rest += (e.file_size() / 4096 + 1) * 4096;
+
+  // Room for the other files and one and a half checkpoints: epoch 1's fits, epoch 2's does not (the
+  // previous one is kept while the new one is written).
+  SmallDisk disk(b / "disk", rest + ckpt * 3 / 2);
+  if (!disk.mounted()) GTEST_SKIP() << "mount -t tmpfs is not allowed here";
+  auto args = tiny_args(b, "selfmotion_ng", extra);
+  args.push_back("runtime.runs_dir=" + (b / "disk/runs").string());
+  auto r = run_motionlab(args);
+  EXPECT_EQ(r.exit_code, 1) << r.err;
+  const auto errors = error_lines(r);
+  ASSERT_EQ(errors.size(), 1u) << r.err;
+  EXPECT_NE(errors[0].find("motion_last.pt: write failed: No space left on device"), std::string::npos) << errors[0];
+  const fs::path run = [&] {
+    for (const auto& e : fs::directory_iterator(b / "disk/runs")) return e.path();
+    return fs::path();
+  }();
+  EXPECT_EQ(nlohmann::json::parse(read_file(run / "status.json"))["state"], "running");
+  EXPECT_TRUE(fs::exists(run / "checkpoints/motion_prev.pt"));
+  EXPECT_FALSE(fs::exists(run / "metrics.json"));
+  for (const auto& e : fs::directory_iterator(run / "checkpoints"))
+    EXPECT_EQ(e.path().filename().string().find(".tmp"), std::string::npos) << e.path();  // no partial file left
+
+  ASSERT_TRUE(disk.grow(64u << 20));
+  r = run_motionlab(args);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.err.find("resuming motion from epoch 2 (the previous checkpoint)"), std::string::npos) << r.err;
+  EXPECT_EQ(protocol_metrics(run), want);
+}
+
+TEST(CliTrain, AFullDiskDuringPrepareKeepsTheEntriesBuiltAndTheNextPrepareGoesOn) {
+  if (::geteuid() != 0) GTEST_SKIP() << "needs root to mount a small tmpfs";
+  TempDir a, b;
+  prepare(a);
+  std::uintmax_t total = 0;
+  for (const auto& e : fs::recursive_directory_iterator(a / "cache"))
+    if (e.is_regular_file()) total += (e.file_size() / 4096 + 1) * 4096;
+  SmallDisk disk(b / "disk", total / 2);
+  if (!disk.mounted()) GTEST_SKIP() << "mount -t tmpfs is not allowed here";
+  const std::vector<std::string> args{"data", "prepare", "--profile", "tiny", "--dataset", synth_fixture().string(),
+                                      "runtime.cache_dir=" + (b / "disk/cache").string()};
+  auto r = run_motionlab(args);
+  EXPECT_EQ(r.exit_code, 1) << r.err;
+  const auto errors = error_lines(r);
+  ASSERT_EQ(errors.size(), 1u) << r.err;
+  EXPECT_NE(errors[0].find("No space left on device"), std::string::npos) << errors[0];
+  EXPECT_NE(errors[0].find(".mlc"), std::string::npos) << errors[0];
+  ASSERT_TRUE(disk.grow(total * 2));
+  r = run_motionlab(args);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const auto kept = r.out.find(" built, ");
+  ASSERT_NE(kept, std::string::npos) << r.out;
+  EXPECT_EQ(r.out.find(" built, 0 kept"), std::string::npos) << r.out;  // what was built before the disk filled is kept
+  // The cache is whole: a training on it runs.
+  auto t = tiny_args(b, "selfmotion_ng", {"train.epochs=1"});
+  t[3] = "runtime.cache_dir=" + (b / "disk/cache").string();
+  EXPECT_EQ(run_motionlab(t).exit_code, 0);
 }

@@ -111,6 +111,17 @@ TEST(Npy, RejectsWhatItCannotRead) {
   EXPECT_NE(error_of(bad_bool).find("bool array"), std::string::npos);
 }
 
+// Found by fuzz_npy: a shape whose byte count exceeds 2^64 was cast to an integer for the message
+// (undefined behaviour); it is printed as a real number.
+TEST(Npy, AShapeLargerThanAnyFileIsAClearError) {
+  std::string header = "{'descr': '<f8', 'fortran_order': False, 'shape': (50, 777777777777769, 66, 6), }";
+  header += std::string(63 - (10 + header.size()) % 64, ' ') + "\n";
+  std::string bytes = std::string("\x93NUMPY\x01\x00", 8) + char(header.size() & 0xff) + char(header.size() >> 8) + header + "12345678";
+  const std::string err = error_of(bytes);
+  EXPECT_NE(err.find("data size 8 bytes does not match shape (50, 777777777777769, 66, 6) of float64 (1231999999"), std::string::npos)
+      << err;
+}
+
 TEST(Npy, ReadErrorsNameThePath) {
   TempDir d;
   try {

@@ -86,6 +86,10 @@ TEST(SweepSpec, MalformedSpecsNameTheFileLineAndKey) {
       {"seeds: [a]\n", "seeds: 'a' is not a seed"},
       {"axes:\n  - grid: {loss.phii: [1]}\n", "loss.phii"},
       {"colour: red\n", "colour: unknown key"},
+      // Found by fuzz_sweep_spec: invalid UTF-8 escaped as a JSON type error; a mapping where a name goes
+      // escaped as a YAML conversion error.
+      {"title: \"caf\xe9\"\n", "s.yaml:3: invalid UTF-8 at byte"},
+      {"title: {a: 1}\n", "s.yaml:3: bad conversion"},
   };
   for (const auto& [body, want] : cases) {
     d.write("s.yaml", spec_text(body));

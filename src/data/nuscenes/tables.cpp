@@ -24,7 +24,9 @@ void for_each_row(const fs::path& file, const std::function<void(od::object&, st
   if (!fs::exists(file)) throw InputError(file.string() + ": missing table");
   std::ifstream in(file, std::ios::binary);
   if (!in) throw InputError(file.string() + ": cannot read the table");
-  constexpr std::size_t kBlock = 1 << 22;
+  // Blocks of 4 MB, or the file's size for a small table (ten small tables no longer zero 40 MB).
+  std::error_code ec;
+  const std::size_t kBlock = std::min<std::size_t>(std::size_t(1) << 22, std::max<std::uintmax_t>(fs::file_size(file, ec), 1) + 1);
   std::vector<char> block(kBlock);
   std::string record;  // the current object's bytes
   od::parser parser;

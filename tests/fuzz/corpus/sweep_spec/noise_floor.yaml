@@ -1,0 +1,11 @@
+# The noise floor of the cpu profile: SelfMotion-NG with three seeds (issue 6). Seed-to-seed std here is
+# what the single-seed ablation tables are read against.
+name: noise_floor_cpu
+title: "SelfMotion-NG, three seeds (cpu profile): the noise floor"
+base: base.yaml
+axes:
+  - variants:
+      - {label: "SelfMotion-NG", set: {}, reference: {static: 0.0439, slow: 0.2656, fast: 2.1838}}
+seeds: [0, 1, 2]
+report:
+  columns: [static.mean, static.median, oracle_fgbg.static, slow.mean, slow.median, fast.mean, fast.median]

@@ -1,0 +1,17 @@
+# Issue 6's static-error comparison of static_fb100_vs_raw.yaml at twice the cpu profile's lr (0.002 for
+# 0.001), same budget: at 0.001 raw points learn no motion in 30 x 128 samples (a zero-motion predictor,
+# whose static error is ~0 by construction); at 0.002 raw points do learn in some seeds. metrics.json's
+# static_sources splits each static mean into its background-category and object-category (parked) cells,
+# and the background cells within 1 m (4 cells) of a moving one.
+name: static_fb100_vs_raw_lr2_cpu
+title: "WeakMotion-FB (100 %) against raw points at lr 0.002: static error, three seeds (cpu profile, 2x its lr)"
+base: base.yaml
+overrides:
+  train.lr: 0.002
+axes:
+  - variants:
+      - {label: "WeakMotion-FB (100 %)", set: {data.annotation_ratio: 1.0}, reference: {static: 0.0224, slow: 0.2366, fast: 1.1974, bg_acc: 0.937, fg_acc: 0.951, overall_acc: 0.938}}
+      - {label: "raw points (1 %)", set: {method: raw_points}, reference: {static: 0.086, slow: 0.502, fast: 6.093, bg_acc: 0.84, fg_acc: 0.97, overall_acc: 0.85}}
+seeds: [0, 1, 2]
+report:
+  columns: [static.mean, static_bg, static_bg_near_moving, static_fg, oracle_fgbg.static, no_zeroing.static, slow.mean, fast.mean, bg_acc, fg_acc]
