@@ -160,7 +160,6 @@ std::vector<Job> register_jobs(const RunnerOptions& o, store::Store& db, SweepSp
   return jobs;
 }
 
-// Runs `motionlab train` for a job; returns (exit code or -signal). The child dies with its parent.
 // Runs `args` (args[0]: the executable) with stdout and stderr appended to `log`; returns its exit code
 // (or -signal). The child dies with its parent.
 int run_process(std::vector<std::string> args, const fs::path& log) {

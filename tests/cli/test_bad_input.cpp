@@ -297,6 +297,7 @@ std::string substitute(std::string s, const fs::path& t) {
 TEST_F(BadInput, EveryCaseIsOneLineNamingTheFileAndFieldAndLeavesNothingBehind) {
   const auto cases = catalogue();
   EXPECT_GE(cases.size(), 40u);
+  std::printf("%zu bad-input cases\n", cases.size());
   const fs::path t = dir_->path();
   for (const auto& c : cases) {
     std::vector<std::string> args;

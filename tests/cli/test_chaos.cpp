@@ -1,5 +1,6 @@
-// Chaos: a sweep of 6 tiny runs (--jobs 2) is SIGKILLed again and again at random moments, the runner or
-// one of its training children, and restarted each time; then it finishes. It must end exactly as the same
+// Chaos: a sweep of 6 tiny runs (--jobs 2) is SIGKILLed again and again at seeded random moments (the
+// runner soon after its start, or one of its training children while it trains, then the runner), and
+// restarted each time; then it finishes. It must end exactly as the same
 // sweep run without interruption: every run done once in the store, one folder per run and nothing half
 // written, the same metrics to the last digit, and a byte-identical report.
 //
@@ -106,6 +107,15 @@ std::vector<int> children_of(int pid) {
   return out;
 }
 
+// Whether `pid` has exited (a zombie not yet reaped, or gone).
+bool ended(int pid) {
+  std::ifstream st("/proc/" + std::to_string(pid) + "/stat");
+  std::string line;
+  if (!std::getline(st, line)) return true;
+  const auto close = line.rfind(')');
+  return close == std::string::npos || close + 2 >= line.size() || line[close + 2] == 'Z';
+}
+
 // Everything below the runs folder except the logs, whose timestamps differ (one entry per folder and file).
 std::vector<std::string> run_tree(const fs::path& runs) {
   std::vector<std::string> out;
@@ -134,17 +144,25 @@ TEST(Chaos, ASweepKilledAgainAndAgainEndsAsIfNeverInterrupted) {
   int killed_runner = 0, killed_child = 0, finished_early = 0;
   for (int k = 0; k < kills; ++k) {
     const int pid = spawn_motionlab(run_args(chaos), chaos / "runner.log");
-    const int wait_ms = std::uniform_int_distribution<int>(150, 2500)(rng);
     const bool child = std::uniform_int_distribution<int>(0, 2)(rng) > 0;  // two kills in three hit a child
-    std::this_thread::sleep_for(std::chrono::milliseconds(wait_ms));
+    int wait_ms = std::uniform_int_distribution<int>(150, 2500)(rng);
     std::string victim = "runner";
     int target = pid;
     if (child) {
-      const auto kids = children_of(pid);
+      // A child is killed while it trains: wait (at most 20 s) until the runner has started one, then a
+      // random moment into its training.
+      std::vector<int> kids;
+      for (int t = 0; t < 1000 && !ended(pid) && (kids = children_of(pid)).empty(); ++t)
+        std::this_thread::sleep_for(std::chrono::milliseconds(20));
+      wait_ms = std::uniform_int_distribution<int>(0, 1500)(rng);
+      std::this_thread::sleep_for(std::chrono::milliseconds(wait_ms));
+      kids = children_of(pid);
       if (!kids.empty()) {
         target = kids[std::uniform_int_distribution<std::size_t>(0, kids.size() - 1)(rng)];
         victim = "child " + std::to_string(target);
       }
+    } else {
+      std::this_thread::sleep_for(std::chrono::milliseconds(wait_ms));
     }
     const bool alive = ::kill(target, SIGKILL) == 0;
     if (target != pid) {
@@ -156,7 +174,8 @@ TEST(Chaos, ASweepKilledAgainAndAgainEndsAsIfNeverInterrupted) {
     if (!alive || rc == 0) ++finished_early;
     else if (target == pid) ++killed_runner;
     else ++killed_child;
-    std::printf("chaos kill %2d: after %4d ms, %s%s\n", k + 1, wait_ms, victim.c_str(), alive ? "" : " (already gone)");
+    std::printf("chaos kill %2d: %s after %4d ms%s\n", k + 1, victim.c_str(), wait_ms,
+                target == pid ? "" : " of its training (then the runner)");
   }
   std::printf("chaos: %d kills of the runner, %d of a training child, %d rounds where the sweep had ended\n", killed_runner,
               killed_child, finished_early);
