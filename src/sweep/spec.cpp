@@ -123,6 +123,8 @@ SweepSpec read_sweep(const fs::path& file) {
     throw InputError(file.string() + (e.mark.line >= 0 ? ":" + std::to_string(e.mark.line + 1) : "") + ": " + e.msg);
   } catch (const nlohmann::json::exception& e) {
     throw InputError(file.string() + ": " + e.what());
+  } catch (const fs::filesystem_error& e) {
+    throw InputError(file.string() + ": " + e.code().message() + ": " + e.path1().string().substr(0, 200));
   }
 }
 
@@ -240,7 +242,21 @@ static SweepSpec read_sweep_checked(const fs::path& file) {
   return s;
 }
 
+static std::vector<Job> expand_checked(const SweepSpec& spec);
+
 std::vector<Job> expand(const SweepSpec& spec) {
+  // A value the YAML reader let through that JSON cannot hold (bytes that are no UTF-8 after YAML's escapes,
+  // found by fuzz_sweep_spec) is bad input of the spec, not a crash.
+  try {
+    return expand_checked(spec);
+  } catch (const nlohmann::json::exception& e) {
+    throw InputError(spec.file.string() + ": " + e.what());
+  } catch (const YAML::Exception& e) {
+    throw InputError(spec.file.string() + ": " + e.msg);
+  }
+}
+
+static std::vector<Job> expand_checked(const SweepSpec& spec) {
   struct Row {
     json assignment;
     std::vector<std::string> label;

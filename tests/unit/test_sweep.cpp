@@ -97,6 +97,10 @@ TEST(SweepSpec, MalformedSpecsNameTheFileLineAndKey) {
     EXPECT_NE(err.find(want), std::string::npos) << "got: " << err << "\nwant: " << want;
     EXPECT_NE(err.find("s.yaml"), std::string::npos) << err;
   }
+  // Found by fuzz_sweep_spec: a base name longer than the system allows escaped as a filesystem_error.
+  d.write("s.yaml", "name: t\nbase: " + std::string(300, 'b') + ".yaml\n");
+  const std::string err = test::input_error_of([&] { sweep::expand(sweep::read_sweep(d / "s.yaml")); });
+  EXPECT_NE(err.find("File name too long"), std::string::npos) << err;
 }
 
 // What a user runs as it is: every spec under sweeps/ expands (its base, overrides and rows resolve), its runs

@@ -221,7 +221,11 @@ Node parse_yaml(const std::string& text, const std::string& file) {
 
 Node load_config_tree(const fs::path& path) {
   std::vector<fs::path> stack;
-  return load_rec(path, stack, nullptr, "");
+  try {
+    return load_rec(path, stack, nullptr, "");
+  } catch (const fs::filesystem_error& e) {  // a base path the system refuses (found by fuzz_sweep_spec: too long)
+    throw ConfigError(path.string() + ": " + e.code().message() + ": " + e.path1().string().substr(0, 200));
+  }
 }
 
 void merge_into(Node& target, const Node& overlay) {
