@@ -11,7 +11,9 @@
 #include <exception>
 #include <filesystem>
 #include <fstream>
+#include <iterator>
 #include <string>
+#include <vector>
 
 #include "core/error.hpp"
 
@@ -31,6 +33,36 @@ inline void write_bytes(const std::filesystem::path& p, const std::uint8_t* data
   std::ofstream f(p, std::ios::binary | std::ios::trunc);
   f.write(reinterpret_cast<const char*>(data), std::streamsize(n));
 }
+
+// A valid set of files copied once into scratch()/`folder`; each input replaces one of them (the first byte
+// picks which) and put() restores it afterwards. For readers that take a folder of several files.
+class FileSet {
+ public:
+  FileSet(const std::filesystem::path& from, const std::string& folder, std::vector<std::string> names)
+      : dir_(scratch() / folder), names_(std::move(names)) {
+    std::filesystem::create_directories(dir_);
+    for (const auto& n : names_) {
+      std::ifstream in(from / n, std::ios::binary);
+      originals_.emplace_back(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
+      std::ofstream(dir_ / n, std::ios::binary) << originals_.back();
+    }
+  }
+  const std::filesystem::path& dir() const { return dir_; }
+  // Writes data[1..] over the file data[0] picks; returns its index.
+  std::size_t replace(const std::uint8_t* data, std::size_t size) const {
+    const std::size_t which = data[0] % names_.size();
+    write_bytes(dir_ / names_[which], data + 1, size - 1);
+    return which;
+  }
+  void restore(std::size_t which) const {
+    std::ofstream(dir_ / names_[which], std::ios::binary | std::ios::trunc) << originals_[which];
+  }
+
+ private:
+  std::filesystem::path dir_;
+  std::vector<std::string> names_;
+  std::vector<std::string> originals_;
+};
 
 // Runs `fn`; motionlab's own errors are the expected answer to bad bytes, anything else aborts (a finding).
 template <class F>
