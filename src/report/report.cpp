@@ -2,12 +2,14 @@
 
 #include <sqlite3.h>
 
+#include <algorithm>
 #include <cmath>
 #include <map>
 #include <sstream>
 
 #include "core/error.hpp"
 #include "core/fs.hpp"
+#include "report/claims.hpp"
 #include "report/stats.hpp"
 #include "report/text.hpp"
 #include "store/store.hpp"
@@ -49,7 +51,9 @@ std::string header_of(const std::string& c) {
       {"static_bg_near_moving", "Static from BG cells near moving objects"},
       {"oracle_fgbg.static", "Static, GT FG/BG"}, {"oracle_fgbg.slow", "Slow, GT FG/BG"},
       {"oracle_fgbg.fast", "Fast, GT FG/BG"}, {"no_zeroing.static", "Static, no BG zeroing"},
-      {"no_zeroing.slow", "Slow, no BG zeroing"}, {"no_zeroing.fast", "Fast, no BG zeroing"}};
+      {"no_zeroing.slow", "Slow, no BG zeroing"}, {"no_zeroing.fast", "Fast, no BG zeroing"},
+      {"presegnet.bg_acc", "PreSegNet BG acc (val)"}, {"presegnet.fg_acc", "PreSegNet FG acc (val)"},
+      {"presegnet.overall_acc", "PreSegNet overall acc (val)"}};
   auto it = names.find(c);
   return it == names.end() ? c : it->second;
 }
@@ -68,7 +72,8 @@ std::string paper_num(const Cell& c, const std::string& metric) { return c.has_p
 
 }  // namespace
 
-Table build_table(const fs::path& db_path, const std::string& sweep, const std::string& version) {
+Table build_table(const fs::path& db_path, const std::string& sweep, const std::string& version,
+                  const std::vector<std::string>& columns) {
   if (!fs::exists(db_path)) throw InputError(db_path.string() + ": no results database");
   store::Store db(db_path);
   const json spec = db.sweep_spec(sweep);
@@ -78,7 +83,8 @@ Table build_table(const fs::path& db_path, const std::string& sweep, const std::
   const json rep = spec.value("report", json::object());
   t.split = rep.value("split", "test");
   t.baseline = rep.value("baseline", "");
-  if (rep.contains("columns")) t.columns = rep["columns"].get<std::vector<std::string>>();
+  if (!columns.empty()) t.columns = columns;
+  else if (rep.contains("columns")) t.columns = rep["columns"].get<std::vector<std::string>>();
   else t.columns = {"static.mean", "slow.mean", "fast.mean"};
   if (rep.contains("notes")) {
     if (rep["notes"].is_array()) t.notes = rep["notes"].get<std::vector<std::string>>();
@@ -164,6 +170,31 @@ Table build_table(const fs::path& db_path, const std::string& sweep, const std::
     t.rows.push_back(r);
   }
   t.factorial = factorial_effects(spec, obs, t.columns);
+  // Calibration rows: `zero_motion` scores a prediction of no motion on the same cells (eval/metrics.hpp
+  // records it with every evaluation; the mean over the done runs, which share the test cells).
+  for (const auto& cal : rep.value("calibration", json::array())) {
+    if (cal != "zero_motion") continue;
+    Row r;
+    r.label = "Zero motion (no prediction)";
+    r.calibration = true;
+    std::map<std::string, std::vector<double>> zero;
+    for (const auto& o : obs)
+      for (const char* g : {"static", "slow", "fast"}) {
+        auto it = o.values.find(std::string("zero_motion.") + g);
+        if (it != o.values.end()) zero[std::string(g) + ".mean"].push_back(it->second);
+      }
+    for (const auto& col : t.columns) {
+      Cell c;
+      auto it = zero.find(col);
+      if (it != zero.end() && !it->second.empty()) {
+        c.n = 1;
+        for (double x : it->second) c.mean += x;
+        c.mean /= double(it->second.size());
+      }
+      r.cells.push_back(c);
+    }
+    t.rows.push_back(r);
+  }
 
   // Relative change to the baseline row (errors only) and the best value per column.
   const Row* base = nullptr;
@@ -176,6 +207,11 @@ Table build_table(const fs::path& db_path, const std::string& sweep, const std::
     for (std::size_t i = 0; i < t.rows.size(); ++i) {
       Cell& c = t.rows[i].cells[k];
       if (c.n == 0) continue;
+      if (t.rows[i].calibration) {  // a reference, not a contender: its change to the baseline but never "best"
+        if (base && base->cells[k].n > 0 && !hib && base->cells[k].mean > 0)
+          c.has_delta = true, c.delta = (c.mean - base->cells[k].mean) / base->cells[k].mean;
+        continue;
+      }
       if (base && &t.rows[i] != base && base->cells[k].n > 0 && !hib && base->cells[k].mean > 0) {
         c.has_delta = true;
         c.delta = (c.mean - base->cells[k].mean) / base->cells[k].mean;
@@ -204,7 +240,7 @@ std::string render_markdown(const Table& t) {
   for (std::size_t i = 0; i < t.columns.size(); ++i) o << "---|---|";
   o << "\n";
   for (const auto& r : t.rows) {
-    o << "| " << r.label << " | " << r.done << "/" << r.runs << " |";
+    o << "| " << r.label << " | " << (r.calibration ? std::string("-") : std::to_string(r.done) + "/" + std::to_string(r.runs)) << " |";
     for (std::size_t k = 0; k < t.columns.size(); ++k) {
       const Cell& c = r.cells[k];
       const std::string v = pm(c, t.columns[k]) + delta(c);
@@ -213,6 +249,7 @@ std::string render_markdown(const Table& t) {
     o << "\n";
   }
   if (t.factorial) o << render_factorial_markdown(*t.factorial, t.columns);
+  o << t.claims_markdown;
   for (const auto& n : t.notes) o << "\n> " << n << "\n";
   if (!t.figures.empty()) {
     o << "\n## Figures\n";
@@ -335,9 +372,20 @@ std::vector<fs::path> write_reports(const fs::path& db_path, const std::string& 
   }
   // Every table first: a sweep that does not exist writes nothing (not even the folder).
   std::vector<Table> tables;
-  for (const auto& n : names) tables.push_back(build_table(db_path, n));
+  std::vector<SweepClaims> claims;
+  for (const auto& n : names) {
+    tables.push_back(build_table(db_path, n));
+    claims.push_back(evaluate_claims(db_path, n));
+    tables.back().claims_markdown = render_claims_markdown(claims.back(), false);
+  }
   std::vector<fs::path> written;
   fs::create_directories(out);
+  // Every sweep rendered: the scoreboard of the claims of all of them.
+  const bool any_claims = std::any_of(claims.begin(), claims.end(), [](const SweepClaims& c) { return !c.claims.empty(); });
+  if (sweep.empty() && any_claims && std::find(formats.begin(), formats.end(), "md") != formats.end()) {
+    write_file_atomic(out / "paper.md", render_scoreboard(claims));
+    written.push_back(out / "paper.md");
+  }
   for (Table& t : tables) {
     const std::string& n = t.sweep;
     if (!gnuplot.empty()) t.figures = render_figures(db_path, t, out, gnuplot);

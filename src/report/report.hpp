@@ -30,6 +30,7 @@ struct Cell {
 struct Row {
   std::string label;
   int runs = 0, done = 0;
+  bool calibration = false;  // a reference row computed from the runs' metrics (report.calibration), no runs of its own
   std::vector<Cell> cells;
 };
 
@@ -40,6 +41,7 @@ struct Table {
   std::vector<std::string> notes;
   std::vector<Figure> figures;  // rendered by render_figures; linked (md) or inlined (html)
   std::optional<FactorialAnalysis> factorial;  // grid sweeps: main effects and two-way interactions
+  std::string claims_markdown;                 // the sweep's claims (claims.hpp), rendered by write_reports
 };
 
 constexpr double kSignificance = 0.05;  // Welch's p below this: a change beyond the seed noise
@@ -49,8 +51,9 @@ std::string num(double v, const std::string& metric);      // "0.1234" or "93.1%
 std::string pm(const Cell& c, const std::string& metric);  // "0.1234 ± 0.0100"; "-" without values
 
 // InputError when the database has no such sweep. `version` empty: each run's newest result; else the
-// results of that code version only.
-Table build_table(const std::filesystem::path& db, const std::string& sweep, const std::string& version = "");
+// results of that code version only. `columns` empty: the spec's report columns.
+Table build_table(const std::filesystem::path& db, const std::string& sweep, const std::string& version = "",
+                  const std::vector<std::string>& columns = {});
 
 std::string render_markdown(const Table& t);
 std::string render_latex(const Table& t);

@@ -8,6 +8,7 @@
 #include "core/error.hpp"
 #include "core/fs.hpp"
 #include "core/strings.hpp"
+#include "report/claims.hpp"
 
 namespace fs = std::filesystem;
 using nlohmann::json;
@@ -236,7 +237,13 @@ static SweepSpec read_sweep_checked(const fs::path& file) {
     }
   }
   if (root["report"]) {
-    check_keys(file, root["report"], "report", {"columns", "baseline", "split", "notes", "higher_is_better"});
+    check_keys(file, root["report"], "report", {"columns", "baseline", "split", "notes", "higher_is_better", "claims", "calibration"});
+    const auto& cal = root["report"]["calibration"];
+    if (cal) {
+      if (!cal.IsSequence()) fail(file, cal, "report.calibration", "expected a list (zero_motion)");
+      for (const auto& e : cal)
+        if (!e.IsScalar() || e.Scalar() != "zero_motion") fail(file, e, "report.calibration", "unknown calibration row (zero_motion)");
+    }
     s.report = to_json(root["report"]);
   }
   return s;
@@ -342,6 +349,15 @@ static std::vector<Job> expand_checked(const SweepSpec& spec) {
     ++row_index;
   }
   if (jobs.empty()) throw InputError(spec.file.string() + ": the sweep expands to no jobs (everything excluded?)");
+  // The claims name rows of this sweep (report/claims.hpp).
+  std::vector<std::string> labels;
+  for (const auto& j : jobs)
+    if (labels.empty() || labels.back() != j.label) labels.push_back(j.label);
+  try {
+    report::parse_claims(spec.report, labels);
+  } catch (const InputError& e) {
+    throw InputError(spec.file.string() + ": " + e.what());
+  }
   return jobs;
 }
 

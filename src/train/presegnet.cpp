@@ -17,7 +17,8 @@ namespace {
 
 // PreSegNet's validation score for model selection: FG accuracy + overall accuracy of the FG/BG map of
 // each val sample's current keyframe, by the evaluator's cell rule (non-empty ROI cells, hard categories).
-double val_score(const Context& c, model::NetworkImpl& net, const std::vector<data::CacheEntry>& entries) {
+// PreSegNet's FG/BG accuracy on the entries' current keyframes (the paper's Table 8 reads it on val).
+eval::Metrics val_accuracy(const Context& c, model::NetworkImpl& net, const std::vector<data::CacheEntry>& entries) {
   net.eval();
   torch::NoGradGuard ng;
   eval::Evaluator ev;
@@ -33,7 +34,11 @@ double val_score(const Context& c, model::NetworkImpl& net, const std::vector<da
     es.category = s.gt.category.data(), es.non_empty = s.gt.non_empty.data(), es.fgbg = fgbg.data_ptr<float>();
     ev.add(es);
   }
-  const auto m = ev.result();
+  return ev.result();
+}
+
+double val_score(const Context& c, model::NetworkImpl& net, const std::vector<data::CacheEntry>& entries) {
+  const auto m = val_accuracy(c, net, entries);
   return m.fg_acc + m.overall_acc;
 }
 
@@ -102,6 +107,12 @@ bool presegnet_stage(Context& c, const RunFolder& run) {
     const auto b = model::load_checkpoint(run.dir / "checkpoints" / "presegnet_best.pt", "presegnet");
     (*run.summary)["presegnet"]["selected_epoch"] = b.meta.value("epoch", 0);
     (*run.summary)["presegnet"]["select_score"] = b.meta.value("select_score", 0.0);
+    // The selected network's accuracy on the validation split (Table 8; the store imports it as
+    // presegnet.bg_acc / fg_acc / overall_acc).
+    if (!val_items.empty()) {
+      const auto m = val_accuracy(c, *seg_net, val_items);
+      (*run.summary)["presegnet"]["val"] = {{"bg_acc", m.bg_acc}, {"fg_acc", m.fg_acc}, {"overall_acc", m.overall_acc}};
+    }
   }
   predict_fg_masks(c, *seg_net, train_items);
   return true;

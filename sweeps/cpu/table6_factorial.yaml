@@ -4,10 +4,11 @@
 # 4 x (1 + 2) x 2 = 24 cells. The paper's rows (a)-(h) are cells of this grid and share their run ids with
 # sweeps/cpu/table6.yaml's preset spelling ((f) is l1 + past + reweight, the CVPR loss in the paper's sum).
 name: table6_factorial_cpu
-title: "Table 6 as a factorial grid: penalty x past term x reweighting x smoothness (WeakMotion-FB, 1 % masks, cpu profile)"
+title: "Table 6 as a factorial grid: penalty x past term x reweighting x smoothness (WeakMotion-FB, 1 % masks, cpu profile, bf16)"
 base: ../../experiments/cpu/weakmotion_fb.yaml
 overrides:
   model.name: selfmotionnet
+  train.precision: bf16   # as sweeps/cpu/table6.yaml
 axes:
   - grid:
       loss.penalty.name: [l2, l1, welsch_leclerc, geman_mcclure]

@@ -8,5 +8,8 @@ axes:
       - {label: "SelfMotion-NG (non-ground points)", set: {method: selfmotion_ng}, reference: {static: 0.044, slow: 0.266, fast: 2.184}}
 seeds: [0, 1, 2]
 report:
+  calibration: [zero_motion]   # the floor: the same cells scored for a prediction of no motion
   columns: [static.mean, oracle_fgbg.static, slow.mean, fast.mean]
   baseline: "raw points"
+  claims:
+    - {claim: "non-ground points beat raw points", from: "raw points", to: "SelfMotion-NG (non-ground points)", metrics: [static.mean, slow.mean, fast.mean]}

@@ -129,6 +129,13 @@ TEST(CliTrain, WeakMotionFbTrainsBothStagesAndEvaluates) {
   const auto summary = nlohmann::json::parse(read_file(run / "metrics.json"))["training"]["presegnet"];
   EXPECT_EQ(summary["selected_epoch"].get<int>(), best_epoch);
   EXPECT_DOUBLE_EQ(summary["select_score"].get<double>(), best);
+  // Table 8: the selected network's own accuracy on val, the two parts of its selection score.
+  const auto& acc = summary["val"];
+  for (const char* k : {"bg_acc", "fg_acc", "overall_acc"}) {
+    EXPECT_GE(acc[k].get<double>(), 0.0) << k;
+    EXPECT_LE(acc[k].get<double>(), 1.0) << k;
+  }
+  EXPECT_NEAR(acc["fg_acc"].get<double>() + acc["overall_acc"].get<double>(), best, 1e-12);
   // The motion-field figure data of the test sample with the most moving cells.
   const auto fig = nlohmann::json::parse(read_file(run / "bev_figure.json"));
   EXPECT_GT(fig["cells"].size(), 100u);

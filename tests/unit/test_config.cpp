@@ -376,6 +376,12 @@ TEST(ConfigErrors, FileLevelProblems) {
       << error_of(d / "dup.yaml");
   d.write("utf.yaml", "seed: 1\nmethod: \"\xff\"\n");
   EXPECT_NE(error_of(d / "utf.yaml").find("utf.yaml:2: invalid UTF-8"), std::string::npos) << error_of(d / "utf.yaml");
+  // Found by fuzz_config_yaml: valid UTF-8 text whose YAML escape "\_" yaml-cpp turns into a lone byte 0xA0
+  // escaped as a JSON type error when the config was hashed.
+  d.write("esc.yaml", "seed: 1\ndata:\n  dataset: \"a\\_b\"\n");
+  EXPECT_NE(error_of(d / "esc.yaml").find("esc.yaml:3: data.dataset: the value is no valid UTF-8 after its YAML escapes"),
+            std::string::npos)
+      << error_of(d / "esc.yaml");
   d.write("syn.yaml", "train: [1, 2\n");
   EXPECT_NE(error_of(d / "syn.yaml").find("YAML syntax error"), std::string::npos);
   d.write("tag.yaml", "train: !merge {epochs: 2}\n");

@@ -13,6 +13,7 @@
 #include "core/config/experiment.hpp"
 #include "core/error.hpp"
 #include "core/fs.hpp"
+#include "report/claims.hpp"
 #include "report/compare.hpp"
 #include "report/report.hpp"
 #include "report/stats.hpp"
@@ -90,6 +91,21 @@ TEST(SweepSpec, MalformedSpecsNameTheFileLineAndKey) {
       // escaped as a YAML conversion error.
       {"title: \"caf\xe9\"\n", "s.yaml:3: invalid UTF-8 at byte"},
       {"title: {a: 1}\n", "s.yaml:3: bad conversion"},
+      // Claims name rows of the sweep, one direction, known keys.
+      {"axes:\n  - variants: [{label: a}, {label: b}]\nreport:\n  claims:\n    - {claim: x, from: a, to: c, metric: slow.mean}\n",
+       "report.claims[0].to: no row 'c' in the sweep (rows: 'a', 'b')"},
+      {"axes:\n  - variants: [{label: a}, {label: b}]\nreport:\n  claims:\n    - {claim: x, from: a, to: b, metrics: [slow.mean, fast.mean], paper: {from: 1, to: 2}}\n",
+       "report.claims[0].paper: paper numbers need a single metric"},
+      {"axes:\n  - variants: [{label: a}, {label: b}]\nreport:\n  claims:\n    - {claim: x, from: a, to: b, metric: slow.mean, expect: smaller}\n",
+       "report.claims[0].expect: expected lower or higher"},
+      {"axes:\n  - variants: [{label: a}, {label: b}]\nreport:\n  claims:\n    - {claim: x, from: a, to: b, metric: slow.mean, paper: {from: 1, to: 2}, expect: lower}\n",
+       "report.claims[0].expect: disagrees with the paper's numbers"},
+      {"axes:\n  - variants: [{label: a}, {label: b}]\nreport:\n  claims:\n    - {claim: x, from: a, to: b, metric: slow.mean, when: now}\n",
+       "report.claims[0].when: unknown key"},
+      {"axes:\n  - variants: [{label: a}, {label: b}]\nreport:\n  claims:\n    - {claim: x, from: a, to: a, metric: slow.mean}\n",
+       "report.claims[0].to: the same row as from"},
+      {"axes:\n  - variants: [{label: a}, {label: b}]\nreport:\n  claims:\n    - {claim: x, from: a, to: b}\n",
+       "report.claims[0].metric: exactly one of metric, metrics"},
   };
   for (const auto& [body, want] : cases) {
     d.write("s.yaml", spec_text(body));
@@ -225,10 +241,10 @@ TEST(Store, ClaimsAreExclusiveImportsIdempotentAndNewerSchemasRefused) {
 namespace {
 
 // A fixed database: a sweep of three rows, two seeds each, known metrics.
-fs::path fixed_db(const test::TempDir& d) {
+fs::path fixed_db(const test::TempDir& d, const nlohmann::json& claims = nullptr) {
   const fs::path db = d / "fixed.sqlite";
   store::Store s(db);
-  const nlohmann::json spec = {
+  nlohmann::json spec = {
       {"name", "fixed"},
       {"title", "Fixed ablation"},
       {"axes", {{{"kind", "variants"},
@@ -237,6 +253,7 @@ fs::path fixed_db(const test::TempDir& d) {
                    {{"label", "(d) Chamfer-GM"}, {"reference", {{"static", 0.077}, {"slow", 0.406}, {"fast", 1.662}}}},
                    {{"label", "(h) RCCD + smooth"}, {"reference", {{"static", 0.039}}}}}}}}},
       {"report", {{"columns", {"static.mean", "slow.mean", "fast.mean", "fg_acc"}}, {"baseline", "(a) Chamfer-L2 (baseline)"}}}};
+  if (!claims.is_null()) spec["report"]["claims"] = claims;
   s.upsert_sweep("fixed", spec);
   const char* labels[3] = {"(a) Chamfer-L2 (baseline)", "(d) Chamfer-GM", "(h) RCCD + smooth"};
   const double vals[3][2][4] = {{{0.5, 0.8, 2.2, 0.90}, {0.6, 0.9, 2.4, 0.92}},
@@ -379,6 +396,100 @@ TEST(Report, LatexCompilesWhenPdflatexIsInstalled) {
                          "\\end{document}\n");
   const auto r = test::run_process({"pdflatex", "-interaction=nonstopmode", "-halt-on-error", "doc.tex"}, d.path());
   EXPECT_EQ(r.exit_code, 0) << r.out;
+}
+
+// Claims against a hand computation: the paper's direction from the rows' references, from `expect`, the
+// verdicts (reproduced, reversed, not significant, pending) by Welch's p over the seeds; the scoreboard
+// counts them, and `motionlab report` over every sweep writes it as paper.md.
+TEST(Report, ClaimsAreTestedAgainstThePapersDirection) {
+  test::TempDir d;
+  const auto db = fixed_db(d, nlohmann::json::parse(R"J([
+      {"claim": "GM beats L2", "from": "(a) Chamfer-L2 (baseline)", "to": "(d) Chamfer-GM", "metric": "static.mean"},
+      {"claim": "smoothness lowers slow and fast", "from": "(d) Chamfer-GM", "to": "(h) RCCD + smooth", "metrics": ["slow.mean"], "expect": "lower"},
+      {"claim": "a claim the data turns", "from": "(d) Chamfer-GM", "to": "(h) RCCD + smooth", "metric": "fast.mean", "paper": {"from": 1.0, "to": 2.0}},
+      {"claim": "PreSegNet", "from": "(a) Chamfer-L2 (baseline)", "to": "(h) RCCD + smooth", "metric": "presegnet.fg_acc", "expect": "higher"}
+    ])J"));
+  const auto c = report::evaluate_claims(db, "fixed");
+  ASSERT_EQ(c.claims.size(), 4u);
+  // (a) -> (d) static: paper 0.524 -> 0.077 (the rows' references); ours 0.55 +- 0.0707 -> 0.09 +- 0.0141, two
+  // seeds: p = 0.06, not significant.
+  const auto& gm = c.claims[0];
+  EXPECT_TRUE(gm.has_paper);
+  EXPECT_DOUBLE_EQ(gm.paper_from, 0.524);
+  EXPECT_DOUBLE_EQ(gm.paper_to, 0.077);
+  EXPECT_EQ(gm.expect, -1);
+  EXPECT_NEAR(gm.delta, (0.09 - 0.55) / 0.55, 1e-12);
+  EXPECT_NEAR(gm.p, report::welch_t_test(0.09, std::sqrt(0.0002), 2, 0.55, std::sqrt(0.005), 2).p, 1e-12);
+  EXPECT_EQ(gm.verdict, "not significant");
+  // (d) -> (h) slow: 0.41 -> 0.25, std 0.0141 each: t = 11.3, p = 0.008 in the expected direction.
+  EXPECT_FALSE(c.claims[1].has_paper);
+  EXPECT_NEAR(c.claims[1].p, report::welch_t_test(0.25, std::sqrt(0.0002), 2, 0.41, std::sqrt(0.0002), 2).p, 1e-12);
+  EXPECT_LT(c.claims[1].p, 0.05);
+  EXPECT_EQ(c.claims[1].verdict, "reproduced");
+  // (d) -> (h) fast 1.65 -> 1.15 against a paper that says it rises: reversed.
+  EXPECT_LT(c.claims[2].p, 0.05);
+  EXPECT_EQ(c.claims[2].verdict, "reversed");
+  // No such metric recorded: pending.
+  EXPECT_EQ(c.claims[3].a.n, 0);
+  EXPECT_EQ(c.claims[3].verdict, "pending");
+  EXPECT_EQ(c.count("reproduced"), 1);
+  const std::string board = report::render_scoreboard({c});
+  EXPECT_NE(board.find("**4 claims: 1 reproduced, 1 not significant, 1 reversed, 1 pending.**"), std::string::npos) << board;
+  EXPECT_NE(board.find("| GM beats L2 | static.mean | (a) Chamfer-L2 (baseline) | (d) Chamfer-GM | 0.5240 \u2192 0.0770 (\u221285%) |"),
+            std::string::npos) << board;
+  EXPECT_NE(board.find("| \u221284% |"), std::string::npos) << board;
+  // The sweep's own report names the claims it shows; the report over every sweep writes the scoreboard.
+  const auto files = report::write_reports(db, "", {"md"}, d / "out");
+  ASSERT_TRUE(fs::exists(d / "out" / "paper.md"));
+  EXPECT_EQ(read_file(d / "out" / "paper.md"), board);
+  const std::string own = read_file(d / "out" / "fixed.md");
+  EXPECT_NE(own.find("Shown with p < 0.05: smoothness lowers slow and fast (slow.mean)."), std::string::npos) << own;
+  // One sweep alone: no scoreboard.
+  fs::remove(d / "out" / "paper.md");
+  report::write_reports(db, "fixed", {"md"}, d / "out");
+  EXPECT_FALSE(fs::exists(d / "out" / "paper.md"));
+}
+
+// The floor row (report.calibration: [zero_motion]) is the runs' own zero-motion score of the same cells,
+// never "best", with its change to the baseline; PreSegNet's validation accuracy (Table 8) reaches the store
+// as presegnet.* metrics.
+TEST(Report, ZeroMotionRowAndPreSegNetAccuracyComeFromTheRunsMetrics) {
+  test::TempDir d;
+  const fs::path db = d / "cal.sqlite";
+  store::Store s(db);
+  s.upsert_sweep("cal", {{"name", "cal"},
+                         {"axes", {{{"kind", "variants"}, {"variants", {{{"label", "A"}}, {{"label", "B"}}}}}}},
+                         {"report", {{"columns", {"static.mean", "fast.mean", "presegnet.fg_acc"}}, {"baseline", "A"},
+                                     {"calibration", {"zero_motion"}}}}});
+  for (int r = 0; r < 2; ++r)
+    for (int k = 0; k < 2; ++k) {
+      const std::string id = "c" + std::to_string(r) + std::to_string(k);
+      s.add_sweep_run("cal", id, "g" + std::to_string(r), r, r ? "B" : "A", k, nlohmann::json::object());
+      d.write(id + "/metrics.json",
+              nlohmann::json{{"split", "test"},
+                             {"static", {{"count", 10}, {"mean", 0.1 + 0.01 * k}, {"median", 0.0}}},
+                             {"fast", {{"count", 10}, {"mean", 2.0 - r}, {"median", 1.0}}},
+                             {"zero_motion", {{"static", 0.0}, {"slow", 3.0}, {"fast", 10.0}}},
+                             {"training", {{"presegnet", {{"val", {{"bg_acc", 0.9}, {"fg_acc", 0.8 + 0.1 * r}, {"overall_acc", 0.88}}}}}}}}
+                  .dump());
+      d.write(id + "/status.json", R"({"state": "done"})");
+      s.import_run(id, d / id);
+    }
+  const auto t = report::build_table(db, "cal");
+  ASSERT_EQ(t.rows.size(), 3u);
+  const auto& zero = t.rows[2];
+  EXPECT_TRUE(zero.calibration);
+  EXPECT_EQ(zero.label, "Zero motion (no prediction)");
+  EXPECT_DOUBLE_EQ(zero.cells[0].mean, 0.0);
+  EXPECT_DOUBLE_EQ(zero.cells[1].mean, 10.0);
+  EXPECT_NEAR(zero.cells[1].delta, (10.0 - 2.0) / 2.0, 1e-12);
+  EXPECT_FALSE(zero.cells[0].best);  // zero motion has no static error, but it is the floor, not a method
+  EXPECT_TRUE(t.rows[0].cells[0].best);
+  EXPECT_EQ(zero.cells[2].n, 0);
+  EXPECT_NEAR(t.rows[1].cells[2].mean, 0.9, 1e-12);
+  EXPECT_EQ(t.rows[1].cells[2].n, 2);
+  const std::string md = report::render_markdown(t);
+  EXPECT_NE(md.find("| Zero motion (no prediction) | - | 0.0000"), std::string::npos) << md;
 }
 
 TEST(Report, UnknownSweepOrFormatIsAnError) {

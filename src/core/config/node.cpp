@@ -77,6 +77,12 @@ Node convert(const YAML::Node& y, const Origin& base_origin, const std::string& 
       n.kind = Node::Kind::kScalar;
       n.scalar = y.Scalar();
       n.quoted = tag == "!";
+      // yaml-cpp writes some escapes ("\_", "\N", "\xA0" in double quotes) as single Latin-1 bytes: a
+      // value that is no UTF-8 after the escapes is refused here, not where it is turned into JSON (found by
+      // fuzz_config_yaml).
+      if (find_invalid_utf8(n.scalar))
+        throw ConfigError(n.origin.where() + ": " + (path.empty() ? "<top level>" : path) +
+                          ": the value is no valid UTF-8 after its YAML escapes");
       break;
     case YAML::NodeType::Sequence:
       n.kind = Node::Kind::kSequence;
