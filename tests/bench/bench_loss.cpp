@@ -5,6 +5,8 @@
 
 #include "core/process.hpp"
 #include "loss/motion_loss.hpp"
+#include "loss/nn.hpp"
+#include "loss/nn_dense.hpp"
 
 using namespace motionlab;
 
@@ -43,6 +45,33 @@ void BM_RCCDSmooth(benchmark::State& state) {
   state.SetItemsProcessed(state.iterations() * n);
 }
 BENCHMARK(BM_RCCDSmooth)->Arg(6000)->Arg(12000)->Arg(48000)->Unit(benchmark::kMillisecond)->UseRealTime();
+
+// One Chamfer direction's neighbour search at N points per frame: the KD-tree (build + query, 2 threads)
+// against the dense brute force that the GPU path uses (on the CPU here; on a GPU in scripts/device-check.sh).
+void BM_NearestKdTree(benchmark::State& state) {
+  const int n = int(state.range(0));
+  const torch::Tensor p = objects(n, 1.0, 1).contiguous(), q = objects(n, 0.0, 1).contiguous();
+  std::vector<std::int64_t> idx(static_cast<std::size_t>(n));
+  for (auto _ : state) {
+    loss::PointIndex index(p.data_ptr<float>(), std::size_t(n));
+    index.nearest(q.data_ptr<float>(), std::size_t(n), idx.data(), nullptr, 2);
+    benchmark::DoNotOptimize(idx.data());
+  }
+  state.SetItemsProcessed(state.iterations() * n);
+}
+BENCHMARK(BM_NearestKdTree)->Arg(12000)->Unit(benchmark::kMillisecond)->UseRealTime();
+
+void BM_NearestDense(benchmark::State& state) {
+  const int n = int(state.range(0));
+  at::set_num_threads(2);
+  const torch::Tensor p = objects(n, 1.0, 1), q = objects(n, 0.0, 1);
+  for (auto _ : state) {
+    auto r = loss::nearest_dense(p, q);
+    benchmark::DoNotOptimize(r.first.data_ptr());
+  }
+  state.SetItemsProcessed(state.iterations() * n);
+}
+BENCHMARK(BM_NearestDense)->Arg(12000)->Unit(benchmark::kMillisecond)->UseRealTime();
 
 }  // namespace
 
