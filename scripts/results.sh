@@ -5,7 +5,7 @@
 #                                          config, training curves, BEV figure) to report/runs/<run id>/
 #   scripts/results.sh restore              copy them back into results/runs (folders that exist there are
 #                                          left alone) and import them into results/motionlab.sqlite with
-#                                          `motionlab sweep collect` for every spec under sweeps/cpu and the demo
+#                                          `motionlab sweep collect` for each sweep with a report in report/
 #
 # A restored run is done for `sweep run` (it is skipped) and for `report`; it has no checkpoints, so
 # `eval RUN_DIR` and `model run` need it trained again. The run folders' data hash must match the dataset's:
@@ -45,7 +45,12 @@ case "$cmd" in
       n=$((n + 1))
     done
     echo "restored $n run folders into $runs/"
-    for spec in sweeps/cpu/*.yaml sweeps/demo.yaml; do
+    # The sweeps that have a committed report (report/<name>.md), each through the spec that names it.
+    for md in report/*.md; do
+      name=$(basename "$md" .md)
+      [ "$name" = paper ] && continue
+      spec=$(grep -l -x "name: $name" sweeps/*.yaml sweeps/*/*.yaml | head -1 || true)
+      [ -n "$spec" ] || { echo "warning: no spec under sweeps/ names $name" >&2; continue; }
       "$motionlab" sweep collect "$spec" > /dev/null
     done
     echo "imported into the store; render with: $motionlab report"

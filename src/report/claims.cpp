@@ -60,12 +60,17 @@ std::string change_text(double delta, bool relative, const std::string& metric) 
 // accuracies and wherever the `from` value is 0.
 bool relative_change(const std::string& metric, double from) { return !higher_is_better(metric) && from != 0; }
 
+std::string p_of(double p) {
+  char b[24];
+  if (p < 0.001) std::snprintf(b, sizeof b, "%.1e", p);
+  else std::snprintf(b, sizeof b, "%.3f", p);
+  return b;
+}
+
+// "0.012 (raw 0.065)" for a test on the log scale, "0.012" otherwise.
 std::string p_text(const ClaimResult& c) {
   if (!c.has_p) return "-";
-  char b[24];
-  if (c.p < 0.001) std::snprintf(b, sizeof b, "%.1e", c.p);
-  else std::snprintf(b, sizeof b, "%.3f", c.p);
-  return b;
+  return c.log_scale ? p_of(c.p) + " (raw " + p_of(c.p_raw) + ")" : p_of(c.p);
 }
 
 // Natural order: "table2" before "table10".
@@ -195,7 +200,24 @@ SweepClaims evaluate_claims(const fs::path& db_path, const std::string& sweep) {
     }
     if (c.a.n >= 2 && c.b.n >= 2) {
       c.has_p = true;
-      c.p = welch_t_test(c.b.mean, c.b.std, c.b.n, c.a.mean, c.a.std, c.a.n).p;
+      c.p_raw = welch_t_test(c.b.mean, c.b.std, c.b.n, c.a.mean, c.a.std, c.a.n).p;
+      c.p = c.p_raw;
+      const auto positive = [](const std::vector<double>& v) {
+        return std::all_of(v.begin(), v.end(), [](double x) { return x > 0; });
+      };
+      if (!higher_is_better(c.metric) && positive(c.a.values) && positive(c.b.values)) {
+        const auto log_stats = [](const std::vector<double>& v) {
+          double m = 0, ss = 0;
+          for (double x : v) m += std::log(x);
+          m /= double(v.size());
+          for (double x : v) ss += (std::log(x) - m) * (std::log(x) - m);
+          return std::pair<double, double>{m, std::sqrt(ss / double(v.size() - 1))};
+        };
+        const auto [ma, sa] = log_stats(c.a.values);
+        const auto [mb, sb] = log_stats(c.b.values);
+        c.log_scale = true;
+        c.p = welch_t_test(mb, sb, int(c.b.values.size()), ma, sa, int(c.a.values.size())).p;
+      }
     }
     if (!c.has_p) c.verdict = "pending";
     else if (!(c.p < kSignificance)) c.verdict = "not significant";
@@ -223,7 +245,7 @@ std::string render_claims_markdown(const SweepClaims& s, bool heading) {
     for (std::size_t i = 0; i < shown.size(); ++i) o << (i ? "; " : " ") << shown[i];
     o << ".";
   }
-  o << "\n\n| Claim | Metric | From | To | Paper | This benchmark | Change | Welch p | Verdict |\n|---|---|---|---|---|---|---|---|---|\n";
+  o << "\n\n| Claim | Metric | From | To | Paper | This benchmark | Change | p | Verdict |\n|---|---|---|---|---|---|---|---|---|\n";
   for (const auto& c : s.claims) {
     std::string paper;
     if (c.has_paper)
@@ -261,7 +283,9 @@ std::string render_scoreboard(const std::vector<SweepClaims>& all) {
        "from its tables; this benchmark's is mean \u00b1 std over seeds (n runs) of the two rows. Verdict: "
        "**reproduced** = the paper's direction with Welch's p < 0.05 over the seeds; **reversed** = the opposite "
        "direction with p < 0.05; not significant = p >= 0.05; pending = a row with fewer than two seeds done. "
-       "Errors are relative changes, accuracies absolute changes in points.\n\n";
+       "Errors are relative changes, tested by Welch's t-test on the logarithms of the per-seed values (the ratio "
+       "of the two rows; an error's seed noise grows with its mean), with the raw-scale p beside it; accuracies "
+       "are absolute changes in points, tested on the values.\n\n";
   o << "**" << n << " claims: " << rep << " reproduced, " << ns << " not significant, " << rev << " reversed, " << pen
     << " pending.**\n\n| Sweep | Claims | Reproduced | Not significant | Reversed | Pending |\n|---|---|---|---|---|---|\n";
   for (const auto* s : order)

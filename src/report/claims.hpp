@@ -3,6 +3,9 @@
 // store's results: the paper's change (from the rows' `reference` numbers, an explicit `paper: {from, to}`,
 // or only its direction, `expect: lower | higher`), this benchmark's change with mean +- std over seeds,
 // Welch's p over the two rows' seeds and a verdict:
+// For an error (a positive quantity whose claims are relative changes, and whose seed noise grows with its
+// mean) the test runs on the logarithms of the per-seed values, i.e. on the ratio of the two rows; for an
+// accuracy on the values themselves. The raw-scale Welch p is reported beside it.
 //   reproduced       the paper's direction with p < 0.05
 //   reversed         the opposite direction with p < 0.05
 //   not significant  p >= 0.05
@@ -29,7 +32,9 @@ struct ClaimResult {
   bool has_delta = false;
   double delta = 0;  // relative change (b - a) / a, or the absolute one when a is 0
   bool has_p = false;
-  double p = 1;
+  double p = 1;          // the test that decides (log scale for errors, see above)
+  double p_raw = 1;      // Welch's p on the values themselves
+  bool log_scale = false;
   std::string verdict;  // reproduced | not significant | reversed | pending
 };
 

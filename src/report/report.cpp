@@ -153,6 +153,7 @@ Table build_table(const fs::path& db_path, const std::string& sweep, const std::
       auto it = a.values.find(col);
       if (it != a.values.end() && !it->second.empty()) {
         const auto& v = it->second;
+        c.values = v;
         c.n = int(v.size());
         for (double x : v) c.mean += x;
         c.mean /= double(c.n);

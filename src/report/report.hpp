@@ -18,6 +18,7 @@ namespace motionlab::report {
 struct Cell {
   int n = 0;
   double mean = 0, std = 0;
+  std::vector<double> values;  // per run, in seed order
   bool has_paper = false;
   double paper = 0;
   bool has_delta = false;

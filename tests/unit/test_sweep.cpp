@@ -407,23 +407,30 @@ TEST(Report, ClaimsAreTestedAgainstThePapersDirection) {
       {"claim": "GM beats L2", "from": "(a) Chamfer-L2 (baseline)", "to": "(d) Chamfer-GM", "metric": "static.mean"},
       {"claim": "smoothness lowers slow and fast", "from": "(d) Chamfer-GM", "to": "(h) RCCD + smooth", "metrics": ["slow.mean"], "expect": "lower"},
       {"claim": "a claim the data turns", "from": "(d) Chamfer-GM", "to": "(h) RCCD + smooth", "metric": "fast.mean", "paper": {"from": 1.0, "to": 2.0}},
-      {"claim": "PreSegNet", "from": "(a) Chamfer-L2 (baseline)", "to": "(h) RCCD + smooth", "metric": "presegnet.fg_acc", "expect": "higher"}
+      {"claim": "PreSegNet", "from": "(a) Chamfer-L2 (baseline)", "to": "(h) RCCD + smooth", "metric": "presegnet.fg_acc", "expect": "higher"},
+      {"claim": "the head finds more FG", "from": "(a) Chamfer-L2 (baseline)", "to": "(h) RCCD + smooth", "metric": "fg_acc", "expect": "higher"}
     ])J"));
   const auto c = report::evaluate_claims(db, "fixed");
-  ASSERT_EQ(c.claims.size(), 4u);
-  // (a) -> (d) static: paper 0.524 -> 0.077 (the rows' references); ours 0.55 +- 0.0707 -> 0.09 +- 0.0141, two
-  // seeds: p = 0.06, not significant.
+  ASSERT_EQ(c.claims.size(), 5u);
+  // (a) -> (d) static: paper 0.524 -> 0.077 (the rows' references); ours 0.5, 0.6 -> 0.08, 0.10. On the raw
+  // values two seeds give p = 0.06 (L2's spread is 5x GM's); on their logarithms (the ratio of the rows, as the
+  // paper quotes it) the spreads are alike and p < 0.01.
   const auto& gm = c.claims[0];
   EXPECT_TRUE(gm.has_paper);
   EXPECT_DOUBLE_EQ(gm.paper_from, 0.524);
   EXPECT_DOUBLE_EQ(gm.paper_to, 0.077);
   EXPECT_EQ(gm.expect, -1);
   EXPECT_NEAR(gm.delta, (0.09 - 0.55) / 0.55, 1e-12);
-  EXPECT_NEAR(gm.p, report::welch_t_test(0.09, std::sqrt(0.0002), 2, 0.55, std::sqrt(0.005), 2).p, 1e-12);
-  EXPECT_EQ(gm.verdict, "not significant");
-  // (d) -> (h) slow: 0.41 -> 0.25, std 0.0141 each: t = 11.3, p = 0.008 in the expected direction.
+  EXPECT_NEAR(gm.p_raw, report::welch_t_test(0.09, std::sqrt(0.0002), 2, 0.55, std::sqrt(0.005), 2).p, 1e-12);
+  EXPECT_GT(gm.p_raw, 0.05);
+  ASSERT_TRUE(gm.log_scale);
+  const double la = (std::log(0.5) + std::log(0.6)) / 2, lb = (std::log(0.08) + std::log(0.10)) / 2;
+  const double sa = std::abs(std::log(0.6) - std::log(0.5)) / std::sqrt(2.0), sb = std::abs(std::log(0.10) - std::log(0.08)) / std::sqrt(2.0);
+  EXPECT_NEAR(gm.p, report::welch_t_test(lb, sb, 2, la, sa, 2).p, 1e-12);
+  EXPECT_LT(gm.p, 0.01);
+  EXPECT_EQ(gm.verdict, "reproduced");
+  // (d) -> (h) slow: 0.40, 0.42 -> 0.24, 0.26 in the expected direction.
   EXPECT_FALSE(c.claims[1].has_paper);
-  EXPECT_NEAR(c.claims[1].p, report::welch_t_test(0.25, std::sqrt(0.0002), 2, 0.41, std::sqrt(0.0002), 2).p, 1e-12);
   EXPECT_LT(c.claims[1].p, 0.05);
   EXPECT_EQ(c.claims[1].verdict, "reproduced");
   // (d) -> (h) fast 1.65 -> 1.15 against a paper that says it rises: reversed.
@@ -432,18 +439,23 @@ TEST(Report, ClaimsAreTestedAgainstThePapersDirection) {
   // No such metric recorded: pending.
   EXPECT_EQ(c.claims[3].a.n, 0);
   EXPECT_EQ(c.claims[3].verdict, "pending");
-  EXPECT_EQ(c.count("reproduced"), 1);
+  // An accuracy is tested on its values: 0.90, 0.92 -> 0.96, 0.94, t = 2.83 on 2 degrees of freedom.
+  EXPECT_FALSE(c.claims[4].log_scale);
+  EXPECT_NEAR(c.claims[4].p, report::welch_t_test(0.95, std::sqrt(0.0002), 2, 0.91, std::sqrt(0.0002), 2).p, 1e-12);
+  EXPECT_EQ(c.claims[4].verdict, "not significant");
+  EXPECT_EQ(c.count("reproduced"), 2);
   const std::string board = report::render_scoreboard({c});
-  EXPECT_NE(board.find("**4 claims: 1 reproduced, 1 not significant, 1 reversed, 1 pending.**"), std::string::npos) << board;
+  EXPECT_NE(board.find("**5 claims: 2 reproduced, 1 not significant, 1 reversed, 1 pending.**"), std::string::npos) << board;
   EXPECT_NE(board.find("| GM beats L2 | static.mean | (a) Chamfer-L2 (baseline) | (d) Chamfer-GM | 0.5240 \u2192 0.0770 (\u221285%) |"),
             std::string::npos) << board;
-  EXPECT_NE(board.find("| \u221284% |"), std::string::npos) << board;
+  EXPECT_NE(board.find("| \u221284% | "), std::string::npos) << board;
+  EXPECT_NE(board.find(" (raw 0.06"), std::string::npos) << board;
   // The sweep's own report names the claims it shows; the report over every sweep writes the scoreboard.
   const auto files = report::write_reports(db, "", {"md"}, d / "out");
   ASSERT_TRUE(fs::exists(d / "out" / "paper.md"));
   EXPECT_EQ(read_file(d / "out" / "paper.md"), board);
   const std::string own = read_file(d / "out" / "fixed.md");
-  EXPECT_NE(own.find("Shown with p < 0.05: smoothness lowers slow and fast (slow.mean)."), std::string::npos) << own;
+  EXPECT_NE(own.find("Shown with p < 0.05: GM beats L2 (static.mean); smoothness lowers slow and fast (slow.mean)."), std::string::npos) << own;
   // One sweep alone: no scoreboard.
   fs::remove(d / "out" / "paper.md");
   report::write_reports(db, "fixed", {"md"}, d / "out");
