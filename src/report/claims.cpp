@@ -201,23 +201,7 @@ SweepClaims evaluate_claims(const fs::path& db_path, const std::string& sweep) {
     if (c.a.n >= 2 && c.b.n >= 2) {
       c.has_p = true;
       c.p_raw = welch_t_test(c.b.mean, c.b.std, c.b.n, c.a.mean, c.a.std, c.a.n).p;
-      c.p = c.p_raw;
-      const auto positive = [](const std::vector<double>& v) {
-        return std::all_of(v.begin(), v.end(), [](double x) { return x > 0; });
-      };
-      if (!higher_is_better(c.metric) && positive(c.a.values) && positive(c.b.values)) {
-        const auto log_stats = [](const std::vector<double>& v) {
-          double m = 0, ss = 0;
-          for (double x : v) m += std::log(x);
-          m /= double(v.size());
-          for (double x : v) ss += (std::log(x) - m) * (std::log(x) - m);
-          return std::pair<double, double>{m, std::sqrt(ss / double(v.size() - 1))};
-        };
-        const auto [ma, sa] = log_stats(c.a.values);
-        const auto [mb, sb] = log_stats(c.b.values);
-        c.log_scale = true;
-        c.p = welch_t_test(mb, sb, int(c.b.values.size()), ma, sa, int(c.a.values.size())).p;
-      }
+      c.p = change_p(c.a, c.b, c.metric, &c.log_scale);
     }
     if (!c.has_p) c.verdict = "pending";
     else if (!(c.p < kSignificance)) c.verdict = "not significant";

@@ -91,7 +91,7 @@ Comparison compare_versions(const fs::path& db, const std::string& sweep, const 
       if (x.n > 0 && y.n > 0 && x.mean != 0) cell.has_delta = true, cell.delta = (y.mean - x.mean) / std::abs(x.mean);
       if (x.n >= 2 && y.n >= 2) {
         cell.has_p = true;
-        cell.p = welch_t_test(y.mean, y.std, y.n, x.mean, x.std, x.n).p;
+        cell.p = change_p(x, y, c.columns[k]);  // errors on the log scale, as the tables
         if (cell.p < kSignificance && y.mean != x.mean) {
           const bool up = y.mean > x.mean;
           cell.flag = up == higher_is_better(c.columns[k]) ? -1 : 1;
@@ -109,7 +109,7 @@ std::string render_comparison(const Comparison& c) {
   std::ostringstream o;
   o << "# " << c.title << ": " << c.before << " -> " << c.after << "\n\n";
   o << "Split: " << c.split << ". Mean ± std over seeds (n runs) at each code version; the relative change and "
-    << "Welch's p over the seeds; **worse** / *better*: moved beyond the seed noise (p < 0.05). Rows with one seed "
+    << "Welch's p over the seeds (errors: on their logarithms); **worse** / *better*: moved beyond the seed noise (p < 0.05). Rows with one seed "
     << "per version cannot be tested.\n\n";
   o << "| Row |";
   for (const auto& col : c.columns) o << " " << col << " " << c.before << " | " << c.after << " | change |";

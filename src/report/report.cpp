@@ -21,6 +21,27 @@ namespace motionlab::report {
 
 bool higher_is_better(const std::string& metric) { return metric.find("acc") != std::string::npos; }
 
+double change_p(const Cell& from, const Cell& to, const std::string& metric, bool* log_scale) {
+  const auto positive = [](const std::vector<double>& v) {
+    return v.size() >= 2 && std::all_of(v.begin(), v.end(), [](double x) { return x > 0; });
+  };
+  if (log_scale) *log_scale = false;
+  if (!higher_is_better(metric) && positive(from.values) && positive(to.values)) {
+    const auto log_stats = [](const std::vector<double>& v) {
+      double m = 0, ss = 0;
+      for (double x : v) m += std::log(x);
+      m /= double(v.size());
+      for (double x : v) ss += (std::log(x) - m) * (std::log(x) - m);
+      return std::pair<double, double>{m, std::sqrt(ss / double(v.size() - 1))};
+    };
+    const auto [mf, sf] = log_stats(from.values);
+    const auto [mt, st] = log_stats(to.values);
+    if (log_scale) *log_scale = true;
+    return welch_t_test(mt, st, int(to.values.size()), mf, sf, int(from.values.size())).p;
+  }
+  return welch_t_test(to.mean, to.std, to.n, from.mean, from.std, from.n).p;
+}
+
 std::string num(double v, const std::string& metric) {
   char b[32];
   if (higher_is_better(metric)) std::snprintf(b, sizeof b, "%.1f%%", 100 * v);
@@ -218,7 +239,7 @@ Table build_table(const fs::path& db_path, const std::string& sweep, const std::
         c.delta = (c.mean - base->cells[k].mean) / base->cells[k].mean;
         if (c.n >= 2 && base->cells[k].n >= 2) {
           c.has_p = true;
-          c.p = welch_t_test(c.mean, c.std, c.n, base->cells[k].mean, base->cells[k].std, base->cells[k].n).p;
+          c.p = change_p(base->cells[k], c, t.columns[k]);
         }
       }
       if (best < 0 || (hib ? c.mean > t.rows[std::size_t(best)].cells[k].mean : c.mean < t.rows[std::size_t(best)].cells[k].mean))
@@ -233,7 +254,7 @@ std::string render_markdown(const Table& t) {
   std::ostringstream o;
   o << "# " << t.title << "\n\n";
   o << "Split: " << t.split << ". Mean ± std over seeds (n runs); errors in metres at 1 s; the paper's value beside each; "
-    << "relative change to the baseline row in brackets (n.s.: not significant, Welch's t-test over the seeds, p >= 0.05); "
+    << "relative change to the baseline row in brackets (n.s.: not significant, Welch's t-test over the seeds on the logarithms of the errors, p >= 0.05); "
     << "best value per column in bold.\n\n";
   o << "| Row | n |";
   for (const auto& c : t.columns) o << " " << header_of(c) << " | paper |";
@@ -284,7 +305,7 @@ std::string render_latex(const Table& t) {
   }
   o << "\\bottomrule\n\\end{tabular}\n\\caption{" << tex_escape(t.title)
     << ". Mean $\\pm$ std over seeds; relative change to the baseline in brackets (n.s.: not significant, Welch's "
-       "$t$-test over the seeds, $p \\geq 0.05$); best in bold.}\n\\end{table}\n";
+       "$t$-test over the seeds on the logarithms of the errors, $p \\geq 0.05$); best in bold.}\n\\end{table}\n";
   if (t.factorial) o << render_factorial_latex(*t.factorial, t.columns);
   return o.str();
 }
@@ -297,7 +318,7 @@ std::string render_html(const Table& t) {
     << ".best{font-weight:bold}.chart{margin-top:2em}</style></head><body>\n";
   o << "<h1>" << html_escape(t.title) << "</h1>\n<p>Split: " << html_escape(t.split)
     << ". Mean &plusmn; std over seeds; errors in metres at 1 s; paper values in grey; relative change to the baseline "
-       "in brackets (n.s.: not significant, Welch's t-test over the seeds, p &ge; 0.05); best per column in bold.</p>\n<table><tr><th>Row</th><th>n</th>";
+       "in brackets (n.s.: not significant, Welch's t-test over the seeds on the logarithms of the errors, p &ge; 0.05); best per column in bold.</p>\n<table><tr><th>Row</th><th>n</th>";
   for (const auto& c : t.columns) o << "<th>" << html_escape(header_of(c)) << "</th><th class=\"paper\">paper</th>";
   o << "</tr>\n";
   for (const auto& r : t.rows) {

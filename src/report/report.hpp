@@ -48,6 +48,11 @@ struct Table {
 constexpr double kSignificance = 0.05;  // Welch's p below this: a change beyond the seed noise
 
 bool higher_is_better(const std::string& metric);          // accuracies; errors are lower-is-better
+
+// Welch's two-sided p of the change from row `from` to row `to` (both n >= 2). For an error whose per-seed
+// values are all positive the test runs on their logarithms (the ratio of the rows: an error's seed noise
+// grows with its mean) and *log_scale is set; otherwise on the values.
+double change_p(const Cell& from, const Cell& to, const std::string& metric, bool* log_scale = nullptr);
 std::string num(double v, const std::string& metric);      // "0.1234" or "93.1%"
 std::string pm(const Cell& c, const std::string& metric);  // "0.1234 ± 0.0100"; "-" without values
 

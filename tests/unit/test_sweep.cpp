@@ -318,13 +318,19 @@ TEST(Report, TablesMatchTheGoldenFiles) {
   EXPECT_NEAR(t.rows[0].cells[0].mean, 0.55, 1e-12);
   EXPECT_NEAR(t.rows[0].cells[0].std, std::sqrt(0.005), 1e-12);
   EXPECT_NEAR(t.rows[1].cells[0].delta, (0.09 - 0.55) / 0.55, 1e-12);
-  // Welch's t-test of each row's seeds against the baseline's: two seeds leave ~1 degree of freedom, so even
-  // the -84 % static change is not significant at 5 % (t = 9.0, p = 0.06) and is marked "n.s.".
+  // Welch's t-test of each row's seeds against the baseline's, on the logarithms of the errors: the -84 %
+  // static change (0.5, 0.6 -> 0.08, 0.10) has p < 0.01 there, where the raw values (L2's spread 5x GM's)
+  // would give 0.06 on ~1 degree of freedom.
   EXPECT_FALSE(t.rows[0].cells[0].has_p);
   ASSERT_TRUE(t.rows[1].cells[0].has_p);
-  EXPECT_NEAR(t.rows[1].cells[0].p, report::welch_t_test(0.09, std::sqrt(0.0002), 2, 0.55, std::sqrt(0.005), 2).p, 1e-12);
-  EXPECT_GT(t.rows[1].cells[0].p, 0.05);
-  EXPECT_LT(t.rows[1].cells[0].p, 0.10);
+  bool log_scale = false;
+  EXPECT_NEAR(t.rows[1].cells[0].p, report::change_p(t.rows[0].cells[0], t.rows[1].cells[0], "static.mean", &log_scale), 1e-12);
+  EXPECT_TRUE(log_scale);
+  EXPECT_LT(t.rows[1].cells[0].p, 0.01);
+  EXPECT_GT(report::welch_t_test(0.09, std::sqrt(0.0002), 2, 0.55, std::sqrt(0.005), 2).p, 0.05);
+  // An accuracy is tested on its values.
+  report::change_p(t.rows[0].cells[3], t.rows[1].cells[3], "fg_acc", &log_scale);
+  EXPECT_FALSE(log_scale);
   EXPECT_TRUE(t.rows[2].cells[0].best);
   EXPECT_TRUE(t.rows[2].cells[3].best);  // accuracy: the highest is best
   check_golden(report::render_markdown(t), "fixed.md");
