@@ -33,3 +33,8 @@ report:
   notes:
     - "Synthetic data at the cpu profile (128 x 128 grid, half-width network, 6 epochs, 2 seeds): compare the relative changes with the paper's, not the absolute errors."
     - "Paper values: Table 6 (nuScenes, WeakMotion-FB with 1 % masks, 80 epochs)."
+  calibration: [zero_motion]
+  claims:
+    - {claim: "GM beats L2", from: "(a) Chamfer-L2 (baseline)", to: "(d) Chamfer-GM", metrics: [static.mean, slow.mean, fast.mean]}
+    - {claim: "RCCD + smooth beats L2", from: "(a) Chamfer-L2 (baseline)", to: "(h) RCCD + smooth", metrics: [static.mean, slow.mean, fast.mean]}
+    - {claim: "smoothness lowers every group", from: "(g) RCCD", to: "(h) RCCD + smooth", metrics: [static.mean, slow.mean, fast.mean]}

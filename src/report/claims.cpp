@@ -228,6 +228,8 @@ std::string render_claims_markdown(const SweepClaims& s, bool heading) {
     o << " Shown with p < 0.05:";
     for (std::size_t i = 0; i < shown.size(); ++i) o << (i ? "; " : " ") << shown[i];
     o << ".";
+  } else if (s.count("pending") < int(s.claims.size())) {
+    o << " None of them shows with p < 0.05.";
   }
   o << "\n\n| Claim | Metric | From | To | Paper | This benchmark | Change | p | Verdict |\n|---|---|---|---|---|---|---|---|---|\n";
   for (const auto& c : s.claims) {
