@@ -12,5 +12,5 @@ cmake --build --preset release -j "$(nproc)" --target motionlab
 if [ $# -gt 0 ]; then
   exec ./build/release/motionlab "$@"
 fi
-# The default job: synthetic dataset -> sample cache -> the demo sweep (Table 6 rows a, d, g, h) -> report/.
+# The default job: synthetic dataset -> sample cache -> the demo sweep (Table 6 rows a and h) -> report/.
 exec ./build/release/motionlab demo
