@@ -161,21 +161,27 @@ SweepClaims evaluate_claims(const fs::path& db_path, const std::string& sweep) {
   out.title = spec.value("title", sweep);
   const json rep = spec.value("report", json::object());
   if (!rep.contains("claims")) return out;
-  // The claims' metrics as the table's columns; every registered row is a row of the table (pending ones too).
+  // One table with the claims' metrics as its columns (every registered row is a row, pending ones too);
+  // its row labels then check the stored claims.
   std::vector<std::string> columns;
-  std::vector<std::string> all_labels;
-  {
-    const Table probe = build_table(db_path, sweep, "", {"static.mean"});
-    for (const auto& r : probe.rows) all_labels.push_back(r.label);
+  for (const auto& c : rep["claims"].is_array() ? rep["claims"] : json::array()) {
+    if (!c.is_object()) continue;
+    std::vector<json> names;
+    if (c.contains("metric")) names.push_back(c["metric"]);
+    if (c.contains("metrics") && c["metrics"].is_array()) names.insert(names.end(), c["metrics"].begin(), c["metrics"].end());
+    for (const auto& m : names)
+      if (m.is_string() && std::find(columns.begin(), columns.end(), m.get<std::string>()) == columns.end())
+        columns.push_back(m.get<std::string>());
   }
+  if (columns.empty()) columns.push_back("static.mean");  // malformed claims: parse_claims below names the problem
+  const Table t = build_table(db_path, sweep, "", columns);
+  std::vector<std::string> all_labels;
+  for (const auto& r : t.rows) all_labels.push_back(r.label);
   try {
     out.claims = parse_claims(rep, all_labels);
   } catch (const InputError& e) {
     throw InputError("sweep " + sweep + " (as stored): " + e.what() + " (run `motionlab sweep collect SPEC` after editing it)");
   }
-  for (const auto& c : out.claims)
-    if (std::find(columns.begin(), columns.end(), c.metric) == columns.end()) columns.push_back(c.metric);
-  const Table t = build_table(db_path, sweep, "", columns);
   auto cell = [&](const std::string& label, const std::string& metric) {
     const auto k = std::size_t(std::find(columns.begin(), columns.end(), metric) - columns.begin());
     for (const auto& r : t.rows)

@@ -351,6 +351,10 @@ void Store::import_run(const std::string& run_id, const fs::path& dir) {
       }
       for (const char* a : {"bg_acc", "fg_acc", "overall_acc"})
         if (m.contains(a)) one(a, m[a].get<double>());
+      // PreSegNet's own accuracy on the validation split (Table 8), beside the run's metrics of its split.
+      if (m.contains("training") && m["training"].contains("presegnet") && m["training"]["presegnet"].contains("val"))
+        for (const auto& [a, v] : m["training"]["presegnet"]["val"].items())
+          if (v.is_number()) one("presegnet." + a, v.get<double>());
       // The same cells scored for a prediction of no motion (the floor of a table: report.calibration).
       if (m.contains("zero_motion") && m["zero_motion"].is_object())
         for (const auto& [g, v] : m["zero_motion"].items())
@@ -371,15 +375,6 @@ void Store::import_run(const std::string& run_id, const fs::path& dir) {
       }
     };
     put(metrics.value("split", "test"), metrics);
-    // PreSegNet's own accuracy on the validation split (Table 8), beside the run's metrics of its split.
-    if (metrics.contains("training") && metrics["training"].contains("presegnet") && metrics["training"]["presegnet"].contains("val")) {
-      const json& v = metrics["training"]["presegnet"]["val"];
-      for (const char* a : {"bg_acc", "fg_acc", "overall_acc"})
-        if (v.contains(a) && v[a].is_number())
-          Stmt(db_, "INSERT INTO metrics(run_id, version, split, name, value) VALUES (?1, ?5, ?2, ?3, ?4)")
-              .bind(1, run_id).bind(2, metrics.value("split", "test")).bind(3, std::string("presegnet.") + a)
-              .bind(4, v[a].get<double>()).bind(5, version).step();
-    }
     if (metrics.contains("val")) put("val", metrics["val"]);
     for (const auto& c : curves) {
       auto one = [&](const std::string& name, double v) {
