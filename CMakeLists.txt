@@ -102,6 +102,18 @@ if(MOTIONLAB_WITH_TORCH)
   # The torch headers dominate compile time (about 19 s a file): precompile them once and reuse them in
   # every torch target (loading the 570 MB PCH still costs about 5 s a file).
   target_precompile_headers(motionlab_lib PRIVATE src/core/torch_pch.hpp)
+  # Data-parallel training on CPUs: Gloo is inside LibTorch (Debian's and upstream's); its headers come
+  # from libgloo-dev here. Without them `train --nproc` says so and everything else works.
+  include(CheckIncludeFileCXX)
+  set(CMAKE_REQUIRED_INCLUDES ${TORCH_INCLUDE_DIRS})
+  check_include_file_cxx(gloo/algorithm.h MOTIONLAB_HAVE_GLOO_HEADERS)
+  unset(CMAKE_REQUIRED_INCLUDES)
+  if(MOTIONLAB_HAVE_GLOO_HEADERS)
+    set_source_files_properties(src/train/distributed.cpp PROPERTIES
+      COMPILE_DEFINITIONS "MOTIONLAB_HAVE_GLOO;USE_C10D_GLOO" SKIP_PRECOMPILE_HEADERS ON)
+  else()
+    message(WARNING "gloo/algorithm.h not found (Debian: libgloo-dev): `train --nproc` will be unavailable")
+  endif()
 else()
   add_library(motionlab_lib INTERFACE)
   target_link_libraries(motionlab_lib INTERFACE motionlab_core)

@@ -5,6 +5,7 @@ set -euo pipefail
 PACKAGES=(
   build-essential cmake ninja-build ccache git
   libtorch-dev          # LibTorch 1.13 (CPU): models, autograd, oneDNN convolutions
+  libgloo-dev           # headers of the Gloo inside LibTorch: data-parallel training (`train --nproc`)
   libeigen3-dev         # rigid transforms, small linear algebra (RANSAC planes)
   libnanoflann-dev      # KD-tree nearest neighbours for the Chamfer losses
   libyaml-cpp-dev       # configs and sweep specs

@@ -48,10 +48,15 @@ std::string unknown_subcommand(CLI::App& app, const std::vector<std::string>& ar
   return "";
 }
 
+std::vector<std::string> g_command_line;
+
 }  // namespace
+
+const std::vector<std::string>& command_line() { return g_command_line; }
 
 int run_cli(const std::vector<std::string>& args) {
   tune_allocator();
+  g_command_line = args;
   CLI::App app{
       "motionlab: weakly and self-supervised class-agnostic motion prediction from LiDAR BEV maps "
       "(WeakMotion-FB/NG, SelfMotion-NG, RCCD), with sweeps, a results store and paper-style reports.",

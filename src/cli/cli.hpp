@@ -14,6 +14,9 @@ namespace motionlab::cli {
 // Returns the process exit code: 0 ok, 1 runtime failure, 2 bad usage or bad input.
 int run_cli(const std::vector<std::string>& args);
 
+// The arguments run_cli was called with (argv[0] first).
+const std::vector<std::string>& command_line();
+
 // Each subcommand file adds its parser to the app and sets `action` when selected.
 using Action = std::function<int()>;
 void add_list_command(CLI::App& app, Action& action);

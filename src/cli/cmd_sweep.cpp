@@ -136,6 +136,10 @@ void add_sweep_commands(CLI::App& app, Action& action) {
     add_runner_options(r, *o);
     r->add_option("--jobs", o->jobs, "Parallel training processes")->capture_default_str();
     r->add_option("--threads-per-job", o->threads_per_job, "Threads per job (0 = cores / jobs)")->capture_default_str();
+    r->add_option("--ranks-per-job", o->ranks_per_job,
+                  "Data-parallel ranks per training (`train --nproc N`; they share the job's threads)")
+        ->check(CLI::Range(1, 256))
+        ->capture_default_str();
     r->add_flag("--rerun-failed", o->rerun_failed, "Also rerun failed runs");
     r->add_flag("--force", o->force, "Rerun every run, done ones included");
     r->add_flag("--fail-fast", o->fail_fast, "Stop claiming new runs after the first failure");
@@ -160,7 +164,12 @@ void add_sweep_commands(CLI::App& app, Action& action) {
     sb->add_option("--partition", o->submit.partition, "SLURM partition");
     sb->add_option("--time", o->submit.time_limit, "Time limit per worker (SLURM format, e.g. 04:00:00)");
     sb->add_option("--mem", o->submit.mem, "Memory per worker (e.g. 16G)");
-    sb->add_option("--sbatch-arg", o->submit.sbatch_args, "Extra #SBATCH line (repeatable), e.g. --gres=gpu:1");
+    sb->add_option("--sbatch-arg", o->submit.sbatch_args, "Extra #SBATCH line (repeatable), e.g. --constraint=a100");
+    sb->add_option("--gpus-per-job", o->submit.gpus_per_job,
+                   "GPUs per worker (--gres=gpu:G), each training data-parallel over G ranks (CPU ranks until the "
+                   "CUDA path lands)")
+        ->check(CLI::Range(0, 64))
+        ->capture_default_str();
     sb->add_option("--out", o->submit.out_dir, "Folder for scripts and worker logs")->capture_default_str();
     sb->add_flag("--dry-run", o->submit.dry_run, "Write the script, do not submit");
     sb->add_option("--sbatch", o->submit.sbatch, "The sbatch command")->capture_default_str();

@@ -1,12 +1,19 @@
 // `motionlab train CONFIG.yaml [key=value ...]`: trains (or resumes) the run and evaluates it on val and
 // test; `motionlab eval RUN_DIR [--split S]` re-evaluates a finished run.
+#include <spdlog/spdlog.h>
+#include <unistd.h>
+
 #include <CLI/CLI.hpp>
+#include <cstdlib>
 #include <iostream>
 
 #include "cli/cli.hpp"
 #include "core/config/experiment.hpp"
 #include "core/error.hpp"
+#include "cli/launch.hpp"
 #include "core/fs.hpp"
+#include "core/threads.hpp"
+#include "train/distributed.hpp"
 #include "train/trainer.hpp"
 
 namespace motionlab::cli {
@@ -16,7 +23,29 @@ namespace {
 struct TrainCmdOptions {
   std::string config, cache;
   std::vector<std::string> overrides;
+  int nproc = 1;
+  int dist_timeout_s = 1800;
 };
+
+// The child command of `train --nproc N`: this command line without --nproc, with --threads set to the
+// rank's share of the cores.
+std::vector<std::string> rank_command(int threads_per_rank) {
+  std::vector<char> exe(4096);
+  const ssize_t n = ::readlink("/proc/self/exe", exe.data(), exe.size() - 1);
+  if (n <= 0) throw RuntimeFailure("train --nproc: cannot find this executable (/proc/self/exe)");
+  const auto& in = command_line();
+  std::vector<std::string> out{std::string(exe.data(), std::size_t(n)), "--threads", std::to_string(threads_per_rank)};
+  for (std::size_t i = 1; i < in.size(); ++i) {
+    const std::string& a = in[i];
+    if (a == "--nproc" || a == "--threads") {
+      ++i;
+      continue;
+    }
+    if (a.rfind("--nproc=", 0) == 0 || a.rfind("--threads=", 0) == 0) continue;
+    out.push_back(a);
+  }
+  return out;
+}
 
 void print_metrics(const nlohmann::json& m) {
   for (const char* g : {"static", "slow", "fast"}) {
@@ -59,9 +88,35 @@ int run_train(const TrainCmdOptions& o) {
   } catch (const InputError& e) {
     throw InputError(o.config + ": " + e.what());
   }
+  namespace dist = train::dist;
+  const dist::Env env = dist::env_from_environment();
+  if (o.nproc > 1) {
+    if (env.world > 1)
+      throw InputError("--nproc: this process already is rank " + std::to_string(env.rank) + " of " + std::to_string(env.world) +
+                       " (" + env.source + " in the environment); drop --nproc");
+    const int threads = ThreadBudget::resolve(exp.config.runtime.threads).total;
+    return launch_ranks(o.nproc, rank_command(std::max(1, threads / o.nproc)), o.dist_timeout_s + 5);
+  }
+  std::unique_ptr<dist::Group> group;
+  if (env.world > 1) {
+    group = dist::Group::connect(env, std::chrono::seconds(o.dist_timeout_s));
+    if (env.rank != 0 && spdlog::get_level() < spdlog::level::warn) spdlog::set_level(spdlog::level::warn);
+  }
+  struct Current {
+    explicit Current(dist::Group* g) { dist::set_current(g); }
+    ~Current() { dist::set_current(nullptr); }
+  } current(group.get());
   train::TrainOptions t;
   t.cache = o.cache;
-  const auto r = train::train_run(exp, t);
+  train::RunResult r;
+  try {
+    r = train::train_run(exp, t);
+  } catch (const dist::PeerLost& e) {
+    // Under `train --nproc` the launcher names the rank that stopped; alone, say what this rank saw.
+    if (!std::getenv("MOTIONLAB_LAUNCHED")) throw;
+    return int(ExitCode::kRuntime);
+  }
+  if (group && group->rank() != 0) return r.state == "done" ? 0 : int(ExitCode::kDiverged);  // rank 0 reports
   if (r.state != "done") {
     std::cerr << r.dir.string() << ": run " << r.state << " (see status.json)\n";
     return int(ExitCode::kDiverged);
@@ -126,6 +181,15 @@ void add_train_command(CLI::App& app, Action& action) {
   t->add_option("config", o->config, "Experiment config (YAML)")->required();
   t->add_option("overrides", o->overrides, "key=value overrides");
   t->add_option("--cache", o->cache, "Sample cache folder (default: derived from the data config)");
+  t->add_option("--nproc", o->nproc,
+                "Data-parallel ranks on this machine (Gloo; each takes train.batch_size / N samples of every batch "
+                "and --threads / N cores). Under srun or torchrun, one rank per process comes from the environment")
+      ->check(CLI::Range(1, 256))
+      ->capture_default_str();
+  t->add_option("--dist-timeout", o->dist_timeout_s,
+                "Data-parallel: seconds to wait for the other ranks at the rendezvous and at every collective")
+      ->check(CLI::Range(1, 86400))
+      ->capture_default_str();
   t->callback([&action, o] { action = [o] { return run_train(*o); }; });
 }
 

@@ -5,6 +5,7 @@
 #include <cmath>
 
 #include "core/error.hpp"
+#include "model/sync_bn.hpp"
 
 namespace motionlab::model {
 
@@ -31,7 +32,7 @@ torch::Tensor cbr(Conv2d& c, BatchNorm2d& bn, const torch::Tensor& x, const Fold
           .relu_();
     }
   }
-  torch::Tensor y = bn->forward(c->forward(x));
+  torch::Tensor y = batch_norm_layer(bn, c->forward(x));
   return y.relu_();
 }
 
@@ -66,6 +67,8 @@ torch::Tensor Conv3DBlockImpl::forward(const torch::Tensor& x, std::int64_t batc
     const torch::Tensor& w = conv3d->weight;  // (C', C, 3, 1, 1)
     const torch::Tensor w2 = w.permute({0, 2, 1, 3, 4}).reshape({w.size(0), 3 * c, 1, 1});
     torch::Tensor y = F::conv2d(stacked, w2, F::Conv2dFuncOptions().bias(conv3d->bias));
+    // Data-parallel training: the same per-channel statistics over (B, T', H, W), across the ranks.
+    if (is_training() && batch_norm_synchronised()) return batch_norm_layer(bn3d, y).relu_();
     if (is_training()) bn3d->num_batches_tracked += 1;
     y = F::batch_norm(y, bn3d->running_mean, bn3d->running_var,
                       F::BatchNormFuncOptions()
@@ -77,7 +80,7 @@ torch::Tensor Conv3DBlockImpl::forward(const torch::Tensor& x, std::int64_t batc
     return y.relu_();
   }
   torch::Tensor y = x.view({batch, t, x.size(1), x.size(2), x.size(3)}).permute({0, 2, 1, 3, 4});
-  y = bn3d->forward(conv3d->forward(y)).relu_();  // (B, C', T-2, H, W)
+  y = batch_norm_layer(bn3d, conv3d->forward(y)).relu_();  // (B, C', T-2, H, W)
   y = y.permute({0, 2, 1, 3, 4}).contiguous();
   return y.view({-1, y.size(2), y.size(3), y.size(4)});
 }

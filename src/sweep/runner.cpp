@@ -191,6 +191,10 @@ int run_child(const RunnerOptions& o, const SweepSpec& spec, const Job& j, int t
   std::vector<std::string> args{o.executable.string(), "train", fs::absolute(spec.base).string()};
   for (const auto& ov : j.overrides) args.push_back(ov);
   args.push_back("runtime.threads=" + std::to_string(threads));
+  if (o.ranks_per_job > 1) {
+    args.push_back("--nproc");
+    args.push_back(std::to_string(o.ranks_per_job));
+  }
   return run_process(std::move(args), dir / "sweep.log");
 }
 
@@ -499,12 +503,14 @@ SubmitResult submit(const RunnerOptions& o, const SubmitOptions& so, std::ostrea
   if (!so.partition.empty()) sh << "#SBATCH --partition=" << so.partition << "\n";
   if (!so.time_limit.empty()) sh << "#SBATCH --time=" << so.time_limit << "\n";
   if (!so.mem.empty()) sh << "#SBATCH --mem=" << so.mem << "\n";
+  if (so.gpus_per_job > 0) sh << "#SBATCH --gres=gpu:" << so.gpus_per_job << "\n";
   for (const auto& a : so.sbatch_args) sh << "#SBATCH " << a << "\n";
   sh << "set -euo pipefail\n"
      << "exec " << shell_quote(exe.string()) << " sweep run " << shell_quote(fs::absolute(o.spec).string()) << " --db "
      << shell_quote(fs::absolute(o.db).string()) << " --jobs 1 --threads-per-job \"${SLURM_CPUS_PER_TASK:-" << cpus << "}\""
      << " --max-attempts " << o.max_attempts << " --stale-after " << o.stale_s << " --join"
      << (o.rerun_failed ? " --rerun-failed" : "")
+     << (so.gpus_per_job > 1 ? " --ranks-per-job " + std::to_string(so.gpus_per_job) : std::string())
      << "\n";
   res.script = dir / "submit.sh";
   write_file_atomic(res.script, sh.str());

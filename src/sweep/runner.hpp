@@ -16,6 +16,7 @@ struct RunnerOptions {
   std::filesystem::path spec, db = "results/motionlab.sqlite";
   int jobs = 1;             // parallel training processes
   int threads_per_job = 0;  // 0: the core budget divided by jobs
+  int ranks_per_job = 1;    // > 1: each training is data-parallel (`train --nproc N`), its threads shared by the ranks
   bool rerun_failed = false, force = false, fail_fast = false;
   int max_attempts = 2;
   double stale_s = 60.0;    // a running lease without heartbeat for this long is taken over
@@ -47,6 +48,7 @@ struct SubmitOptions {
   int cpus_per_task = 0;  // 0: this machine's cores
   std::string partition, time_limit, mem;
   std::vector<std::string> sbatch_args;  // extra #SBATCH lines, e.g. "--gres=gpu:1"
+  int gpus_per_job = 0;                  // > 0: --gres=gpu:G per worker and G data-parallel ranks per training
   bool dry_run = false;                  // write the script, do not submit
   std::filesystem::path out_dir = "results/slurm";
   std::string sbatch = "sbatch";

@@ -17,6 +17,8 @@
 #include "core/fs.hpp"
 #include "core/progress.hpp"
 #include "model/checkpoint.hpp"
+#include "model/sync_bn.hpp"
+#include "train/distributed.hpp"
 
 namespace fs = std::filesystem;
 using nlohmann::json;
@@ -24,7 +26,9 @@ using nlohmann::json;
 namespace motionlab::train {
 
 json StageTimes::to_json() const {
-  return {{"data_wait_s", data}, {"forward_s", forward}, {"loss_s", loss}, {"backward_s", backward}, {"optimizer_s", step}};
+  json j = {{"data_wait_s", data}, {"forward_s", forward}, {"loss_s", loss}, {"backward_s", backward}, {"optimizer_s", step}};
+  if (sync > 0) j["gradient_sum_s"] = sync;
+  return j;
 }
 
 void write_status(const fs::path& dir, const json& status) { write_file_atomic(dir / "status.json", status.dump(2) + "\n"); }
@@ -82,11 +86,15 @@ std::optional<std::pair<int, int>> kill_point(const std::string& stage) {
   const std::string spec = k;
   const auto a = spec.find(':'), b = spec.rfind(':');
   if (a == std::string::npos || b <= a || spec.substr(0, a) != stage) return std::nullopt;
+  // MOTIONLAB_TEST_KILL_RANK=<r>: only that rank of a data-parallel run.
+  if (const char* r = std::getenv("MOTIONLAB_TEST_KILL_RANK"); r && dist::current() && std::atoi(r) != dist::current()->rank())
+    return std::nullopt;
   return std::make_pair(std::stoi(spec.substr(a + 1, b - a - 1)), std::stoi(spec.substr(b + 1)));
 }
 
 // Moves an unreadable file aside (<file>.corrupt, kept for a look) with one warning.
 void set_aside(const fs::path& file, const std::string& why, const std::string& then) {
+  if (dist::current() && dist::current()->rank() != 0) return;  // rank 0 moves it and says so
   std::string reason = why.substr(0, why.find('\n'));
   const fs::path aside = file.string() + ".corrupt";
   std::error_code ec;
@@ -114,11 +122,13 @@ std::optional<int> resume_from(const fs::path& path, model::NetworkImpl& net, to
 }  // namespace
 
 bool run_stage(const Context& c, model::Network net, const StageSpec& st, const RunFolder& run) {
+  dist::Group* g = dist::current();
+  const bool lead = !g || g->rank() == 0;  // writes the files
   const fs::path& dir = run.dir;
   const fs::path ckpt = dir / "checkpoints" / (st.name + "_last.pt");
   const fs::path prev_ckpt = dir / "checkpoints" / (st.name + "_prev.pt");
   const fs::path best_ckpt = dir / "checkpoints" / (st.name + "_best.pt");
-  fs::create_directories(dir / "checkpoints");
+  if (lead) fs::create_directories(dir / "checkpoints");
   torch::optim::Adam opt(net->parameters(), torch::optim::AdamOptions(c.cfg.train.lr).betas({0.9, 0.999}).eps(1e-8));
   int start = 1;
   double best_score = -1;
@@ -141,13 +151,26 @@ bool run_stage(const Context& c, model::Network net, const StageSpec& st, const 
     if (!resumable) break;
     if (const auto epoch = resume_from(p, *net, opt, p == ckpt ? "trying the previous checkpoint" : "starting the stage again")) {
       start = *epoch + 1;
-      spdlog::info("{}: resuming {} from epoch {}{}", dir.string(), st.name, start, p == prev_ckpt ? " (the previous checkpoint)" : "");
+      if (lead)
+        spdlog::info("{}: resuming {} from epoch {}{}", dir.string(), st.name, start, p == prev_ckpt ? " (the previous checkpoint)" : "");
       break;
     }
   }
+  if (g) {
+    // Every rank read the same checkpoint (or none): the same epoch, weights and optimizer state.
+    std::vector<torch::Tensor> lo{torch::tensor({double(start)}, torch::kFloat64)}, hi{lo[0].clone()};
+    g->min(lo);
+    g->max(hi);
+    if (!torch::equal(lo[0], hi[0]))
+      throw RuntimeFailure(g->who() + ": the ranks resume " + st.name + " from different epochs (" +
+                           std::to_string(int(lo[0].item<double>())) + " to " + std::to_string(int(hi[0].item<double>())) +
+                           "); is " + dir.string() + " on a file system every rank sees?");
+    dist::broadcast_module(*g, *net);
+  }
   const fs::path log = dir / "train.jsonl";
-  drop_lines_from(log, st.name, start);
+  if (lead) drop_lines_from(log, st.name, start);
   const auto kill_at = kill_point(st.name);
+  const std::vector<torch::Tensor> params = net->parameters();
   StageTimes total;
   std::size_t total_samples = 0;
   double total_s = 0;
@@ -166,8 +189,19 @@ bool run_stage(const Context& c, model::Network net, const StageSpec& st, const 
       batches.emplace_back(order.begin() + std::ptrdiff_t(i),
                            order.begin() + std::ptrdiff_t(std::min(order.size(), i + std::size_t(st.batch_size))));
     }
+    // This rank's share of each batch; a rank left without one (a last batch smaller than the ranks)
+    // takes the batch's first item as a stand-in that contributes nothing.
+    std::vector<std::size_t> share_of(batches.size(), 0);
+    if (g) {
+      for (std::size_t bi = 0; bi < batches.size(); ++bi) {
+        auto& b = batches[bi];
+        const auto [lo, hi] = dist::shard(b.size(), g->rank(), g->world());
+        share_of[bi] = hi - lo;
+        b = lo == hi ? std::vector<std::size_t>{b.front()} : std::vector<std::size_t>(b.begin() + std::ptrdiff_t(lo), b.begin() + std::ptrdiff_t(hi));
+      }
+    }
     std::unique_ptr<Progress> bar;
-    if (run.progress) {
+    if (run.progress && lead) {
       ProgressOptions po;
       po.unit = "batches";
       bar = std::make_unique<Progress>(st.name + " epoch " + std::to_string(epoch) + "/" + std::to_string(st.epochs),
@@ -187,17 +221,38 @@ bool run_stage(const Context& c, model::Network net, const StageSpec& st, const 
       if (bi + 1 < batches.size()) next = std::async(std::launch::async, st.make, batches[bi + 1], epoch);
       Terms terms;
       opt.zero_grad();
+      // Data-parallel: BatchNorm statistics over every rank's share, through forward and backward.
+      std::optional<model::SyncBatchNormScope> sync_bn;
+      if (g) {
+        sync_bn.emplace([g](torch::Tensor& t) {
+          std::vector<torch::Tensor> v{t};
+          g->sum(v);
+        }, share_of[bi] > 0);
+      }
       torch::Tensor loss = st.step(*net, batch, epoch, terms, times);
-      if (!loss.defined()) {  // nothing supervises this batch (no valid GT cell): no optimizer step
+      double value = 0;
+      if (g) {
+        if (!loss.defined()) throw RuntimeFailure(g->who() + ": " + st.name + ": a batch without a loss cannot be trained data-parallel");
+        // The batch's loss is the share-weighted mean of the ranks' losses (each a mean over its samples).
+        const double mine = share_of[bi] > 0 ? loss.item<double>() : 0.0;
+        std::vector<torch::Tensor> agg{torch::tensor({double(share_of[bi]), mine * double(share_of[bi]),
+                                                      std::isfinite(mine) ? 0.0 : 1.0}, torch::kFloat64)};
+        g->sum(agg);
+        const double n = agg[0][0].item<double>();
+        value = agg[0][2].item<double>() > 0 ? std::nan("") : agg[0][1].item<double>() / n;
+        loss = loss * (double(share_of[bi]) / n);
+      } else if (!loss.defined()) {  // nothing supervises this batch (no valid GT cell): no optimizer step
         ++skipped;
         if (bar) bar->advance();
         continue;
+      } else {
+        value = loss.item<double>();
       }
-      const double value = loss.item<double>();
       if (!std::isfinite(value)) {
         if (bi + 1 < batches.size()) next.wait();
-        write_status(dir, {{"state", "diverged"}, {"data_hash", c.hash}, {"stage", st.name}, {"epoch", epoch}, {"batch", bi},
-                           {"reason", "non-finite loss (" + std::to_string(value) + ")"}});
+        if (lead)
+          write_status(dir, {{"state", "diverged"}, {"data_hash", c.hash}, {"stage", st.name}, {"epoch", epoch}, {"batch", bi},
+                             {"reason", "non-finite loss (" + std::to_string(value) + ")"}});
         spdlog::error("{}: {} loss is not finite at epoch {} batch {}: run diverged", dir.string(), st.name, epoch, bi);
         return false;
       }
@@ -207,11 +262,15 @@ bool run_stage(const Context& c, model::Network net, const StageSpec& st, const 
       }
       const auto b0 = std::chrono::steady_clock::now();
       if (loss.requires_grad()) loss.backward();
+      sync_bn.reset();
       const auto b1 = std::chrono::steady_clock::now();
-      opt.step();
+      if (g) dist::sum_gradients(*g, params);
       const auto b2 = std::chrono::steady_clock::now();
+      opt.step();
+      const auto b3 = std::chrono::steady_clock::now();
       times.backward += std::chrono::duration<double>(b1 - b0).count();
-      times.step += std::chrono::duration<double>(b2 - b1).count();
+      times.sync += std::chrono::duration<double>(b2 - b1).count();
+      times.step += std::chrono::duration<double>(b3 - b2).count();
       loss_sum += value;
       ++counted;
       for (const auto& [k, v] : terms) sums[k] += v;
@@ -223,14 +282,16 @@ bool run_stage(const Context& c, model::Network net, const StageSpec& st, const 
       }
     }
     if (bar) bar->finish();
+    if (g) dist::check_in_sync(*g, *net, "after " + st.name + " epoch " + std::to_string(epoch));
     const double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - e0).count();
     json terms = json::object();
     for (const auto& [k, v] : sums) terms[k] = v / std::max(1, counted);
     json line = {{"stage", st.name}, {"epoch", epoch}, {"lr", lr}, {"loss", loss_sum / std::max(1, counted)},
                  {"terms", terms}, {"items", order.size()}, {"seconds", secs}, {"samples_per_s", double(order.size()) / secs},
                  {"times", times.to_json()}};
+    if (g) line["ranks"] = g->world();  // terms and times: rank 0's; loss: the whole batches'
     if (skipped > 0) line["skipped_batches"] = skipped;
-    if (st.select && epoch > st.epochs - st.select_last) {
+    if (lead && st.select && epoch > st.epochs - st.select_last) {
       const double score = st.select(*net);
       line["select_score"] = score;
       if (score > best_score) {
@@ -238,28 +299,31 @@ bool run_stage(const Context& c, model::Network net, const StageSpec& st, const 
         model::save_checkpoint(best_ckpt, *net, {{"epoch", epoch}, {"stage", st.name}, {"select_score", score}});
       }
     }
-    append_line(log, line);
     total.data += times.data, total.forward += times.forward, total.loss += times.loss, total.backward += times.backward,
-        total.step += times.step;
+        total.step += times.step, total.sync += times.sync;
     total_samples += order.size();
     total_s += secs;
+    if (!lead) continue;
+    append_line(log, line);
     // The last checkpoint becomes the previous one before the new one is written: a kill or a full disk
     // at any moment leaves at least one readable checkpoint.
     std::error_code ec;
     if (fs::exists(ckpt)) fs::rename(ckpt, prev_ckpt, ec);
     model::save_checkpoint(ckpt, *net, {{"epoch", epoch}, {"stage", st.name}}, &opt);
   }
-  if (st.select && fs::exists(best_ckpt)) {
+  if (lead && st.select && fs::exists(best_ckpt)) {
     const auto best = model::load_checkpoint(best_ckpt, net->name());
     copy_weights(*best.net, *net);
     spdlog::info("{}: {} ends with epoch {} (best validation score {:.4f})", dir.string(), st.name, best_epoch, best_score);
   }
+  if (g) dist::broadcast_module(*g, *net);  // the selected weights on every rank
   if (run.summary) {
     (*run.summary)[st.name] = {
         {"epochs", st.epochs}, {"items", st.items},
         {"items_per_epoch", total_samples / std::size_t(std::max(1, st.epochs - start + 1))},
         {"samples_per_s", total_s > 0 ? double(total_samples) / total_s : 0.0}, {"seconds", total_s},
         {"times", total.to_json()}};
+    if (g) (*run.summary)[st.name]["ranks"] = g->world();
   }
   return true;
 }

@@ -15,6 +15,7 @@ namespace motionlab::train {
 
 struct StageTimes {
   double data = 0, forward = 0, loss = 0, backward = 0, step = 0;
+  double sync = 0;  // data-parallel: summing the gradients across the ranks
   nlohmann::json to_json() const;
 };
 
@@ -35,6 +36,12 @@ struct StageSpec {
 
 // Trains `net` through the stage in run.dir (resuming from its last checkpoint); false when the loss
 // diverged (status.json then says where).
+// Data-parallel (dist::current() set): every rank runs this with the same spec. Each batch of the epoch's
+// draw (a function of seed and epoch, as in one process) is split into contiguous shares, one per rank;
+// each rank's loss is scaled by its share of the batch, the gradients summed, BatchNorm synchronised, so
+// that a step is the one-process step on the whole batch (up to float summation order). Rank 0 alone
+// writes checkpoints, train.jsonl and status.json and runs the model selection; every rank ends with its
+// weights. `step` must return a loss with a graph there (no skipped batches).
 bool run_stage(const Context& c, model::Network net, const StageSpec& st, const RunFolder& run);
 
 // Writes status.json of a run folder atomically.

@@ -5,6 +5,7 @@
 
 #include <chrono>
 #include <ctime>
+#include <optional>
 #include <thread>
 
 #include "core/error.hpp"
@@ -13,6 +14,7 @@
 #include "core/threads.hpp"
 #include "loss/registries.hpp"
 #include "model/checkpoint.hpp"
+#include "train/distributed.hpp"
 #include "train/evaluate.hpp"
 #include "train/stage.hpp"
 
@@ -80,28 +82,30 @@ bool motion_stage(const Context& c, model::Network net, const RunFolder& run) {
 
 }  // namespace
 
-RunResult train_run(const config::ResolvedExperiment& exp, const TrainOptions& opt) {
-  Context c = make_context(exp, opt.cache);
-  const auto& train_items = c.cache.split("train");
-  (void)c.cache.split("val");
-  (void)c.cache.split("test");
-  ThreadBudget{c.threads}.apply_to_torch();
+namespace {
 
-  RunResult res;
-  res.run_id = exp.run_id;
-  res.dir = fs::path(c.cfg.runtime.runs_dir) / exp.run_id;
-  fs::create_directories(res.dir);
-  FolderLock lock = lock_run(res.dir);
-  write_file_atomic(res.dir / "config.yaml", config::to_yaml(exp.full));
-  write_file_atomic(res.dir / "config.json", json{{"run_id", exp.run_id}, {"group_id", exp.group_id}, {"canonical", exp.canonical},
-                                                  {"full", exp.full}}.dump(2) + "\n");
+// Rank 0's part before training: the run folder (locked for the whole run), its config, a run of other
+// data set aside, or a finished run's metrics (then nothing is trained).
+struct Prepared {
+  std::optional<FolderLock> lock;
+  bool done = false;
+  json metrics;
+};
+
+Prepared prepare_folder(const config::ResolvedExperiment& exp, const Context& c, const fs::path& dir) {
+  Prepared p;
+  fs::create_directories(dir);
+  p.lock.emplace(lock_run(dir));
+  write_file_atomic(dir / "config.yaml", config::to_yaml(exp.full));
+  write_file_atomic(dir / "config.json", json{{"run_id", exp.run_id}, {"group_id", exp.group_id}, {"canonical", exp.canonical},
+                                              {"full", exp.full}}.dump(2) + "\n");
   json st;
-  if (fs::exists(res.dir / "status.json")) {
+  if (fs::exists(dir / "status.json")) {
     try {
-      st = json::parse(read_file(res.dir / "status.json"));
+      st = json::parse(read_file(dir / "status.json"));
     } catch (const json::exception& e) {
       // Nothing tells what the folder holds: it is set aside (kept) like a run on other data.
-      spdlog::warn("{}: status.json is unreadable ({})", res.dir.string(), std::string(e.what()).substr(0, 80));
+      spdlog::warn("{}: status.json is unreadable ({})", dir.string(), std::string(e.what()).substr(0, 80));
       st = json{{"data_hash", "?"}};
     }
   }
@@ -109,33 +113,86 @@ RunResult train_run(const config::ResolvedExperiment& exp, const TrainOptions& o
     if (st.value("data_hash", std::string()) != c.hash) {
       // The dataset or its cache changed under the same config: the old run no longer describes it.
       // Keep it (renamed), start afresh.
-      const fs::path aside = res.dir.string() + ".stale-" + std::to_string(std::time(nullptr));
-      spdlog::warn("{}: trained on other data (hash {} vs {}); moved to {}", res.dir.string(),
+      const fs::path aside = dir.string() + ".stale-" + std::to_string(std::time(nullptr));
+      spdlog::warn("{}: trained on other data (hash {} vs {}); moved to {}", dir.string(),
                    st.value("data_hash", "").substr(0, 12), c.hash.substr(0, 12), aside.string());
-      fs::rename(res.dir, aside);
-      fs::create_directories(res.dir);
-      lock = lock_run(res.dir);  // the old lock moved with the old folder
-      write_file_atomic(res.dir / "config.yaml", config::to_yaml(exp.full));
-    } else if (st.value("state", "") == "done" && fs::exists(res.dir / "metrics.json")) {
+      fs::rename(dir, aside);
+      fs::create_directories(dir);
+      p.lock.emplace(lock_run(dir));  // the old lock moved with the old folder
+      write_file_atomic(dir / "config.yaml", config::to_yaml(exp.full));
+    } else if (st.value("state", "") == "done" && fs::exists(dir / "metrics.json")) {
       try {
-        res.metrics = json::parse(read_file(res.dir / "metrics.json"));
-        spdlog::info("{}: already done", res.dir.string());
-        res.state = "done";
-        return res;
+        p.metrics = json::parse(read_file(dir / "metrics.json"));
+        spdlog::info("{}: already done", dir.string());
+        p.done = true;
+        return p;
       } catch (const json::exception& e) {
         // Cut or damaged: the stages resume from their last checkpoints (no epoch left) and evaluate again.
-        spdlog::warn("{}: metrics.json is unreadable ({}); evaluating the run again", res.dir.string(),
+        spdlog::warn("{}: metrics.json is unreadable ({}); evaluating the run again", dir.string(),
                      std::string(e.what()).substr(0, 80));
       }
     }
   }
-  write_status(res.dir, {{"state", "running"}, {"data_hash", c.hash}, {"started", provenance().to_json()}});
+  write_status(dir, {{"state", "running"}, {"data_hash", c.hash}, {"started", provenance().to_json()}});
   // A dirty build: the change it was built from, beside the results it produces.
-  if (const std::string diff = git_diff(); !diff.empty()) write_file_atomic(res.dir / "code.diff", diff);
+  if (const std::string diff = git_diff(); !diff.empty()) write_file_atomic(dir / "code.diff", diff);
+  return p;
+}
+
+// Test hook: MOTIONLAB_TEST_DUMP_WEIGHTS=DIR writes each rank's trained parameters and BatchNorm
+// statistics, in state order, as raw float32 to DIR/rank<r>.f32 (for the data-parallel tests).
+void dump_weights(model::NetworkImpl& net, int rank) {
+  const char* d = std::getenv("MOTIONLAB_TEST_DUMP_WEIGHTS");
+  if (!d) return;
+  std::vector<torch::Tensor> flat;
+  for (const auto& [name, t] : model::state_dict(net))
+    if (t.is_floating_point()) flat.push_back(t.detach().reshape({-1}).to(torch::kFloat32));
+  const torch::Tensor all = torch::cat(flat).contiguous();
+  fs::create_directories(d);
+  write_file_atomic(fs::path(d) / ("rank" + std::to_string(rank) + ".f32"),
+                    std::string(static_cast<const char*>(all.data_ptr()), std::size_t(all.numel()) * sizeof(float)));
+}
+
+}  // namespace
+
+RunResult train_run(const config::ResolvedExperiment& exp, const TrainOptions& opt) {
+  Context c = make_context(exp, opt.cache);
+  const auto& train_items = c.cache.split("train");
+  (void)c.cache.split("val");
+  (void)c.cache.split("test");
+  ThreadBudget{c.threads}.apply_to_torch();
+  dist::Group* g = dist::current();
+  const bool lead = !g || g->rank() == 0;
+
+  RunResult res;
+  res.run_id = exp.run_id;
+  res.dir = fs::path(c.cfg.runtime.runs_dir) / exp.run_id;
+  Prepared prep;
+  if (g) {
+    // Every rank must train on the same samples: the cache's data hash agrees.
+    std::vector<torch::Tensor> lo{torch::tensor({double(std::stoull(c.hash.substr(0, 12), nullptr, 16))}, torch::kFloat64)};
+    std::vector<torch::Tensor> hi{lo[0].clone()};
+    g->min(lo);
+    g->max(hi);
+    if (!torch::equal(lo[0], hi[0]))
+      throw InputError(g->who() + ": the ranks read caches of different data (this rank's hash " + c.hash.substr(0, 12) +
+                       "); give every rank the same cache");
+  }
+  if (lead) prep = prepare_folder(exp, c, res.dir);
+  if (g) {  // the others wait for rank 0's folder, and learn whether the run is already done
+    std::vector<torch::Tensor> flag{torch::tensor({prep.done ? 1.0 : 0.0}, torch::kFloat64)};
+    g->broadcast(flag);
+    prep.done = flag[0].item<double>() > 0;
+  }
+  if (prep.done) {
+    res.metrics = prep.metrics;
+    res.state = "done";
+    return res;
+  }
   assign_annotations(c, train_items);
   const auto t0 = std::chrono::steady_clock::now();
   json summary = json::object();
-  const RunFolder run{res.dir, opt.progress, &summary};
+  const RunFolder run{res.dir, opt.progress && lead, lead ? &summary : nullptr};
 
   if (!c.method->before_motion(c, run)) {
     res.state = "diverged";
@@ -147,6 +204,9 @@ RunResult train_run(const config::ResolvedExperiment& exp, const TrainOptions& o
     res.state = "diverged";
     return res;
   }
+  dump_weights(*net, g ? g->rank() : 0);
+  res.state = "done";
+  if (!lead) return res;  // rank 0 evaluates and writes the metrics
   model::save_checkpoint(res.dir / "checkpoints" / "final.pt", *net, {{"run_id", exp.run_id}});
 
   json figure;
@@ -158,10 +218,10 @@ RunResult train_run(const config::ResolvedExperiment& exp, const TrainOptions& o
   metrics["data_hash"] = c.hash;
   metrics["method"] = c.cfg.method;
   metrics["training"] = summary;
+  if (g) metrics["training"]["ranks"] = g->world();
   metrics["train_seconds"] = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   write_file_atomic(res.dir / "metrics.json", metrics.dump(2) + "\n");
   write_status(res.dir, {{"state", "done"}, {"data_hash", c.hash}, {"provenance", provenance().to_json()}});
-  res.state = "done";
   res.metrics = metrics;
   return res;
 }

@@ -3,6 +3,10 @@
 // profile's training step (4 x 5 x 128 x 128 x 13, half width) in fp32 and bf16 (train.precision), and one
 // full-resolution 3x3 convolution of that step (20 x C x 128 x 128 -> 16) forward + backward, NCHW or
 // channels-last, fp32 or bf16, with or without the input gradient.
+// BM_TrainStep/paper_ddp2: the paper step data-parallel over 2 ranks (Gloo on the loopback, one thread
+// each, one sample each: a global batch of 2), synchronised BatchNorm and the gradient sum included; the
+// second rank is this binary started again (MOTIONLAB_BENCH_RANK=1). items_per_second counts samples, so
+// it compares with BM_TrainStep/paper (one process, 2 threads, batch 1) and paper_1thread.
 // PROFILE_TRACE=PREFIX writes a Chrome trace of one cpu-profile training step to PREFIX_fp32.json / _bf16.json.
 // Run: build/release/tests/bench_model
 #include <ATen/autocast_mode.h>
@@ -10,10 +14,17 @@
 #include <torch/torch.h>
 #include <torch/csrc/autograd/profiler_legacy.h>
 
+#include <signal.h>
+#include <sys/prctl.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
 #include <iostream>
 
 #include "core/process.hpp"
 #include "model/networks.hpp"
+#include "model/sync_bn.hpp"
+#include "train/distributed.hpp"
 
 using namespace motionlab;
 
@@ -75,6 +86,83 @@ void train_step(benchmark::State& state, model::FastPath fast = {}, bool cpu_pro
     opt.step();
     benchmark::DoNotOptimize(loss.data_ptr());
   }
+  state.SetItemsProcessed(std::int64_t(state.iterations()) * x.size(0));
+}
+
+// One data-parallel paper step on `g`: forward and backward with synchronised BatchNorm, the loss scaled
+// by this rank's share, the gradient sum, Adam.
+void ddp_step(train::dist::Group& g, model::Network& net, torch::optim::Adam& opt, const torch::Tensor& x) {
+  opt.zero_grad();
+  {
+    model::SyncBatchNormScope scope([&g](torch::Tensor& t) {
+      std::vector<torch::Tensor> v{t};
+      g.sum(v);
+    });
+    const auto out = net->forward(x);
+    const torch::Tensor loss = out.disp.abs().mean() + out.fgbg.pow(2).mean();
+    (loss / double(g.world())).backward();
+  }
+  train::dist::sum_gradients(g, net->parameters());
+  opt.step();
+}
+
+// Rank 1 of BM_TrainStep/paper_ddp2: steps while rank 0 says so.
+int ddp_worker() {
+  at::set_num_threads(1);
+  auto g = train::dist::Group::connect(train::dist::env_from_environment(), std::chrono::seconds(120));
+  auto net = paper_net();
+  net->train();
+  torch::optim::Adam opt(net->parameters(), torch::optim::AdamOptions(5e-4));
+  train::dist::broadcast_module(*g, *net);
+  const torch::Tensor x = paper_input();
+  for (;;) {
+    std::vector<torch::Tensor> go{torch::zeros({1})};
+    g->broadcast(go);
+    if (go[0].item<float>() == 0) return 0;
+    ddp_step(*g, net, opt, x);
+  }
+}
+
+void train_step_ddp2(benchmark::State& state) {
+  const int port = train::dist::free_local_port();
+  const pid_t parent = ::getpid();
+  const pid_t pid = ::fork();
+  if (pid == 0) {
+    ::prctl(PR_SET_PDEATHSIG, SIGKILL);
+    if (::getppid() != parent) _exit(127);
+    ::setenv("MOTIONLAB_BENCH_RANK", "1", 1);
+    ::setenv("RANK", "1", 1);
+    ::setenv("WORLD_SIZE", "2", 1);
+    ::setenv("MASTER_ADDR", "127.0.0.1", 1);
+    ::setenv("MASTER_PORT", std::to_string(port).c_str(), 1);
+    ::execl("/proc/self/exe", "bench_model", static_cast<char*>(nullptr));
+    _exit(127);
+  }
+  const int threads = at::get_num_threads();
+  at::set_num_threads(1);
+  train::dist::Env env;
+  env.rank = 0, env.world = 2, env.master_addr = "127.0.0.1", env.master_port = port;
+  auto g = train::dist::Group::connect(env, std::chrono::seconds(120));
+  auto net = paper_net();
+  net->train();
+  torch::optim::Adam opt(net->parameters(), torch::optim::AdamOptions(5e-4));
+  train::dist::broadcast_module(*g, *net);
+  const torch::Tensor x = paper_input();
+  auto go = [&](float v) {
+    std::vector<torch::Tensor> t{torch::full({1}, v)};
+    g->broadcast(t);
+  };
+  go(1);
+  ddp_step(*g, net, opt, x);  // warm-up
+  for (auto _ : state) {
+    go(1);
+    ddp_step(*g, net, opt, x);
+  }
+  go(0);
+  int st = 0;
+  ::waitpid(pid, &st, 0);
+  at::set_num_threads(threads);
+  state.SetItemsProcessed(std::int64_t(state.iterations()) * 2);
 }
 
 enum class Variant { kFp32, kBf16, kFast };
@@ -130,11 +218,18 @@ void conv_step(benchmark::State& state, bool cl, bool bf16, bool input_grad, int
 
 int main(int argc, char** argv) {
   tune_allocator();
+  if (std::getenv("MOTIONLAB_BENCH_RANK")) return ddp_worker();
   at::set_num_threads(2);
   benchmark::RegisterBenchmark("BM_TrainStep/paper_reference", [](benchmark::State& s) {
     train_step(s, {false, false, false});
   })->Unit(benchmark::kMillisecond)->Iterations(4);
   benchmark::RegisterBenchmark("BM_TrainStep/paper", [](benchmark::State& s) { train_step(s); })->Unit(benchmark::kMillisecond)->Iterations(4);
+  benchmark::RegisterBenchmark("BM_TrainStep/paper_1thread", [](benchmark::State& s) {
+    at::set_num_threads(1);
+    train_step(s);
+    at::set_num_threads(2);
+  })->Unit(benchmark::kMillisecond)->Iterations(4);
+  benchmark::RegisterBenchmark("BM_TrainStep/paper_ddp2", train_step_ddp2)->Unit(benchmark::kMillisecond)->Iterations(4);
   benchmark::RegisterBenchmark("BM_Inference/paper_reference",
                                [](benchmark::State& s) { inference(s, Variant::kFp32, {false, false, false}); })
       ->Unit(benchmark::kMillisecond)->Iterations(6);

@@ -389,6 +389,14 @@ TEST(CliSweep, SubmitWritesAWorkerArrayAndCollectReleasesRunsOfEndedJobs) {
                            "#SBATCH --time=00:10:00\n", "#SBATCH --mem-per-cpu=2G\n", " sweep run ", " --jobs 1 "})
     EXPECT_NE(sh.find(line), std::string::npos) << line << "\n" << sh;
   EXPECT_EQ(query_int(db, "SELECT COUNT(*) FROM submissions"), 0);
+  // --gpus-per-job G: G GPUs per worker, each training data-parallel over G ranks.
+  p = run_motionlab(sweep_args(d, "submit", {"--dry-run", "--workers", "1", "--gpus-per-job", "2", "--out", (d / "slurm-gpu").string()}));
+  ASSERT_EQ(p.exit_code, 0) << p.err;
+  for (const auto& e : fs::recursive_directory_iterator(d / "slurm-gpu"))
+    if (e.path().filename() == "submit.sh") script = e.path();
+  const std::string gpu_sh = read_file(script);
+  for (const char* line : {"#SBATCH --gres=gpu:2\n", " --ranks-per-job 2"})
+    EXPECT_NE(gpu_sh.find(line), std::string::npos) << line << "\n" << gpu_sh;
 
   // A submission through sbatch (a stand-in that records its arguments and answers like `sbatch --parsable`).
   d.write("sbatch", "#!/bin/sh\necho \"$@\" > " + (d / "sbatch.args").string() + "\necho '4242;cluster'\n");

@@ -35,8 +35,7 @@ std::vector<std::string> tiny_args(const TempDir& d, const std::string& method, 
 }
 
 void prepare(const TempDir& d) {
-  const auto r = run_motionlab({"data", "prepare", "--profile", "tiny", "--dataset", synth_fixture().string(),
-                                "runtime.cache_dir=" + (d / "cache").string()});
+  const auto r = prepare_tiny_cache(d / "cache");
   ASSERT_EQ(r.exit_code, 0) << r.err;
 }
 

@@ -149,6 +149,11 @@ int wait_process(int pid) {
   return -1;
 }
 
+ProcessResult prepare_tiny_cache(const fs::path& cache_dir) {
+  return run_motionlab({"data", "prepare", "--profile", "tiny", "--dataset", synth_fixture().string(),
+                        "runtime.cache_dir=" + cache_dir.string()});
+}
+
 fs::path synth_fixture(const std::string& profile, std::uint64_t seed) {
   // Built once per test build (tests run as separate processes): under the build tree, guarded by a lock
   // file, and rebuilt when older than the running test executable (a changed generator).

@@ -46,6 +46,9 @@ std::string input_error_of(const std::function<void()>& f);
 // A synthetic dataset generated once per test build and shared by the test processes (read-only use).
 std::filesystem::path synth_fixture(const std::string& profile = "tiny", std::uint64_t seed = 7);
 
+// `data prepare --profile tiny` of the synthetic fixture into `cache_dir` (runtime.cache_dir).
+ProcessResult prepare_tiny_cache(const std::filesystem::path& cache_dir);
+
 // tests/data in the source tree, and <build>/test-data where CMake unpacks its archives.
 std::filesystem::path test_data_dir();
 std::filesystem::path unpacked_test_data_dir();

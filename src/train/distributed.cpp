@@ -1,0 +1,320 @@
+#include "train/distributed.hpp"
+
+#include <dlfcn.h>
+#include <netinet/in.h>
+#include <sys/socket.h>
+#include <unistd.h>
+
+#include <cerrno>
+#include <cstring>
+
+#include <cstdlib>
+#include <numeric>
+
+#include "core/error.hpp"
+
+#ifdef MOTIONLAB_HAVE_GLOO
+#include <torch/csrc/distributed/c10d/ProcessGroupGloo.hpp>
+#include <torch/csrc/distributed/c10d/TCPStore.hpp>
+#endif
+
+extern char** environ;
+
+namespace motionlab::train::dist {
+
+namespace {
+
+Group* g_current = nullptr;
+
+int int_var(const std::map<std::string, std::string>& v, const std::string& name, int lo, int hi) {
+  const auto it = v.find(name);
+  if (it == v.end()) throw InputError("environment: " + name + " is not set (needed for data-parallel training)");
+  try {
+    std::size_t used = 0;
+    const long x = std::stol(it->second, &used);
+    if (used != it->second.size() || x < lo || x > hi) throw std::out_of_range("range");
+    return int(x);
+  } catch (const std::exception&) {
+    throw InputError("environment: " + name + "=" + it->second + " is not an integer in [" + std::to_string(lo) + ", " +
+                     std::to_string(hi) + "]");
+  }
+}
+
+std::string str_var(const std::map<std::string, std::string>& v, const std::string& name, const std::string& fallback) {
+  const auto it = v.find(name);
+  return it == v.end() || it->second.empty() ? fallback : it->second;
+}
+
+// LibTorch 1.13 logs through glog: a rendezvous timeout would print glog's own lines before ours. Errors
+// are reported by motionlab (one line); glog keeps FATAL only. No-op where LibTorch has no glog (2.x).
+void quiet_glog() {
+  if (auto* level = static_cast<int*>(::dlsym(RTLD_DEFAULT, "_ZN3fLI17FLAGS_minloglevelE"))) *level = 3;
+}
+
+std::string first_line(const std::string& s) { return s.substr(0, s.find('\n')); }
+
+}  // namespace
+
+Env env_from(const std::map<std::string, std::string>& v) {
+  Env e;
+  if (v.count("RANK") || v.count("WORLD_SIZE")) {
+    e.world = int_var(v, "WORLD_SIZE", 1, 65536);
+    e.rank = int_var(v, "RANK", 0, e.world - 1);
+    e.local_rank = v.count("LOCAL_RANK") ? int_var(v, "LOCAL_RANK", 0, 65535) : e.rank;
+    e.source = "RANK/WORLD_SIZE";
+    if (e.world > 1) {
+      e.master_addr = str_var(v, "MASTER_ADDR", "");
+      if (e.master_addr.empty()) throw InputError("environment: MASTER_ADDR is not set (the host of rank 0)");
+      e.master_port = int_var(v, "MASTER_PORT", 1, 65535);
+    }
+    return e;
+  }
+  // An srun step of several tasks (the batch script itself, one task, is not a rank).
+  if (v.count("SLURM_STEP_NUM_TASKS") && v.count("SLURM_PROCID")) {
+    const int tasks = int_var(v, "SLURM_STEP_NUM_TASKS", 1, 65536);
+    if (tasks > 1) {
+      e.world = tasks;
+      e.rank = int_var(v, "SLURM_PROCID", 0, tasks - 1);
+      e.local_rank = v.count("SLURM_LOCALID") ? int_var(v, "SLURM_LOCALID", 0, 65535) : 0;
+      e.source = "SLURM";
+      e.master_addr = str_var(v, "MASTER_ADDR", str_var(v, "SLURM_LAUNCH_NODE_IPADDR", ""));
+      if (e.master_addr.empty())
+        throw InputError("environment: neither MASTER_ADDR nor SLURM_LAUNCH_NODE_IPADDR is set (the host of rank 0)");
+      if (v.count("MASTER_PORT")) {
+        e.master_port = int_var(v, "MASTER_PORT", 1, 65535);
+      } else {
+        const int job = v.count("SLURM_JOB_ID") ? int_var(v, "SLURM_JOB_ID", 0, 2147483647) : 0;
+        e.master_port = 29500 + job % 20000;
+      }
+    }
+  }
+  return e;
+}
+
+Env env_from_environment() {
+  std::map<std::string, std::string> v;
+  for (char** p = environ; p && *p; ++p) {
+    const std::string kv = *p;
+    const auto eq = kv.find('=');
+    if (eq != std::string::npos) v[kv.substr(0, eq)] = kv.substr(eq + 1);
+  }
+  return env_from(v);
+}
+
+int free_local_port() {
+  const int fd = ::socket(AF_INET, SOCK_STREAM, 0);
+  if (fd < 0) throw RuntimeFailure(std::string("no socket for a free port (") + std::strerror(errno) + ")");
+  sockaddr_in a{};
+  a.sin_family = AF_INET;
+  a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+  a.sin_port = 0;
+  socklen_t len = sizeof a;
+  if (::bind(fd, reinterpret_cast<sockaddr*>(&a), sizeof a) != 0 ||
+      ::getsockname(fd, reinterpret_cast<sockaddr*>(&a), &len) != 0) {
+    const std::string why = std::strerror(errno);
+    ::close(fd);
+    throw RuntimeFailure("cannot find a free port on 127.0.0.1 (" + why + ")");
+  }
+  ::close(fd);
+  return ntohs(a.sin_port);
+}
+
+Group* current() { return g_current; }
+void set_current(Group* g) { g_current = g; }
+
+std::string Group::who() const { return "rank " + std::to_string(rank_) + " of " + std::to_string(world_); }
+
+std::pair<std::size_t, std::size_t> shard(std::size_t n, int rank, int world) {
+  const std::size_t w = std::size_t(std::max(1, world)), r = std::size_t(rank);
+  const std::size_t base = n / w, extra = n % w;
+  const std::size_t begin = r * base + std::min(r, extra);
+  return {begin, begin + base + (r < extra ? 1 : 0)};
+}
+
+#ifdef MOTIONLAB_HAVE_GLOO
+
+bool available() { return true; }
+
+struct Group::Impl {
+  c10::intrusive_ptr<c10d::Store> store;
+  c10::intrusive_ptr<c10d::ProcessGroupGloo> pg;
+  std::chrono::milliseconds timeout{0};
+};
+
+namespace {
+
+// A collective that failed: another rank stopped (killed, crashed, its node gone) or hung past the timeout.
+[[noreturn]] void collective_failed(const Group& g, const char* what, const std::exception& e, std::chrono::milliseconds t) {
+  const std::string m = first_line(e.what());
+  const bool timed_out = m.find("imed out") != std::string::npos || m.find("imeout") != std::string::npos;
+  if (timed_out)
+    throw RuntimeFailure(g.who() + ": " + what + " failed: no answer from the other ranks within " +
+                         std::to_string(t.count() / 1000) + " s (gloo: " + m + ")");
+  throw PeerLost(g.who() + ": " + what + " failed: another rank stopped (gloo: " + m + "); its own error says why");
+}
+
+template <typename F>
+void run(const Group& g, const Group::Impl& impl, const char* what, F&& f) {
+  try {
+    f()->wait(impl.timeout);
+  } catch (const Error&) {
+    throw;
+  } catch (const std::exception& e) {
+    collective_failed(g, what, e, impl.timeout);
+  }
+}
+
+}  // namespace
+
+std::unique_ptr<Group> Group::connect(const Env& env, std::chrono::milliseconds timeout) {
+  quiet_glog();
+  std::unique_ptr<Group> g(new Group());
+  g->rank_ = env.rank, g->world_ = env.world;
+  g->impl_ = std::make_unique<Impl>();
+  g->impl_->timeout = timeout;
+  const std::string where = env.master_addr + ":" + std::to_string(env.master_port);
+  const std::string secs = std::to_string(timeout.count() / 1000) + " s";
+  try {
+    c10d::TCPStoreOptions so;
+    so.port = std::uint16_t(env.master_port);
+    so.isServer = env.rank == 0;
+    so.numWorkers = std::size_t(env.world);
+    so.waitWorkers = true;
+    so.timeout = timeout;
+    g->impl_->store = c10::make_intrusive<c10d::TCPStore>(env.master_addr, so);
+  } catch (const std::exception& e) {
+    const std::string m = first_line(e.what());
+    if (env.rank == 0 && (m.find("in use") != std::string::npos || m.find("bind") != std::string::npos))
+      throw RuntimeFailure(g->who() + ": cannot host the rendezvous at " + where + " (" + m + "); choose another MASTER_PORT");
+    if (env.rank == 0)
+      throw RuntimeFailure(g->who() + ": the other ranks did not join the rendezvous at " + where + " within " + secs +
+                           " (" + m + ")");
+    throw RuntimeFailure(g->who() + ": no rendezvous at " + where + " within " + secs +
+                         ": is rank 0 running there? (MASTER_ADDR / MASTER_PORT; " + m + ")");
+  }
+  try {
+    auto o = c10d::ProcessGroupGloo::Options::create();
+    o->timeout = timeout;
+    // The interface that reaches the master (loopback for one machine).
+    o->devices.push_back(env.master_addr == "127.0.0.1" || env.master_addr == "localhost"
+                             ? c10d::ProcessGroupGloo::createDeviceForHostname("127.0.0.1")
+                             : c10d::ProcessGroupGloo::createDefaultDevice());
+    g->impl_->pg = c10::make_intrusive<c10d::ProcessGroupGloo>(g->impl_->store, env.rank, env.world, o);
+  } catch (const std::exception& e) {
+    throw RuntimeFailure(g->who() + ": could not connect to the other ranks within " + secs + " (gloo: " +
+                         first_line(e.what()) + ")");
+  }
+  return g;
+}
+
+Group::~Group() = default;
+
+void Group::sum(std::vector<torch::Tensor>& t) {
+  run(*this, *impl_, "summing across the ranks", [&] { return impl_->pg->allreduce(t); });
+}
+
+void Group::max(std::vector<torch::Tensor>& t) {
+  c10d::AllreduceOptions o;
+  o.reduceOp = c10d::ReduceOp::MAX;
+  run(*this, *impl_, "comparing across the ranks", [&] { return impl_->pg->allreduce(t, o); });
+}
+
+void Group::min(std::vector<torch::Tensor>& t) {
+  c10d::AllreduceOptions o;
+  o.reduceOp = c10d::ReduceOp::MIN;
+  run(*this, *impl_, "comparing across the ranks", [&] { return impl_->pg->allreduce(t, o); });
+}
+
+void Group::broadcast(std::vector<torch::Tensor>& t, int root) {
+  c10d::BroadcastOptions o;
+  o.rootRank = root;
+  run(*this, *impl_, "broadcasting from rank 0", [&] { return impl_->pg->broadcast(t, o); });
+}
+
+void Group::barrier() {
+  std::vector<torch::Tensor> t{torch::zeros({1})};
+  sum(t);
+}
+
+#else  // no Gloo in this build
+
+bool available() { return false; }
+
+struct Group::Impl {};
+
+std::unique_ptr<Group> Group::connect(const Env& env, std::chrono::milliseconds) {
+  throw RuntimeFailure("rank " + std::to_string(env.rank) + " of " + std::to_string(env.world) +
+                       ": this motionlab was built without Gloo (install libgloo-dev and rebuild) and cannot train "
+                       "data-parallel");
+}
+Group::~Group() = default;
+void Group::sum(std::vector<torch::Tensor>&) {}
+void Group::max(std::vector<torch::Tensor>&) {}
+void Group::min(std::vector<torch::Tensor>&) {}
+void Group::broadcast(std::vector<torch::Tensor>&, int) {}
+void Group::barrier() {}
+
+#endif
+
+void broadcast_module(Group& g, torch::nn::Module& module) {
+  torch::NoGradGuard ng;
+  std::vector<torch::Tensor> all;
+  for (const auto& p : module.parameters()) all.push_back(p);
+  for (const auto& b : module.buffers()) all.push_back(b);
+  // One flat float tensor (and the integer counters as float64: exact below 2^53).
+  std::vector<torch::Tensor> flat;
+  for (const auto& t : all) flat.push_back(t.detach().reshape({-1}).to(torch::kFloat64));
+  std::vector<torch::Tensor> one{torch::cat(flat)};
+  g.broadcast(one);
+  std::int64_t at = 0;
+  for (auto& t : all) {
+    const std::int64_t n = t.numel();
+    t.copy_(one[0].narrow(0, at, n).view(t.sizes()).to(t.scalar_type()));
+    at += n;
+  }
+}
+
+void sum_gradients(Group& g, const std::vector<torch::Tensor>& params, std::size_t bucket_bytes) {
+  torch::NoGradGuard ng;
+  std::size_t i = 0;
+  while (i < params.size()) {
+    std::vector<torch::Tensor> grads;
+    std::vector<torch::Tensor> flat;
+    std::size_t bytes = 0, j = i;
+    for (; j < params.size() && (j == i || bytes < bucket_bytes); ++j) {
+      auto p = params[j];
+      if (!p.mutable_grad().defined()) p.mutable_grad() = torch::zeros_like(p);
+      grads.push_back(p.mutable_grad());
+      flat.push_back(p.mutable_grad().reshape({-1}));
+      bytes += std::size_t(p.numel()) * p.element_size();
+    }
+    std::vector<torch::Tensor> bucket{torch::cat(flat)};
+    g.sum(bucket);
+    std::int64_t at = 0;
+    for (auto& gr : grads) {
+      gr.copy_(bucket[0].narrow(0, at, gr.numel()).view(gr.sizes()));
+      at += gr.numel();
+    }
+    i = j;
+  }
+}
+
+void check_in_sync(Group& g, torch::nn::Module& module, const std::string& when) {
+  std::uint64_t h = 1469598103934665603ull;
+  auto add = [&h](const torch::Tensor& t) {
+    const torch::Tensor c = t.detach().contiguous();
+    const auto* p = static_cast<const unsigned char*>(c.data_ptr());
+    for (std::size_t k = 0, n = std::size_t(c.numel()) * c.element_size(); k < n; ++k) h = (h ^ p[k]) * 1099511628211ull;
+  };
+  for (const auto& p : module.parameters()) add(p);
+  for (const auto& b : module.buffers()) add(b);
+  // As two 32-bit halves in float64 (exact), compared by min and max.
+  std::vector<torch::Tensor> lo{torch::tensor({double(h >> 32), double(h & 0xffffffffu)}, torch::kFloat64)};
+  std::vector<torch::Tensor> hi{lo[0].clone()};
+  g.min(lo);
+  g.max(hi);
+  if (!torch::equal(lo[0], hi[0]))
+    throw RuntimeFailure(g.who() + ": the ranks' parameters differ " + when + " (a data-parallel bug; please report it)");
+}
+
+}  // namespace motionlab::train::dist

@@ -1,0 +1,92 @@
+// Data-parallel training over a c10d process group (Gloo on CPUs): who the ranks are (from the launcher's
+// or torchrun's RANK / WORLD_SIZE / MASTER_ADDR / MASTER_PORT, or srun's SLURM_PROCID / SLURM_STEP_NUM_TASKS),
+// the group's collectives with errors a user can read (a rank that died, a master that never answered),
+// and the pieces a training step uses: parameters broadcast from rank 0, gradients summed in buckets,
+// BatchNorm statistics synchronised, a parameter fingerprint that proves the ranks agree.
+#pragma once
+
+#include <torch/torch.h>
+
+#include <chrono>
+#include <map>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "core/error.hpp"
+
+namespace motionlab::train::dist {
+
+// A collective failed because another rank stopped (killed, crashed, its node gone): that rank's own
+// error (or the launcher's line) says why.
+class PeerLost : public RuntimeFailure {
+ public:
+  using RuntimeFailure::RuntimeFailure;
+};
+
+struct Env {
+  int rank = 0, world = 1, local_rank = 0;
+  std::string master_addr;
+  int master_port = 0;
+  std::string source;  // "RANK/WORLD_SIZE" | "SLURM" | "" (one process)
+};
+
+// The process's place in a data-parallel job, from its environment: RANK and WORLD_SIZE (with MASTER_ADDR,
+// MASTER_PORT, optional LOCAL_RANK) first; else an srun step of several tasks (SLURM_PROCID,
+// SLURM_STEP_NUM_TASKS, SLURM_LOCALID; MASTER_ADDR or else SLURM_LAUNCH_NODE_IPADDR, MASTER_PORT or else
+// 29500 + SLURM_JOB_ID % 20000). One process otherwise. InputError naming the variable when one is malformed.
+Env env_from(const std::map<std::string, std::string>& vars);
+Env env_from_environment();
+
+// Whether this build has a process group backend (Gloo): without one, connect() says so.
+bool available();
+
+class Group {
+ public:
+  // Joins (rank 0: hosts) the rendezvous at env.master_addr:master_port and builds the Gloo group;
+  // `timeout` bounds the rendezvous and every collective. RuntimeFailure naming the address on a timeout.
+  static std::unique_ptr<Group> connect(const Env& env, std::chrono::milliseconds timeout);
+  ~Group();
+
+  int rank() const { return rank_; }
+  int world() const { return world_; }
+  std::string who() const;  // "rank 1 of 2"
+
+  // In place, every rank with the same shapes in the same order.
+  void sum(std::vector<torch::Tensor>& tensors);
+  void max(std::vector<torch::Tensor>& tensors);
+  void min(std::vector<torch::Tensor>& tensors);
+  void broadcast(std::vector<torch::Tensor>& tensors, int root = 0);
+  void barrier();
+
+  struct Impl;
+
+ private:
+  Group() = default;
+  std::unique_ptr<Impl> impl_;
+  int rank_ = 0, world_ = 1;
+};
+
+// The group of this process's training (null: one process). Set by the train command.
+Group* current();
+void set_current(Group* g);
+
+// Parameters and buffers of `module` made equal to rank 0's.
+void broadcast_module(Group& g, torch::nn::Module& module);
+
+// Sums every parameter's gradient across the ranks (a missing gradient counts as zeros), in buckets of
+// about `bucket_bytes`; each rank scaled its loss by its share of the batch, so the sum is the gradient
+// of the whole batch's loss.
+void sum_gradients(Group& g, const std::vector<torch::Tensor>& params, std::size_t bucket_bytes = 25u << 20);
+
+// FNV-1a over the bytes of every parameter and buffer: equal on every rank, or RuntimeFailure naming
+// `when` (the ranks diverged: a bug, not a user error).
+void check_in_sync(Group& g, torch::nn::Module& module, const std::string& when);
+
+// A TCP port on 127.0.0.1 free at the time of the call (the launcher's MASTER_PORT).
+int free_local_port();
+
+// The contiguous share [begin, end) of n items that rank r of `world` takes (sizes differ by at most one).
+std::pair<std::size_t, std::size_t> shard(std::size_t n, int rank, int world);
+
+}  // namespace motionlab::train::dist
