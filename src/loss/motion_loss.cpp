@@ -6,6 +6,7 @@
 
 #include "core/error.hpp"
 #include "loss/nn.hpp"
+#include "loss/nn_dense.hpp"
 
 namespace motionlab::loss {
 
@@ -76,6 +77,21 @@ std::pair<torch::Tensor, torch::Tensor> smooth_neighbours(const torch::Tensor& k
   return {nbr, mask};
 }
 
+// The same lists from a device-side kNN (k + 1 columns kept, the unused ones masked): the first entry that
+// is the point itself dropped, padding (-1) and points beyond the radius masked, at most k kept in order.
+// Equal to smooth_neighbours: ascending distances make its early exits plain masks.
+std::pair<torch::Tensor, torch::Tensor> smooth_neighbours_dense(const torch::Tensor& knn_idx, const torch::Tensor& knn_d2,
+                                                                const MotionLossOptions& o) {
+  const std::int64_t n = knn_idx.size(0);
+  const torch::Tensor rows = torch::arange(n, knn_idx.options()).unsqueeze(1);
+  const torch::Tensor is_self = knn_idx == rows;
+  const torch::Tensor first_self = is_self & (is_self.cumsum(1) == 1);
+  torch::Tensor keep = (knn_idx >= 0) & ~first_self;
+  if (o.smooth_radius > 0) keep = keep & (knn_d2 <= o.smooth_radius * o.smooth_radius);
+  keep = keep & (keep.cumsum(1) <= o.smooth_k);
+  return {torch::where(keep, knn_idx, torch::zeros_like(knn_idx)), keep.to(torch::kFloat32)};
+}
+
 torch::Tensor smoothness(const torch::Tensor& motion, const torch::Tensor& nbr, const torch::Tensor& mask) {
   const std::int64_t n = motion.size(0), k = nbr.size(1);
   const torch::Tensor f_nbr = motion.index_select(0, nbr.reshape({-1})).reshape({n, k, 3});
@@ -99,7 +115,7 @@ std::vector<std::uint8_t> cell_mask(const torch::Tensor& points, const data::Bev
 }  // namespace
 
 torch::Tensor cell_index(const torch::Tensor& points, const data::BevGrid& grid) {
-  const torch::Tensor p = points.detach().to(torch::kFloat32).contiguous();
+  const torch::Tensor p = points.detach().to(torch::kCPU, torch::kFloat32).contiguous();
   torch::Tensor out = torch::empty({p.size(0)}, torch::kInt64);
   auto a = p.accessor<float, 2>();
   auto o = out.accessor<std::int64_t, 1>();
@@ -110,7 +126,7 @@ torch::Tensor cell_index(const torch::Tensor& points, const data::BevGrid& grid)
 
 torch::Tensor point_motion(const torch::Tensor& disp_sample, const torch::Tensor& points, const data::BevGrid& grid) {
   const std::int64_t h = disp_sample.size(1), w = disp_sample.size(2);
-  const torch::Tensor flat = cell_index(points, grid);
+  const torch::Tensor flat = cell_index(points, grid).to(disp_sample.device());
   const torch::Tensor d2 = disp_sample.reshape({2, h * w}).index_select(1, flat).t();  // (N, 2)
   return torch::cat({d2, torch::zeros({d2.size(0), 1}, d2.options())}, 1);
 }
@@ -128,8 +144,11 @@ void check_bev_prediction(const torch::Tensor& t, std::size_t batch, const data:
 }
 
 LossResult motion_loss(const torch::Tensor& disp, const std::vector<MotionLossSample>& batch,
-                       const MotionLossOptions& o, const data::BevGrid& grid, int epoch, int threads) {
+                       const MotionLossOptions& o, const data::BevGrid& grid, int epoch, int threads,
+                       NeighbourSearch search) {
   check_bev_prediction(disp, batch.size(), grid, "motion loss: disp");
+  const bool dense = search == NeighbourSearch::kDense || (search == NeighbourSearch::kAuto && !disp.is_cpu());
+  const torch::Device dev = disp.device();
   penalties().get(o.penalty.name);  // unknown penalty -> clear error before any work
 
   const bool cvpr = o.combination == "cvpr_ccd";
@@ -142,7 +161,8 @@ LossResult motion_loss(const torch::Tensor& disp, const std::vector<MotionLossSa
   // Pass 1: point sets, warped points and every neighbour query of the batch, run together.
   struct Work {
     bool valid = false;
-    torch::Tensor past, cur, fut, motion, warped_f, warped_b, wf, wb;  // wf, wb: detached float copies
+    torch::Tensor cur_host;  // the current points on the host (cell indices)
+    torch::Tensor past, cur, fut, motion, warped_f, warped_b, wf, wb;  // on disp's device; wf, wb: detached copies
     torch::Tensor idx_f, idx_tf, idx_b, idx_tb, knn_idx, knn_d2;
   };
   std::vector<Work> work(batch.size());
@@ -160,7 +180,27 @@ LossResult motion_loss(const torch::Tensor& disp, const std::vector<MotionLossSa
       continue;
     }
     const std::int64_t n0 = w.cur.size(0);
+    w.cur_host = w.cur;
     w.motion = point_motion(disp[std::int64_t(b)], w.cur, grid);
+    if (dense) {
+      // Everything on disp's device; the neighbours from the brute-force search there.
+      w.cur = w.cur.to(dev), w.fut = w.fut.to(dev), w.past = w.past.to(dev);
+      w.warped_f = w.cur + w.motion;
+      w.wf = w.warped_f.detach().to(torch::kFloat32).contiguous();
+      w.idx_f = nearest_dense(w.fut, w.wf).first;
+      w.idx_tf = nearest_dense(w.wf, w.fut).first;
+      if (!empty(w.past)) {
+        w.warped_b = w.cur - w.motion;
+        w.wb = w.warped_b.detach().to(torch::kFloat32).contiguous();
+        w.idx_b = nearest_dense(w.past, w.wb).first;
+        if (o.past_term) w.idx_tb = nearest_dense(w.wb, w.past).first;
+      }
+      if (smooth_on && n0 > 1) {
+        const std::int64_t qk = std::min<std::int64_t>(o.smooth_k + 1, n0);
+        std::tie(w.knn_idx, w.knn_d2) = knn_dense(w.cur, w.cur, qk);
+      }
+      continue;
+    }
     w.warped_f = w.cur + w.motion;
     w.wf = w.warped_f.detach().to(torch::kFloat32).contiguous();
     w.idx_f = torch::empty({n0}, i64);
@@ -223,7 +263,7 @@ LossResult motion_loss(const torch::Tensor& disp, const std::vector<MotionLossSa
       }
       fg = cvpr ? sum / double(n_terms) : sum;
       if (w.knn_idx.defined()) {
-        auto [nbr, mask] = smooth_neighbours(w.knn_idx, w.knn_d2, o);
+        auto [nbr, mask] = dense ? smooth_neighbours_dense(w.knn_idx, w.knn_d2, o) : smooth_neighbours(w.knn_idx, w.knn_d2, o);
         torch::Tensor sm = smoothness(w.motion, nbr, mask);
         if (sm.defined()) {
           smooth.push_back(sm.detach());
@@ -236,12 +276,12 @@ LossResult motion_loss(const torch::Tensor& disp, const std::vector<MotionLossSa
       if (!w.valid) continue;  // the public code drops the whole sample (its BG term too)
       if (!s.non_empty.defined())
         throw InputError("motion loss: the cvpr_ccd combination needs the non_empty_map of every sample");
-      const torch::Tensor ne = s.non_empty.detach().reshape({-1}).to(torch::kFloat32) > 0;
+      const torch::Tensor ne = s.non_empty.detach().reshape({-1}).to(dev, torch::kFloat32) > 0;
       if (ne.size(0) != grid.size_x() * grid.size_y())
         throw InputError("motion loss: non_empty_map does not match the grid");
-      std::vector<std::uint8_t> has_fg = cell_mask(w.cur, grid);
+      std::vector<std::uint8_t> has_fg = cell_mask(w.cur_host, grid);
       const torch::Tensor fg_cells =
-          torch::from_blob(has_fg.data(), {std::int64_t(has_fg.size())}, torch::kUInt8).to(torch::kBool);
+          torch::from_blob(has_fg.data(), {std::int64_t(has_fg.size())}, torch::kUInt8).to(dev, torch::kBool);
       const torch::Tensor m_fg = ne & fg_cells;
       const torch::Tensor m_bg = ne & ~fg_cells;
       const double n_fg = m_fg.sum().item<double>(), n_bg = m_bg.sum().item<double>();

@@ -34,8 +34,15 @@ struct LossResult {
 
 // disp: (B, 2, H, W) predicted 0.5 s BEV displacement (channel 0 along x/H, 1 along y/W).
 // epoch: 1-based, decides whether the confidence weights apply.
+// Where the nearest neighbours are found: kd_tree (nanoflann on the host, float64 distances), dense (exact
+// brute force on disp's device, float32 distances: nn_dense.hpp), auto (dense when disp is on a GPU, else
+// the KD-tree). The two agree but where two candidates' distances tie in float32 (tests/unit/test_loss).
+enum class NeighbourSearch { kAuto, kKdTree, kDense };
+
+// The point sets of `batch` are host tensors; the loss is computed on disp's device.
 LossResult motion_loss(const torch::Tensor& disp, const std::vector<MotionLossSample>& batch,
-                       const MotionLossOptions& options, const data::BevGrid& grid, int epoch, int threads);
+                       const MotionLossOptions& options, const data::BevGrid& grid, int epoch, int threads,
+                       NeighbourSearch search = NeighbourSearch::kAuto);
 
 // Per-point motion (N, 3) from the BEV field of one sample (2, H, W): the 2-D motion of each point's cell,
 // vertical motion zero ([P] eq. BEV_to_point).

@@ -24,8 +24,8 @@ torch::Tensor fgbg_seg_loss(const torch::Tensor& logits, const std::vector<SegLo
     const torch::Tensor annotated = labels != kLabelNone;
     const std::int64_t n = annotated.sum().item<std::int64_t>();
     if (n == 0) continue;
-    const torch::Tensor cells = cell_index(s.points, grid).index({annotated});
-    const torch::Tensor lab = labels.index({annotated});
+    const torch::Tensor cells = cell_index(s.points, grid).index({annotated}).to(logits.device());
+    const torch::Tensor lab = labels.index({annotated}).to(logits.device());
     const torch::Tensor point_logits = logits[std::int64_t(b)].reshape({2, hw}).index_select(1, cells).t();  // (n, 2)
     const torch::Tensor target = (lab == kLabelFg).to(torch::kInt64);                                   // 1 = FG
     const torch::Tensor ce = -torch::log_softmax(point_logits, 1).gather(1, target.unsqueeze(1)).squeeze(1);

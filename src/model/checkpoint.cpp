@@ -63,11 +63,11 @@ void save_checkpoint(const fs::path& path, NetworkImpl& net, const nlohmann::jso
   meta["options"] = options_to_json(net.options());
   std::vector<std::string> keys;
   for (const auto& p : net.named_parameters()) {
-    ar.write("p/" + p.key(), p.value().detach());
+    ar.write("p/" + p.key(), p.value().detach().to(torch::kCPU));  // host tensors: a checkpoint loads anywhere
     keys.push_back(p.key());
   }
   for (const auto& b : net.named_buffers()) {
-    ar.write("b/" + b.key(), b.value().detach(), /*is_buffer=*/true);
+    ar.write("b/" + b.key(), b.value().detach().to(torch::kCPU), /*is_buffer=*/true);
     keys.push_back(b.key());
   }
   meta["keys"] = keys;
@@ -89,7 +89,7 @@ torch::serialize::InputArchive open_archive(const fs::path& path, nlohmann::json
   if (!fs::exists(path)) throw InputError(path.string() + ": no such checkpoint");
   torch::serialize::InputArchive ar;
   try {
-    ar.load_from(path.string());
+    ar.load_from(path.string(), torch::Device(torch::kCPU));  // a GPU run's optimizer state too
   } catch (const c10::Error& e) {
     throw InputError(path.string() + ": not a motionlab checkpoint (cannot open the archive: " +
                      std::string(e.what_without_backtrace()).substr(0, 120) + ")");

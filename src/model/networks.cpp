@@ -1,10 +1,10 @@
 #include "model/networks.hpp"
 
-#include <ATen/autocast_mode.h>
 
 #include <cmath>
 
 #include "core/error.hpp"
+#include "core/torch_compat.hpp"
 #include "model/sync_bn.hpp"
 
 namespace motionlab::model {
@@ -323,22 +323,9 @@ std::int64_t parameter_count(const torch::nn::Module& m) {
 
 NetOutput forward_in_precision(NetworkImpl& net, const torch::Tensor& bev, bool bf16) {
   if (!bf16) return net.forward(bev);
-  struct Autocast {  // restores the caller's autocast state, also when forward throws
-    bool was_on = at::autocast::is_cpu_enabled();
-    at::ScalarType was_type = at::autocast::get_autocast_cpu_dtype();
-    Autocast() {
-      at::autocast::set_autocast_cpu_dtype(at::kBFloat16);
-      at::autocast::set_cpu_enabled(true);
-    }
-    ~Autocast() {
-      at::autocast::set_cpu_enabled(was_on);
-      at::autocast::set_autocast_cpu_dtype(was_type);
-      if (!was_on) at::autocast::clear_cache();  // the cached bf16 weight copies: stale after an optimizer step
-    }
-  };
   NetOutput out;
   {
-    Autocast guard;
+    compat::Bf16Autocast guard(bev.device().type());
     out = net.forward(bev);
   }
   for (torch::Tensor* t : {&out.disp, &out.fgbg, &out.offsets, &out.cell_class, &out.state})

@@ -3,6 +3,10 @@
 #include <algorithm>
 #include <random>
 
+#include <torch/cuda.h>
+#include <torch/version.h>
+
+#include "core/error.hpp"
 #include "core/threads.hpp"
 #include "data/cache.hpp"
 #include "data/sample_record.hpp"
@@ -24,8 +28,34 @@ std::uint64_t str_hash(const std::string& s) {
   return h;
 }
 
+torch::Device resolve_device(const std::string& name) {
+  const bool has_cuda = torch::cuda::is_available();
+  if (name == "auto") return has_cuda ? torch::Device(torch::kCUDA, 0) : torch::Device(torch::kCPU);
+  if (name == "cpu") return torch::Device(torch::kCPU);
+  int index = 0;
+  if (name != "cuda") {
+    std::size_t used = 0;
+    try {
+      if (name.rfind("cuda:", 0) != 0) throw std::invalid_argument(name);
+      index = std::stoi(name.substr(5), &used);
+      if (used != name.size() - 5 || index < 0) throw std::invalid_argument(name);
+    } catch (const std::exception&) {
+      throw InputError("runtime.device: '" + name + "' is not auto, cpu, cuda or cuda:N");
+    }
+  }
+  if (!has_cuda)
+    throw InputError("runtime.device: " + name + ", but this LibTorch " + std::string(TORCH_VERSION) +
+                     " sees no CUDA device (Debian's libtorch-dev is CPU-only; build against a CUDA LibTorch, "
+                     "or use runtime.device=cpu)");
+  const int count = int(torch::cuda::device_count());
+  if (index >= count)
+    throw InputError("runtime.device: " + name + ", but LibTorch sees " + std::to_string(count) + " CUDA device" +
+                     (count == 1 ? "" : "s"));
+  return torch::Device(torch::kCUDA, static_cast<c10::DeviceIndex>(index));
+}
+
 model::NetOutput forward(const Context& c, model::NetworkImpl& net, const torch::Tensor& x) {
-  return model::forward_in_precision(net, x, c.cfg.train.precision == "bf16");
+  return model::forward_in_precision(net, x.to(c.device, /*non_blocking=*/true), c.cfg.train.precision == "bf16");
 }
 
 model::ModelOptions model_options(const Context& c, bool single_frame) {
@@ -53,6 +83,7 @@ Context make_context(const config::ResolvedExperiment& exp, const std::filesyste
       cache_override.empty() ? data::default_cache_dir(c.cfg.runtime.cache_dir, c.cfg.data) : cache_override;
   c.cache = data::open_cache(cache, c.hash);
   c.threads = ThreadBudget::resolve(c.cfg.runtime.threads).total;
+  c.device = resolve_device(c.cfg.runtime.device);
   return c;
 }
 

@@ -29,10 +29,15 @@ struct Context {
   std::string hash;       // data config hash of the cache
   data::CacheIndex cache;
   int threads = 1;
+  torch::Device device{torch::kCPU};    // runtime.device resolved
   std::set<std::string> annotated;      // keyframe tokens carrying partial labels (all of them in per_frame mode)
   std::map<std::string, double> omega;  // sample name -> omega (one_frame_per_sequence)
   std::map<std::string, std::array<std::vector<std::uint8_t>, 3>> predicted_fg;  // PreSegNet masks per sample
 };
+
+// runtime.device as a torch device: auto = cuda:0 when LibTorch has a GPU, else the CPU. InputError naming
+// the key for a malformed name or a GPU this LibTorch cannot reach.
+torch::Device resolve_device(const std::string& name);
 
 // Resolves the method and its network (InputError naming model.name or method), opens the cache.
 Context make_context(const config::ResolvedExperiment& exp, const std::filesystem::path& cache_override);

@@ -153,15 +153,24 @@ namespace {
   throw PeerLost(g.who() + ": " + what + " failed: another rank stopped (gloo: " + m + "); its own error says why");
 }
 
+// Gloo reduces host tensors: device tensors go through host copies.
 template <typename F>
-void run(const Group& g, const Group::Impl& impl, const char* what, F&& f) {
+void run(const Group& g, const Group::Impl& impl, const char* what, std::vector<torch::Tensor>& t, F&& f) {
+  bool host = true;
+  for (const auto& x : t) host = host && x.is_cpu();
+  std::vector<torch::Tensor> h;
+  if (!host)
+    for (const auto& x : t) h.push_back(x.to(torch::kCPU));
+  std::vector<torch::Tensor>& use = host ? t : h;
   try {
-    f()->wait(impl.timeout);
+    f(use)->wait(impl.timeout);
   } catch (const Error&) {
     throw;
   } catch (const std::exception& e) {
     collective_failed(g, what, e, impl.timeout);
   }
+  if (!host)
+    for (std::size_t i = 0; i < t.size(); ++i) t[i].copy_(h[i]);
 }
 
 }  // namespace
@@ -210,25 +219,25 @@ std::unique_ptr<Group> Group::connect(const Env& env, std::chrono::milliseconds 
 Group::~Group() = default;
 
 void Group::sum(std::vector<torch::Tensor>& t) {
-  run(*this, *impl_, "summing across the ranks", [&] { return impl_->pg->allreduce(t); });
+  run(*this, *impl_, "summing across the ranks", t, [&](std::vector<torch::Tensor>& v) { return impl_->pg->allreduce(v); });
 }
 
 void Group::max(std::vector<torch::Tensor>& t) {
   c10d::AllreduceOptions o;
   o.reduceOp = c10d::ReduceOp::MAX;
-  run(*this, *impl_, "comparing across the ranks", [&] { return impl_->pg->allreduce(t, o); });
+  run(*this, *impl_, "comparing across the ranks", t, [&](std::vector<torch::Tensor>& v) { return impl_->pg->allreduce(v, o); });
 }
 
 void Group::min(std::vector<torch::Tensor>& t) {
   c10d::AllreduceOptions o;
   o.reduceOp = c10d::ReduceOp::MIN;
-  run(*this, *impl_, "comparing across the ranks", [&] { return impl_->pg->allreduce(t, o); });
+  run(*this, *impl_, "comparing across the ranks", t, [&](std::vector<torch::Tensor>& v) { return impl_->pg->allreduce(v, o); });
 }
 
 void Group::broadcast(std::vector<torch::Tensor>& t, int root) {
   c10d::BroadcastOptions o;
   o.rootRank = root;
-  run(*this, *impl_, "broadcasting from rank 0", [&] { return impl_->pg->broadcast(t, o); });
+  run(*this, *impl_, "broadcasting from rank 0", t, [&](std::vector<torch::Tensor>& v) { return impl_->pg->broadcast(v, o); });
 }
 
 void Group::barrier() {
@@ -302,7 +311,7 @@ void sum_gradients(Group& g, const std::vector<torch::Tensor>& params, std::size
 void check_in_sync(Group& g, torch::nn::Module& module, const std::string& when) {
   std::uint64_t h = 1469598103934665603ull;
   auto add = [&h](const torch::Tensor& t) {
-    const torch::Tensor c = t.detach().contiguous();
+    const torch::Tensor c = t.detach().to(torch::kCPU).contiguous();
     const auto* p = static_cast<const unsigned char*>(c.data_ptr());
     for (std::size_t k = 0, n = std::size_t(c.numel()) * c.element_size(); k < n; ++k) h = (h ^ p[k]) * 1099511628211ull;
   };

@@ -24,7 +24,9 @@ json evaluate(const Context& c, model::NetworkImpl& net, const std::vector<data:
   std::size_t best_moving = 0;
   for (const auto& e : entries) {
     const Sample s = load_sample(c, e, true);
-    const auto out = c.method->eval_output(c, forward(c, net, s.bev.unsqueeze(0)), 0);
+    auto out = c.method->eval_output(c, forward(c, net, s.bev.unsqueeze(0)), 0);
+    out.disp = out.disp.to(torch::kCPU).contiguous();  // the evaluator reads host memory
+    if (out.fgbg.defined()) out.fgbg = out.fgbg.to(torch::kCPU).contiguous();
     eval::EvalSample es;
     es.steps = s.gt.steps, es.H = int(H), es.W = int(W);
     es.gt_disp = s.gt.disp.data(), es.valid = s.gt.valid.data(), es.pred = out.disp.data_ptr<float>();
@@ -60,6 +62,7 @@ json evaluate_run(const fs::path& run_dir, const std::string& split, int threads
   const fs::path final_ckpt = run_dir / "checkpoints" / "final.pt";
   if (!fs::exists(final_ckpt)) throw InputError(run_dir.string() + ": no final checkpoint (training not finished)");
   auto loaded = model::load_checkpoint(final_ckpt, c.network);
+  loaded.net->to(c.device);
   json figure;
   std::vector<data::CacheEntry> entries = c.cache.split(split);
   const bool subset = exported.max_samples > 0 && exported.max_samples < entries.size();

@@ -27,7 +27,7 @@ eval::Metrics val_accuracy(const Context& c, model::NetworkImpl& net, const std:
   for (const auto& e : entries) {
     const Sample s = load_sample(c, e, true);
     const auto bev = occupancy_tensor(s.frame(data::kCurFrame).xyz, c.grid).unsqueeze(0);
-    const auto fgbg = forward(c, net, bev).fgbg[0].contiguous();
+    const auto fgbg = forward(c, net, bev).fgbg[0].to(torch::kCPU).contiguous();
     eval::EvalSample es;
     es.steps = s.gt.steps, es.H = int(H), es.W = int(W);
     es.gt_disp = s.gt.disp.data(), es.valid = s.gt.valid.data(), es.pred = zeros.data();
@@ -53,6 +53,7 @@ bool presegnet_stage(Context& c, const RunFolder& run) {
   const auto& train_items = c.cache.split("train");
   torch::manual_seed(std::uint64_t(c.cfg.seed) + 17);
   auto seg_net = model::make_network("presegnet", model_options(c, true));
+  seg_net->to(c.device);
   // Items: the (sample, keyframe) pairs whose keyframe carries labels.
   auto frames = std::make_shared<std::vector<LabelledFrame>>();
   for (const auto& e : train_items) {
@@ -159,7 +160,7 @@ void predict_fg_masks(Context& c, model::NetworkImpl& net, const std::vector<dat
       } else {
         fgbg = forward(c, net, l.bev).fgbg;
       }
-      const auto fg = (fgbg.select(1, 1) > fgbg.select(1, 0)).to(torch::kUInt8).contiguous();  // (frames, H, W)
+      const auto fg = (fgbg.select(1, 1) > fgbg.select(1, 0)).to(torch::kCPU, torch::kUInt8).contiguous();  // (frames, H, W)
       for (std::size_t q = 0; q < l.frames.size(); ++q) {
         const int k = l.frames[q];
         const auto& f = l.s.frame(k);

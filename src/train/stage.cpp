@@ -16,6 +16,7 @@
 #include "core/error.hpp"
 #include "core/fs.hpp"
 #include "core/progress.hpp"
+#include "core/torch_compat.hpp"
 #include "model/checkpoint.hpp"
 #include "model/sync_bn.hpp"
 #include "train/distributed.hpp"
@@ -102,6 +103,19 @@ void set_aside(const fs::path& file, const std::string& why, const std::string& 
   spdlog::warn("{}: unreadable ({}); moved to {}, {}", file.string(), reason, aside.filename().string(), then);
 }
 
+// Adam's moments where the parameters are (a checkpoint loads on the host; one device per training). The
+// state map's key type differs between LibTorch versions: it is not used.
+void move_adam_state(torch::optim::Adam& opt) {
+  if (opt.param_groups().empty() || opt.param_groups()[0].params().empty()) return;
+  const torch::Device dev = opt.param_groups()[0].params()[0].device();
+  for (auto& kv : opt.state()) {
+    auto& st = static_cast<torch::optim::AdamParamState&>(*kv.second);
+    st.exp_avg(st.exp_avg().to(dev));
+    st.exp_avg_sq(st.exp_avg_sq().to(dev));
+    if (st.max_exp_avg_sq().defined()) st.max_exp_avg_sq(st.max_exp_avg_sq().to(dev));
+  }
+}
+
 // Loads a stage checkpoint's weights and optimizer state into `net` and `opt`; its epoch, or nothing (the
 // file set aside, `net` and `opt` as they were) when it is missing or unreadable.
 std::optional<int> resume_from(const fs::path& path, model::NetworkImpl& net, torch::optim::Adam& opt, const std::string& then) {
@@ -112,6 +126,7 @@ std::optional<int> resume_from(const fs::path& path, model::NetworkImpl& net, to
     if (!model::load_optimizer_state(path, probe)) throw InputError("no optimizer state");
     copy_weights(*loaded.net, net);
     if (!model::load_optimizer_state(path, opt)) throw InputError("no optimizer state");
+    move_adam_state(opt);
     return loaded.meta.value("epoch", 0);
   } catch (const std::exception& e) {
     set_aside(path, e.what(), then);
@@ -263,10 +278,12 @@ bool run_stage(const Context& c, model::Network net, const StageSpec& st, const 
       const auto b0 = std::chrono::steady_clock::now();
       if (loss.requires_grad()) loss.backward();
       sync_bn.reset();
+      compat::synchronize(c.device);
       const auto b1 = std::chrono::steady_clock::now();
       if (g) dist::sum_gradients(*g, params);
       const auto b2 = std::chrono::steady_clock::now();
       opt.step();
+      compat::synchronize(c.device);
       const auto b3 = std::chrono::steady_clock::now();
       times.backward += std::chrono::duration<double>(b1 - b0).count();
       times.sync += std::chrono::duration<double>(b2 - b1).count();

@@ -12,6 +12,7 @@
 #include "core/fs.hpp"
 #include "core/provenance.hpp"
 #include "core/threads.hpp"
+#include "core/torch_compat.hpp"
 #include "loss/registries.hpp"
 #include "model/checkpoint.hpp"
 #include "train/distributed.hpp"
@@ -32,6 +33,7 @@ void check_experiment(const config::ResolvedExperiment& exp) {
     throw InputError(std::string("loss.penalty.name: ") + e.what());
   }
   (void)method(exp.config.method).network(exp.config);
+  (void)resolve_device(exp.config.runtime.device);
 }
 
 namespace {
@@ -66,13 +68,24 @@ bool motion_stage(const Context& c, model::Network net, const RunFolder& run) {
   st.make = [&c, &items](const std::vector<std::size_t>& picks, int epoch) {
     std::vector<data::CacheEntry> entries;
     for (std::size_t i : picks) entries.push_back(items[i]);
-    return c.method->make_batch(c, entries, epoch);
+    Batch b = c.method->make_batch(c, entries, epoch);
+    if (c.device.is_cuda()) b.bev = b.bev.pin_memory();  // the copy to the GPU then runs asynchronously
+    return b;
   };
   st.step = [&c](model::NetworkImpl& net, Batch& b, int epoch, Terms& terms, StageTimes& t) {
     const auto f0 = std::chrono::steady_clock::now();
     const auto out = forward(c, net, b.bev);
+    compat::synchronize(c.device);  // GPU phases are timed when they end
     const auto f1 = std::chrono::steady_clock::now();
     torch::Tensor total = c.method->loss(c, out, b, epoch, terms);
+    if (!total.defined() && dist::current()) {
+      // Nothing supervises this rank's share (MotionNet: no valid GT cell): it still takes part in the
+      // step's collectives, with a zero loss.
+      total = torch::zeros({}, out.offsets.defined() ? out.offsets.options() : out.disp.options());
+      for (const torch::Tensor* o : {&out.disp, &out.fgbg, &out.offsets, &out.cell_class, &out.state})
+        if (o->defined()) total = total + (*o * 0).sum();
+    }
+    compat::synchronize(c.device);
     t.forward += std::chrono::duration<double>(f1 - f0).count();
     t.loss += std::chrono::duration<double>(std::chrono::steady_clock::now() - f1).count();
     return total;
@@ -200,6 +213,7 @@ RunResult train_run(const config::ResolvedExperiment& exp, const TrainOptions& o
   }
   torch::manual_seed(std::uint64_t(c.cfg.seed));
   auto net = model::make_network(c.network, model_options(c, false));
+  net->to(c.device);
   if (!motion_stage(c, net, run)) {
     res.state = "diverged";
     return res;

@@ -83,3 +83,33 @@ int main(int argc, char** argv) {
   benchmark::Shutdown();
   return 0;
 }
+
+// RCCD + smoothness at N points per frame with the loss on a GPU (the dense neighbour search there), beside
+// BM_RCCDSmooth's CPU figure; the loss's relative difference to the CPU value is a counter. Skips without
+// a CUDA device.
+void BM_RCCDSmoothCuda(benchmark::State& state) {
+  if (!torch::cuda::is_available()) {
+    state.SkipWithError("no CUDA device");
+    return;
+  }
+  const int n = int(state.range(0));
+  loss::MotionLossSample s;
+  s.past = objects(n, -1.0, 1);
+  s.current = objects(n, 0.0, 1);
+  s.future = objects(n, 1.0, 1);
+  const loss::MotionLossOptions o = loss::loss_presets().get("rccd_smooth").options;
+  const data::BevGrid grid;
+  const torch::Tensor host = 0.2 * torch::randn({1, 2, 256, 256});
+  const double cpu = loss::motion_loss(host, {s}, o, grid, 20, 2).total.item<double>();
+  torch::Tensor disp = host.to(torch::kCUDA).requires_grad_(true);
+  double value = 0;
+  for (auto _ : state) {
+    disp.mutable_grad() = torch::Tensor();
+    auto r = loss::motion_loss(disp, {s}, o, grid, 20, 2);
+    r.total.backward();
+    value = r.total.item<double>();  // synchronises
+  }
+  state.counters["rel_diff_to_cpu"] = std::abs(value - cpu) / std::abs(cpu);
+  state.SetItemsProcessed(state.iterations() * n);
+}
+BENCHMARK(BM_RCCDSmoothCuda)->Arg(12000)->Unit(benchmark::kMillisecond)->UseRealTime();

@@ -3,13 +3,14 @@
 // profile's training step (4 x 5 x 128 x 128 x 13, half width) in fp32 and bf16 (train.precision), and one
 // full-resolution 3x3 convolution of that step (20 x C x 128 x 128 -> 16) forward + backward, NCHW or
 // channels-last, fp32 or bf16, with or without the input gradient.
+// BM_TrainStep/paper_cuda, paper_cuda_bf16: the paper step at batch 16 with its loss on a GPU (skipped
+// without one; scripts/device-check.sh runs them).
 // BM_TrainStep/paper_ddp2: the paper step data-parallel over 2 ranks (Gloo on the loopback, one thread
 // each, one sample each: a global batch of 2), synchronised BatchNorm and the gradient sum included; the
 // second rank is this binary started again (MOTIONLAB_BENCH_RANK=1). items_per_second counts samples, so
 // it compares with BM_TrainStep/paper (one process, 2 threads, batch 1) and paper_1thread.
 // PROFILE_TRACE=PREFIX writes a Chrome trace of one cpu-profile training step to PREFIX_fp32.json / _bf16.json.
 // Run: build/release/tests/bench_model
-#include <ATen/autocast_mode.h>
 #include <benchmark/benchmark.h>
 #include <torch/torch.h>
 #include <torch/csrc/autograd/profiler_legacy.h>
@@ -19,9 +20,12 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <chrono>
+#include <future>
 #include <iostream>
 
 #include "core/process.hpp"
+#include "loss/motion_loss.hpp"
 #include "model/networks.hpp"
 #include "model/sync_bn.hpp"
 #include "train/distributed.hpp"
@@ -61,15 +65,7 @@ void train_step(benchmark::State& state, model::FastPath fast = {}, bool cpu_pro
   torch::optim::Adam opt(net->parameters(), torch::optim::AdamOptions(5e-4));
   const torch::Tensor x = cpu_profile ? cpu_input() : paper_input();
   auto step = [&] {
-    if (bf16) {
-      at::autocast::set_autocast_cpu_dtype(at::kBFloat16);
-      at::autocast::set_cpu_enabled(true);
-    }
-    const auto out = net->forward(x);
-    if (bf16) {
-      at::autocast::set_cpu_enabled(false);
-      at::autocast::clear_cache();
-    }
+    const auto out = model::forward_in_precision(*net, x, bf16);
     const torch::Tensor loss =
         out.disp.to(torch::kFloat32).abs().mean() + out.fgbg.to(torch::kFloat32).pow(2).mean();
     loss.backward();
@@ -165,6 +161,61 @@ void train_step_ddp2(benchmark::State& state) {
   state.SetItemsProcessed(std::int64_t(state.iterations()) * 2);
 }
 
+// The paper-profile training step on a GPU: batch 16 at 256 x 256 x 13, RCCD + smoothness on 12k points
+// per frame and sample (the dense neighbour search on the GPU), Adam; fp32 or bf16. The next batch is
+// assembled on a host thread (pinned memory, as the trainer does) while this one trains; `data_wait_share`
+// is the part of the step spent waiting for it. Skips without a CUDA device.
+void train_step_cuda(benchmark::State& state, bool bf16) {
+  if (!torch::cuda::is_available()) {
+    state.SkipWithError("no CUDA device");
+    return;
+  }
+  const torch::Device dev(torch::kCUDA, 0);
+  auto net = paper_net();
+  net->to(dev);
+  net->train();
+  torch::optim::Adam opt(net->parameters(), torch::optim::AdamOptions(5e-4));
+  const int batch = 16, points = 12000;
+  const loss::MotionLossOptions lo = loss::loss_presets().get("rccd_smooth").options;
+  const data::BevGrid grid;
+  auto make = [&](int seed) {
+    torch::manual_seed(std::uint64_t(seed));
+    std::vector<loss::MotionLossSample> samples(static_cast<std::size_t>(batch));
+    for (auto& s : samples) {
+      s.past = torch::rand({points, 3}) * 60 - 30;
+      s.current = s.past + 0.1 * torch::randn({points, 3});
+      s.future = s.current + 0.1 * torch::randn({points, 3});
+    }
+    torch::Tensor bev = (torch::rand({batch, 5, 256, 256, 13}) < 0.05).to(torch::kFloat32).pin_memory();
+    return std::make_pair(bev, samples);
+  };
+  auto step = [&](std::pair<torch::Tensor, std::vector<loss::MotionLossSample>>& b) {
+    opt.zero_grad();
+    const auto out = model::forward_in_precision(*net, b.first.to(dev, /*non_blocking=*/true), bf16);
+    auto r = loss::motion_loss(out.disp, b.second, lo, grid, 20, 2);
+    r.total.backward();
+    opt.step();
+    return r.total.item<double>();  // synchronises
+  };
+  auto first = make(0);
+  step(first);  // warm-up
+  std::future<std::pair<torch::Tensor, std::vector<loss::MotionLossSample>>> next = std::async(std::launch::async, make, 1);
+  double wait_s = 0, total_s = 0;
+  int seed = 2;
+  for (auto _ : state) {
+    const auto t0 = std::chrono::steady_clock::now();
+    auto b = next.get();
+    const auto t1 = std::chrono::steady_clock::now();
+    next = std::async(std::launch::async, make, seed++);
+    benchmark::DoNotOptimize(step(b));
+    wait_s += std::chrono::duration<double>(t1 - t0).count();
+    total_s += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  }
+  next.wait();
+  state.counters["data_wait_share"] = total_s > 0 ? wait_s / total_s : 0;
+  state.SetItemsProcessed(std::int64_t(state.iterations()) * batch);
+}
+
 enum class Variant { kFp32, kBf16, kFast };
 
 void inference(benchmark::State& state, Variant v, model::FastPath fast = {}) {
@@ -182,15 +233,7 @@ void inference(benchmark::State& state, Variant v, model::FastPath fast = {}) {
   net->forward(x);  // warm-up
   torch::Tensor ref;
   for (auto _ : state) {
-    if (v == Variant::kBf16) {
-      at::autocast::set_autocast_cpu_dtype(at::kBFloat16);
-      at::autocast::set_cpu_enabled(true);
-    }
-    const auto out = net->forward(x);
-    if (v == Variant::kBf16) {
-      at::autocast::set_cpu_enabled(false);
-      at::autocast::clear_cache();
-    }
+    const auto out = model::forward_in_precision(*net, x, v == Variant::kBf16);
     benchmark::DoNotOptimize(out.disp.data_ptr());
     ref = out.disp;
   }
@@ -230,6 +273,10 @@ int main(int argc, char** argv) {
     at::set_num_threads(2);
   })->Unit(benchmark::kMillisecond)->Iterations(4);
   benchmark::RegisterBenchmark("BM_TrainStep/paper_ddp2", train_step_ddp2)->Unit(benchmark::kMillisecond)->Iterations(4);
+  benchmark::RegisterBenchmark("BM_TrainStep/paper_cuda", [](benchmark::State& s) { train_step_cuda(s, false); })
+      ->Unit(benchmark::kMillisecond)->Iterations(10)->UseRealTime();
+  benchmark::RegisterBenchmark("BM_TrainStep/paper_cuda_bf16", [](benchmark::State& s) { train_step_cuda(s, true); })
+      ->Unit(benchmark::kMillisecond)->Iterations(10)->UseRealTime();
   benchmark::RegisterBenchmark("BM_Inference/paper_reference",
                                [](benchmark::State& s) { inference(s, Variant::kFp32, {false, false, false}); })
       ->Unit(benchmark::kMillisecond)->Iterations(6);

@@ -244,6 +244,23 @@ TEST(CliTrain, Bf16PrecisionTrainsEveryStageInItsOwnRun) {
   EXPECT_NE(r.err.find("train.precision"), std::string::npos) << r.err;
 }
 
+// runtime.device=cuda: trains and evaluates on a GPU; without one, one error line naming the key and
+// nothing written (then the test says it skipped the GPU half).
+TEST(CliTrain, RuntimeDeviceCudaTrainsOnAGpuOrSaysThereIsNone) {
+  TempDir d;
+  prepare(d);
+  const auto r = run_motionlab(tiny_args(d, "selfmotion_ng", {"runtime.device=cuda"}));
+  if (r.err.find("sees no CUDA device") != std::string::npos) {
+    EXPECT_EQ(r.exit_code, 2);
+    EXPECT_EQ(r.err_lines().size(), 1u) << r.err;
+    EXPECT_NE(r.err.find("runtime.device: cuda"), std::string::npos) << r.err;
+    EXPECT_FALSE(fs::exists(d / "runs"));
+    GTEST_SKIP() << "no CUDA device: the training on cuda runs in scripts/device-check.sh";
+  }
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  expect_metrics(only_run(d), false);
+}
+
 TEST(CliTrain, KilledRunResumesToTheSameMetrics) {
   TempDir a, b;
   prepare(a);

@@ -381,3 +381,36 @@ TEST(MotionLoss, SmoothnessValueOnAHandExample) {
   const Eval r = run(o, {s}, disp, g, 1);
   EXPECT_EQ(r.result.terms.count("smooth"), 0u);
 }
+
+// The GPU path's neighbour search (exact brute force on disp's device) gives the KD-tree's loss and
+// gradient for every preset, at and after the confidence warm-up, with duplicate points in the cloud (the
+// smoothness term's self-removal) and a sample without future points.
+TEST(MotionLoss, DenseNeighbourSearchGivesTheKdTreeLoss) {
+  const data::BevGrid g = small_grid();
+  MotionLossSample dup = random_sample(50, 21);
+  dup.current = torch::cat({dup.current, dup.current.narrow(0, 0, 6)});
+  MotionLossSample no_future = random_sample(30, 23);
+  no_future.future = torch::zeros({0, 3});
+  const std::vector<MotionLossSample> batch = {random_sample(60, 11), dup, no_future, random_sample(45, 12)};
+  torch::manual_seed(9);
+  const torch::Tensor disp0 = 0.3 * torch::randn({4, 2, 16, 16});
+  for (const auto& name : loss_presets().names()) {
+    MotionLossOptions o = preset(name);
+    if (o.smooth_weight > 0) o.smooth_radius = 2.0;  // the radius cut too
+    for (int epoch : {1, 5}) {
+      double value[2];
+      torch::Tensor grad[2];
+      int i = 0;
+      for (auto search : {NeighbourSearch::kKdTree, NeighbourSearch::kDense}) {
+        const torch::Tensor disp = disp0.clone().requires_grad_(true);
+        LossResult r = motion_loss(disp, batch, o, g, epoch, 2, search);
+        r.total.backward();
+        value[i] = r.total.item<double>();
+        grad[i++] = disp.grad();
+      }
+      EXPECT_NEAR(value[1], value[0], 1e-6 * std::abs(value[0]) + 1e-7) << name << " epoch " << epoch;
+      EXPECT_TRUE(torch::allclose(grad[1], grad[0], 1e-5, 1e-7)) << name << " epoch " << epoch << ": max diff "
+                                                                  << (grad[1] - grad[0]).abs().max().item<double>();
+    }
+  }
+}

@@ -182,10 +182,13 @@ struct RuntimeConfig {
   std::string runs_dir = "results/runs";
   std::string log_level = "info";
   std::string cache_dir = "results/cache";
+  std::string device = "auto";
 
   template <class V>
   void visit(V& v) {
     v("threads", threads, Rule().between(0, 1024).doc("intra-op threads (0 = all cores)"));
+    v("device", device, Rule().doc("where training and evaluation run: auto (a GPU when LibTorch has one, else the "
+                                   "CPU), cpu, cuda or cuda:N"));
     v("runs_dir", runs_dir, Rule().doc("where run folders are created"));
     v("log_level", log_level, Rule().one_of({"trace", "debug", "info", "warn", "error"}).doc("log verbosity"));
     v("cache_dir", cache_dir, Rule().doc("where sample caches live (one folder per dataset and data config)"));

@@ -57,7 +57,12 @@ class MotionNet : public Method {
     return b;
   }
 
-  torch::Tensor loss(const Context&, const model::NetOutput& out, const Batch& b, int, Terms& terms) const override {
+  torch::Tensor loss(const Context&, const model::NetOutput& out, const Batch& host, int, Terms& terms) const override {
+    // The dense GT on the network's device.
+    const torch::Device dev = out.offsets.device();
+    struct {
+      torch::Tensor gt_disp, gt_valid, gt_category, non_empty;
+    } b{host.gt_disp.to(dev), host.gt_valid.to(dev), host.gt_category.to(dev), host.non_empty.to(dev)};
     const torch::Tensor valid_all = b.gt_valid;
     const std::int64_t S = std::min(out.offsets.size(1) / 2, b.gt_disp.size(1));
     const torch::Tensor valid = valid_all.narrow(1, 0, S);
