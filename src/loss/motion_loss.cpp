@@ -182,27 +182,24 @@ LossResult motion_loss(const torch::Tensor& disp, const std::vector<MotionLossSa
     const std::int64_t n0 = w.cur.size(0);
     w.cur_host = w.cur;
     w.motion = point_motion(disp[std::int64_t(b)], w.cur, grid);
-    if (dense) {
-      // Everything on disp's device; the neighbours from the brute-force search there.
-      w.cur = w.cur.to(dev), w.fut = w.fut.to(dev), w.past = w.past.to(dev);
-      w.warped_f = w.cur + w.motion;
-      w.wf = w.warped_f.detach().to(torch::kFloat32).contiguous();
+    if (dense) w.cur = w.cur.to(dev), w.fut = w.fut.to(dev), w.past = w.past.to(dev);  // all on disp's device
+    w.warped_f = w.cur + w.motion;
+    w.wf = w.warped_f.detach().to(torch::kFloat32).contiguous();
+    if (!empty(w.past)) {
+      w.warped_b = w.cur - w.motion;
+      w.wb = w.warped_b.detach().to(torch::kFloat32).contiguous();
+    }
+    const std::int64_t qk = smooth_on && n0 > 1 ? std::min<std::int64_t>(o.smooth_k + 1, n0) : 0;
+    if (dense) {  // the neighbours from the brute-force search on the device
       w.idx_f = nearest_dense(w.fut, w.wf).first;
       w.idx_tf = nearest_dense(w.wf, w.fut).first;
       if (!empty(w.past)) {
-        w.warped_b = w.cur - w.motion;
-        w.wb = w.warped_b.detach().to(torch::kFloat32).contiguous();
         w.idx_b = nearest_dense(w.past, w.wb).first;
         if (o.past_term) w.idx_tb = nearest_dense(w.wb, w.past).first;
       }
-      if (smooth_on && n0 > 1) {
-        const std::int64_t qk = std::min<std::int64_t>(o.smooth_k + 1, n0);
-        std::tie(w.knn_idx, w.knn_d2) = knn_dense(w.cur, w.cur, qk);
-      }
+      if (qk > 0) std::tie(w.knn_idx, w.knn_d2) = knn_dense(w.cur, w.cur, qk);
       continue;
     }
-    w.warped_f = w.cur + w.motion;
-    w.wf = w.warped_f.detach().to(torch::kFloat32).contiguous();
     w.idx_f = torch::empty({n0}, i64);
     w.idx_tf = torch::empty({w.fut.size(0)}, i64);
     const int fut_ix = jobs.add_index(w.fut.data_ptr<float>(), std::size_t(w.fut.size(0)));
@@ -210,8 +207,6 @@ LossResult motion_loss(const torch::Tensor& disp, const std::vector<MotionLossSa
     jobs.add_nearest(fut_ix, w.wf.data_ptr<float>(), std::size_t(n0), w.idx_f.data_ptr<std::int64_t>());
     jobs.add_nearest(wf_ix, w.fut.data_ptr<float>(), std::size_t(w.fut.size(0)), w.idx_tf.data_ptr<std::int64_t>());
     if (!empty(w.past)) {
-      w.warped_b = w.cur - w.motion;
-      w.wb = w.warped_b.detach().to(torch::kFloat32).contiguous();
       w.idx_b = torch::empty({n0}, i64);
       const int past_ix = jobs.add_index(w.past.data_ptr<float>(), std::size_t(w.past.size(0)));
       jobs.add_nearest(past_ix, w.wb.data_ptr<float>(), std::size_t(n0), w.idx_b.data_ptr<std::int64_t>());
@@ -222,8 +217,7 @@ LossResult motion_loss(const torch::Tensor& disp, const std::vector<MotionLossSa
                          w.idx_tb.data_ptr<std::int64_t>());
       }
     }
-    if (smooth_on && n0 > 1) {
-      const std::int64_t qk = std::min<std::int64_t>(o.smooth_k + 1, n0);
+    if (qk > 0) {
       w.knn_idx = torch::empty({n0, qk}, i64);
       w.knn_d2 = torch::empty({n0, qk}, torch::kFloat64);
       const int cur_ix = jobs.add_index(w.cur.data_ptr<float>(), std::size_t(n0));

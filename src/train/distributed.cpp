@@ -265,6 +265,21 @@ void Group::barrier() {}
 
 #endif
 
+std::pair<std::vector<double>, std::vector<double>> range_across(Group& g, const std::vector<double>& values) {
+  std::vector<torch::Tensor> lo{torch::tensor(values, torch::kFloat64)}, hi{lo[0].clone()};
+  g.min(lo);
+  g.max(hi);
+  auto out = [](const torch::Tensor& t) { return std::vector<double>(t.data_ptr<double>(), t.data_ptr<double>() + t.numel()); };
+  return {out(lo[0]), out(hi[0])};
+}
+
+std::function<void(torch::Tensor&)> sum_across(Group& g) {
+  return [&g](torch::Tensor& t) {
+    std::vector<torch::Tensor> v{t};
+    g.sum(v);
+  };
+}
+
 void broadcast_module(Group& g, torch::nn::Module& module) {
   torch::NoGradGuard ng;
   std::vector<torch::Tensor> all;
@@ -317,12 +332,9 @@ void check_in_sync(Group& g, torch::nn::Module& module, const std::string& when)
   };
   for (const auto& p : module.parameters()) add(p);
   for (const auto& b : module.buffers()) add(b);
-  // As two 32-bit halves in float64 (exact), compared by min and max.
-  std::vector<torch::Tensor> lo{torch::tensor({double(h >> 32), double(h & 0xffffffffu)}, torch::kFloat64)};
-  std::vector<torch::Tensor> hi{lo[0].clone()};
-  g.min(lo);
-  g.max(hi);
-  if (!torch::equal(lo[0], hi[0]))
+  // As two 32-bit halves (exact in float64).
+  const auto [lo, hi] = range_across(g, {double(h >> 32), double(h & 0xffffffffu)});
+  if (lo != hi)
     throw RuntimeFailure(g.who() + ": the ranks' parameters differ " + when + " (a data-parallel bug; please report it)");
 }
 

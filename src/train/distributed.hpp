@@ -8,6 +8,7 @@
 #include <torch/torch.h>
 
 #include <chrono>
+#include <functional>
 #include <map>
 #include <memory>
 #include <string>
@@ -70,6 +71,13 @@ class Group {
 // The group of this process's training (null: one process). Set by the train command.
 Group* current();
 void set_current(Group* g);
+
+// The smallest and largest value of each entry of `values` over the ranks (equal: every rank agrees).
+// Values must be exact in float64 (integers below 2^53).
+std::pair<std::vector<double>, std::vector<double>> range_across(Group& g, const std::vector<double>& values);
+
+// The BatchNorm statistics sum of model::SyncBatchNormScope over `g`.
+std::function<void(torch::Tensor&)> sum_across(Group& g);
 
 // Parameters and buffers of `module` made equal to rank 0's.
 void broadcast_module(Group& g, torch::nn::Module& module);

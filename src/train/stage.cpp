@@ -173,13 +173,11 @@ bool run_stage(const Context& c, model::Network net, const StageSpec& st, const 
   }
   if (g) {
     // Every rank read the same checkpoint (or none): the same epoch, weights and optimizer state.
-    std::vector<torch::Tensor> lo{torch::tensor({double(start)}, torch::kFloat64)}, hi{lo[0].clone()};
-    g->min(lo);
-    g->max(hi);
-    if (!torch::equal(lo[0], hi[0]))
+    const auto [lo, hi] = dist::range_across(*g, {double(start)});
+    if (lo != hi)
       throw RuntimeFailure(g->who() + ": the ranks resume " + st.name + " from different epochs (" +
-                           std::to_string(int(lo[0].item<double>())) + " to " + std::to_string(int(hi[0].item<double>())) +
-                           "); is " + dir.string() + " on a file system every rank sees?");
+                           std::to_string(int(lo[0])) + " to " + std::to_string(int(hi[0])) + "); is " + dir.string() +
+                           " on a file system every rank sees?");
     dist::broadcast_module(*g, *net);
   }
   const fs::path log = dir / "train.jsonl";
@@ -238,12 +236,7 @@ bool run_stage(const Context& c, model::Network net, const StageSpec& st, const 
       opt.zero_grad();
       // Data-parallel: BatchNorm statistics over every rank's share, through forward and backward.
       std::optional<model::SyncBatchNormScope> sync_bn;
-      if (g) {
-        sync_bn.emplace([g](torch::Tensor& t) {
-          std::vector<torch::Tensor> v{t};
-          g->sum(v);
-        }, share_of[bi] > 0);
-      }
+      if (g) sync_bn.emplace(dist::sum_across(*g), share_of[bi] > 0);
       torch::Tensor loss = st.step(*net, batch, epoch, terms, times);
       double value = 0;
       if (g) {

@@ -183,11 +183,8 @@ RunResult train_run(const config::ResolvedExperiment& exp, const TrainOptions& o
   Prepared prep;
   if (g) {
     // Every rank must train on the same samples: the cache's data hash agrees.
-    std::vector<torch::Tensor> lo{torch::tensor({double(std::stoull(c.hash.substr(0, 12), nullptr, 16))}, torch::kFloat64)};
-    std::vector<torch::Tensor> hi{lo[0].clone()};
-    g->min(lo);
-    g->max(hi);
-    if (!torch::equal(lo[0], hi[0]))
+    const auto [lo, hi] = dist::range_across(*g, {double(std::stoull(c.hash.substr(0, 12), nullptr, 16))});
+    if (lo != hi)
       throw InputError(g->who() + ": the ranks read caches of different data (this rank's hash " + c.hash.substr(0, 12) +
                        "); give every rank the same cache");
   }

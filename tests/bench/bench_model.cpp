@@ -90,10 +90,7 @@ void train_step(benchmark::State& state, model::FastPath fast = {}, bool cpu_pro
 void ddp_step(train::dist::Group& g, model::Network& net, torch::optim::Adam& opt, const torch::Tensor& x) {
   opt.zero_grad();
   {
-    model::SyncBatchNormScope scope([&g](torch::Tensor& t) {
-      std::vector<torch::Tensor> v{t};
-      g.sum(v);
-    });
+    model::SyncBatchNormScope scope(train::dist::sum_across(g));
     const auto out = net->forward(x);
     const torch::Tensor loss = out.disp.abs().mean() + out.fgbg.pow(2).mean();
     (loss / double(g.world())).backward();

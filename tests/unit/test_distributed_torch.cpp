@@ -3,10 +3,7 @@
 // against finite differences; the rank environment (launcher, torchrun, srun) and its errors; the batch
 // shares; the gradient sum and parameter broadcast over a real two-rank Gloo group (two threads).
 #include <gtest/gtest.h>
-#include <netinet/in.h>
-#include <sys/socket.h>
 #include <torch/torch.h>
-#include <unistd.h>
 
 #include <thread>
 
@@ -20,25 +17,13 @@ namespace dist = motionlab::train::dist;
 
 namespace {
 
-int free_port() {
-  const int fd = ::socket(AF_INET, SOCK_STREAM, 0);
-  sockaddr_in a{};
-  a.sin_family = AF_INET;
-  a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
-  socklen_t len = sizeof a;
-  ::bind(fd, reinterpret_cast<sockaddr*>(&a), sizeof a);
-  ::getsockname(fd, reinterpret_cast<sockaddr*>(&a), &len);
-  ::close(fd);
-  return ntohs(a.sin_port);
-}
-
 // The tests on a real group: skipped (saying so) in a build without Gloo.
 #define REQUIRE_GLOO() \
   if (!dist::available()) GTEST_SKIP() << "this build has no Gloo (libgloo-dev)"
 
 // Runs fn(group) on two ranks (threads) of a real Gloo group on the loopback.
 void on_two_ranks(const std::function<void(dist::Group&)>& fn) {
-  const int port = free_port();
+  const int port = dist::free_local_port();
   std::vector<std::string> errors(2);
   auto rank = [&](int r) {
     try {
@@ -124,10 +109,7 @@ TEST(SyncBatchNorm, TwoRanksWithHalfTheBatchEachAreTheWholeBatch) {
     auto x = k.x.narrow(0, 2 * r, 2).clone().requires_grad_(true);
     auto w = k.w.clone().requires_grad_(true), b = k.b.clone().requires_grad_(true);
     auto rm = torch::zeros({3}), rv = torch::ones({3});
-    const model::SumAcrossRanks sum = [&g](torch::Tensor& t) {
-      std::vector<torch::Tensor> v{t};
-      g.sum(v);
-    };
+    const model::SumAcrossRanks sum = dist::sum_across(g);
     auto y = model::sync_batch_norm(x, w, b, rm, rv, 0.1, 1e-5, sum);
     (y * k.gy.narrow(0, 2 * r, 2)).sum().backward();
     // The weight and bias gradients are this rank's share: the gradient sum adds them.
@@ -160,10 +142,7 @@ TEST(SyncBatchNorm, AStandInRankContributesNothing) {
     auto x = (real ? k.x : k.x.narrow(0, 0, 1) * 100).clone().requires_grad_(true);
     auto w = k.w.clone().requires_grad_(true), b = k.b.clone().requires_grad_(true);
     auto rm = torch::zeros({3}), rv = torch::ones({3});
-    const model::SumAcrossRanks sum = [&g](torch::Tensor& t) {
-      std::vector<torch::Tensor> v{t};
-      g.sum(v);
-    };
+    const model::SumAcrossRanks sum = dist::sum_across(g);
     auto y = model::sync_batch_norm(x, w, b, rm, rv, 0.1, 1e-5, sum, real);
     ((real ? y * k.gy : y * 0)).sum().backward();
     if (real) got = {y.detach(), x.grad(), w.grad(), b.grad(), rm};
