@@ -20,6 +20,18 @@ namespace {
 
 Conv2d conv3x3(int in, int out, int stride = 1) { return Conv2d(Conv2dOptions(in, out, 3).stride(stride).padding(1)); }
 
+// A 1 x 1 convolution (weight (C', C, 1, 1)) that runs on oneDNN on the CPU at any thread count.
+// LibTorch's dispatcher (1.13 and 2.x) sends an fp32 CPU convolution whose kernel is 1 x 1 to its own
+// im2col + BLAS path when one intra-op thread runs and the batch is under 16 ("THNN is faster
+// single-threaded"); against a reference BLAS (Debian's default libblas) that path is many times slower
+// than oneDNN, and it is what every one-thread sweep job ran. A dilation of 2 over a kernel of size 1
+// changes no output element, and a dilated convolution is not sent there. Elsewhere: the plain call.
+torch::Tensor conv1x1(const torch::Tensor& x, const torch::Tensor& weight, const torch::Tensor& bias) {
+  auto o = F::Conv2dFuncOptions().bias(bias);
+  if (x.device().is_cpu() && at::hasMKLDNN()) o.dilation(2);
+  return F::conv2d(x, weight, o);
+}
+
 // conv -> BN -> ReLU; the ReLU works in place on the BN output (it owns it), saving a copy per layer.
 // With folded weights the BN disappears into the convolution.
 torch::Tensor cbr(Conv2d& c, BatchNorm2d& bn, const torch::Tensor& x, const FoldedConvs* folded) {
@@ -66,7 +78,7 @@ torch::Tensor Conv3DBlockImpl::forward(const torch::Tensor& x, std::int64_t batc
                                       .reshape({batch * t_out, 3 * c, x.size(2), x.size(3)});
     const torch::Tensor& w = conv3d->weight;  // (C', C, 3, 1, 1)
     const torch::Tensor w2 = w.permute({0, 2, 1, 3, 4}).reshape({w.size(0), 3 * c, 1, 1});
-    torch::Tensor y = F::conv2d(stacked, w2, F::Conv2dFuncOptions().bias(conv3d->bias));
+    torch::Tensor y = conv1x1(stacked, w2, conv3d->bias);
     // Data-parallel training: the same per-channel statistics over (B, T', H, W), across the ranks.
     if (is_training() && batch_norm_synchronised()) return batch_norm_layer(bn3d, y).relu_();
     if (is_training()) bn3d->num_batches_tracked += 1;
@@ -167,7 +179,9 @@ HeadImpl::HeadImpl(int channels, int k) {
   bn1 = register_module("bn1", BatchNorm2d(channels));
 }
 
-torch::Tensor HeadImpl::forward(const torch::Tensor& x) { return conv2->forward(cbr(conv1, bn1, x, folded)); }
+torch::Tensor HeadImpl::forward(const torch::Tensor& x) {
+  return conv1x1(cbr(conv1, bn1, x, folded), conv2->weight, conv2->bias);
+}
 
 torch::Tensor NetworkImpl::to_stpn_input(const torch::Tensor& bev) const {
   if (bev.dim() != 5)

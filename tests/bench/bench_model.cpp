@@ -300,6 +300,17 @@ int main(int argc, char** argv) {
       ->Unit(benchmark::kMillisecond)->Iterations(6);
   benchmark::RegisterBenchmark("BM_TrainStep/cpu_bf16", [](benchmark::State& s) { train_step(s, {}, true, true); })
       ->Unit(benchmark::kMillisecond)->Iterations(6);
+  // One thread, as each job of a `sweep run --jobs 2` on a 2-core machine trains.
+  benchmark::RegisterBenchmark("BM_TrainStep/cpu_1thread", [](benchmark::State& s) {
+    at::set_num_threads(1);
+    train_step(s, {}, true);
+    at::set_num_threads(2);
+  })->Unit(benchmark::kMillisecond)->Iterations(6);
+  benchmark::RegisterBenchmark("BM_TrainStep/cpu_bf16_1thread", [](benchmark::State& s) {
+    at::set_num_threads(1);
+    train_step(s, {}, true, true);
+    at::set_num_threads(2);
+  })->Unit(benchmark::kMillisecond)->Iterations(6);
   benchmark::RegisterBenchmark("BM_TrainStep/cpu_channels_last", [](benchmark::State& s) {
     train_step(s, {false, true, false}, true, false);
   })->Unit(benchmark::kMillisecond)->Iterations(6);
