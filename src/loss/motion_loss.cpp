@@ -153,6 +153,8 @@ LossResult motion_loss(const torch::Tensor& disp, const std::vector<MotionLossSa
 
   const bool cvpr = o.combination == "cvpr_ccd";
   const bool weights_on = o.reweight && epoch > o.conf_warmup_epochs;
+  PenaltyOptions penalty = o.penalty;
+  if (epoch <= o.penalty_warmup_epochs) penalty = PenaltyOptions{"l1", 1.0, o.penalty.alpha};
   const bool need_past = o.past_term || o.reweight || cvpr;
   const bool smooth_on = o.smooth_weight > 0;
   const double inv_2theta2 = 1.0 / (2.0 * o.theta2);
@@ -243,13 +245,13 @@ LossResult motion_loss(const torch::Tensor& disp, const std::vector<MotionLossSa
         w0 = torch::exp(-((yf + yb).pow(2).sum(1) + 1e-6) * inv_2theta2) + 1e-6;
       }
       const double half = cvpr ? 0.5 : 1.0;
-      auto [fs, ft] = chamfer_term(w.warped_f, w.fut, w.idx_f, w.idx_tf, w0, o.penalty);
+      auto [fs, ft] = chamfer_term(w.warped_f, w.fut, w.idx_f, w.idx_tf, w0, penalty);
       const torch::Tensor term_f = half * (fs + ft);
       chamfer_f.push_back(term_f.detach());
       torch::Tensor sum = term_f;
       int n_terms = 1;
       if (o.past_term) {
-        auto [ps, pt] = chamfer_term(w.warped_b, w.past, w.idx_b, w.idx_tb, w0, o.penalty);
+        auto [ps, pt] = chamfer_term(w.warped_b, w.past, w.idx_b, w.idx_tb, w0, penalty);
         const torch::Tensor term_p = half * (ps + pt);
         chamfer_p.push_back(term_p.detach());
         sum = sum + term_p;

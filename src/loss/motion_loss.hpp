@@ -33,7 +33,8 @@ struct LossResult {
 };
 
 // disp: (B, 2, H, W) predicted 0.5 s BEV displacement (channel 0 along x/H, 1 along y/W).
-// epoch: 1-based, decides whether the confidence weights apply.
+// epoch: 1-based, decides whether the confidence weights apply (epoch > conf_warmup_epochs) and which
+// penalty (L1 while epoch <= penalty_warmup_epochs).
 // Where the nearest neighbours are found: kd_tree (nanoflann on the host, float64 distances), dense (exact
 // brute force on disp's device, float32 distances: nn_dense.hpp), auto (dense when disp is on a GPU, else
 // the KD-tree). The two agree but where two candidates' distances tie in float32 (tests/unit/test_loss).

@@ -29,6 +29,7 @@ struct MotionLossOptions {
   bool reweight = true;           // multi-frame consistency weights w0, w+-1 ([P] eqs. 4-8)
   double theta2 = 0.5;            // w0 = exp(-||yf + yb||^2 / (2 theta^2)); [P] theta^2 = 0.5 -> 1 m^2
   int conf_warmup_epochs = 10;    // weights apply from epoch warmup + 1 on (1-based epochs) ([C])
+  int penalty_warmup_epochs = 0;  // epochs 1..N train with the L1 penalty of Table 6 (b), then `penalty` (not in [P])
   double smooth_weight = 1.0;     // weight of L_smooth (0 = off)
   int smooth_k = 8;               // neighbours per point (excluding itself)
   double smooth_radius = 0.0;     // > 0: only neighbours within this radius (metres), at most smooth_k
@@ -36,7 +37,7 @@ struct MotionLossOptions {
   std::string combination = "paper";  // "paper": plain sum ([P]); "cvpr_ccd": [C]'s cell-count weighting
 
   // The options a preset fixes (everything but the schedule and the static weight, which the experiment
-  // config sets as loss.conf_warmup_epochs and loss.phi).
+  // config sets as loss.conf_warmup_epochs, loss.penalty_warmup_epochs and loss.phi).
   template <class V>
   void visit_shape(V& v) {
     using config::Rule;
@@ -55,6 +56,8 @@ struct MotionLossOptions {
     using config::Rule;
     visit_shape(v);
     v("conf_warmup_epochs", conf_warmup_epochs, Rule().between(0, 100000).doc("epochs before reweighting starts"));
+    v("penalty_warmup_epochs", penalty_warmup_epochs,
+      Rule().between(0, 100000).added_later(0).doc("first epochs with the L1 penalty instead (0 = off)"));
     v("static_weight", static_weight, Rule().at_least(0).at_most(1e6).doc("phi: static-term weight"));
   }
 };

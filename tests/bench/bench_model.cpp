@@ -9,7 +9,8 @@
 // each, one sample each: a global batch of 2), synchronised BatchNorm and the gradient sum included; the
 // second rank is this binary started again (MOTIONLAB_BENCH_RANK=1). items_per_second counts samples, so
 // it compares with BM_TrainStep/paper (one process, 2 threads, batch 1) and paper_1thread.
-// PROFILE_TRACE=PREFIX writes a Chrome trace of one cpu-profile training step to PREFIX_fp32.json / _bf16.json.
+// PROFILE_TRACE=PREFIX writes a Chrome trace of one cpu-profile training step (the second) to
+// PREFIX_fp32.json / _bf16.json.
 // Run: build/release/tests/bench_model
 #include <benchmark/benchmark.h>
 #include <torch/torch.h>
@@ -73,6 +74,7 @@ void train_step(benchmark::State& state, model::FastPath fast = {}, bool cpu_pro
   };
   step();  // warm-up: oneDNN builds its kernels on the first call
   if (const char* tr = std::getenv("PROFILE_TRACE")) {
+    opt.zero_grad(); step(); opt.step();  // warm: the first step's allocations and oneDNN primitives
     torch::autograd::profiler::RecordProfile guard(std::string(tr) + (bf16 ? "_bf16" : "_fp32") + ".json");
     opt.zero_grad(); step(); opt.step();
   }

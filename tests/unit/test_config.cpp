@@ -113,6 +113,13 @@ TEST(ConfigIds, KeysAddedLaterKeepTheRunIdsOfEarlierResults) {
   EXPECT_NE(bf16.run_id, fp32.run_id);
   EXPECT_NE(bf16.group_id, fp32.group_id);
   EXPECT_EQ(resolve_experiment(exp, {"data.annotation_ratio=1.0", "train.precision=fp32"}).run_id, fp32.run_id);
+  // The L1 start of the penalty: off is the behaviour of every recorded result.
+  EXPECT_FALSE(fp32.canonical["loss"].contains("penalty_warmup_epochs"));
+  EXPECT_EQ(fp32.full["loss"]["penalty_warmup_epochs"], 0);
+  EXPECT_EQ(resolve_experiment(exp, {"data.annotation_ratio=1.0", "loss.penalty_warmup_epochs=0"}).run_id, fp32.run_id);
+  const auto warm = resolve_experiment(exp, {"data.annotation_ratio=1.0", "loss.penalty_warmup_epochs=2"});
+  EXPECT_NE(warm.run_id, fp32.run_id);
+  EXPECT_EQ(warm.config.loss.options().penalty_warmup_epochs, 2);
 }
 
 TEST(ConfigLoss, ThePresetSuppliesTheOptionsAndExplicitKeysOverrideThem) {

@@ -272,6 +272,29 @@ TEST(MotionLoss, ZeroForAPerfectRigidMotionWithoutOutliers) {
   }
 }
 
+TEST(MotionLoss, PenaltyWarmupTrainsWithL1FirstThenThePenalty) {
+  // loss.penalty_warmup_epochs = 2: epochs 1 and 2 are the same loss with the L1 penalty (scale 1 m),
+  // epoch 3 on the configured one (Geman-McClure at scale 2 here, so that the scale is seen to return).
+  const data::BevGrid g = small_grid();
+  torch::manual_seed(11);
+  MotionLossSample s;
+  s.current = torch::rand({200, 3}) * 6 - 3;
+  s.future = s.current + torch::tensor({1.5f, 0.5f, 0.f}) + torch::randn({200, 3}) * 0.1;
+  s.past = s.current - torch::tensor({1.5f, 0.5f, 0.f});
+  s.non_empty = torch::ones({16, 16});
+  const torch::Tensor disp = torch::randn({1, 2, 16, 16}) * 0.3;
+  MotionLossOptions gm = preset("multiframe_gm");
+  gm.penalty.scale = 2.0;
+  MotionLossOptions l1 = gm;
+  l1.penalty.name = "l1";
+  l1.penalty.scale = 1.0;
+  MotionLossOptions warm = gm;
+  warm.penalty_warmup_epochs = 2;
+  for (int epoch : {1, 2}) EXPECT_DOUBLE_EQ(run(warm, {s}, disp, g, epoch).loss, run(l1, {s}, disp, g, epoch).loss);
+  EXPECT_DOUBLE_EQ(run(warm, {s}, disp, g, 3).loss, run(gm, {s}, disp, g, 3).loss);
+  EXPECT_GT(std::abs(run(gm, {s}, disp, g, 1).loss - run(l1, {s}, disp, g, 1).loss), 0.1);
+}
+
 TEST(MotionLoss, RobustPenaltiesResistOutliersBetterThanL2) {
   // One-parameter problem: the field translates every point by (tau, 0); the truth is tau = 1. Adding 10%
   // far outliers to the future frame moves L2's minimiser more than any robust penalty's.

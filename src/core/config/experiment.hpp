@@ -115,6 +115,7 @@ struct LossConfig {
   double phi = 0.005;
   double alpha_bg = 0.005;
   int conf_warmup_epochs = 10;
+  int penalty_warmup_epochs = 0;
   loss::MotionLossOptions shape = loss::MotionLossOptions();  // the options a preset fixes; defaults = rccd_smooth's
 
   // The options the trainer uses: the shape with phi as the static weight and the warmup.
@@ -122,6 +123,7 @@ struct LossConfig {
     loss::MotionLossOptions o = shape;
     o.static_weight = phi;
     o.conf_warmup_epochs = conf_warmup_epochs;
+    o.penalty_warmup_epochs = penalty_warmup_epochs;
     return o;
   }
 
@@ -133,6 +135,10 @@ struct LossConfig {
     v("alpha_bg", alpha_bg, Rule().at_least(0).at_most(1).doc("weight of BG points in the FG/BG cross-entropy"));
     v("conf_warmup_epochs", conf_warmup_epochs,
       Rule().at_least(0).doc("epochs before confidence reweighting starts"));
+    v("penalty_warmup_epochs", penalty_warmup_epochs,
+      Rule().between(0, 100000).added_later(0)
+          .doc("epochs 1..N train with the L1 penalty (Table 6 (b)) before the configured one (0 = off; "
+               "not in the paper: a start for the redescending penalties)"));
     shape.visit_shape(v);
   }
 };

@@ -1,0 +1,26 @@
+# Why do the redescending penalties stay at zero motion in some seeds (docs/findings.md)? Geman-McClure's
+# gradient 2e / (e^2 + 1)^2 is 0.16 at 2 m and 0.015 at 5 m, and from zero motion the residuals of moving
+# points are metres long. Test: the same GM training with its first 2 epochs on the L1 penalty (Table 6 (b),
+# whose gradient does not fade), in the demo probe's setting (FB supervision at 100 % masks, no head, no
+# PreSegNet, 8 epochs; its GM seeds 0-2 are the same runs), 6 seeds each.
+name: gm_start_cpu
+title: "Geman-McClure from zero motion: plain against 2 L1 epochs first (cpu profile, 8 epochs, 6 seeds)"
+base: ../../experiments/cpu/weakmotion_fb.yaml
+overrides:
+  model.name: selfmotionnet
+  data.annotation_ratio: 1.0
+  train.epochs: 8
+  train.milestones: [6, 7]
+  loss.conf_warmup_epochs: 2
+  loss.preset: chamfer_gm
+axes:
+  - variants:
+      - {label: "(d) Chamfer-GM", set: {}}
+      - {label: "(d) Chamfer-GM, 2 L1 epochs first", set: {loss.penalty_warmup_epochs: 2}}
+seeds: [0, 1, 2, 3, 4, 5]
+report:
+  columns: [static.mean, slow.mean, fast.mean]
+  baseline: "(d) Chamfer-GM"
+  calibration: [zero_motion]
+  claims:
+    - {claim: "an L1 start lowers GM's moving errors", from: "(d) Chamfer-GM", to: "(d) Chamfer-GM, 2 L1 epochs first", metrics: [slow.mean, fast.mean], expect: lower}
