@@ -66,7 +66,7 @@ int run_report(const ReportCmd& o) {
 }
 
 struct DemoCmd {
-  int jobs = 1;  // one 2-thread job beats two 1-thread jobs on 2 cores (README, Threads)
+  int jobs = 1;  // one 2-thread job at a time, as report/demo.md was trained (docs/reference.md, Threads)
   std::string out = "report", db = "results/motionlab.sqlite", spec;
 };
 

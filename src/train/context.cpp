@@ -73,6 +73,7 @@ Context make_context(const config::ResolvedExperiment& exp, const std::filesyste
   check_experiment(exp);
   Context c;
   c.cfg = exp.config;
+  c.canonical = exp.canonical;
   c.method = &method(c.cfg.method);
   c.network = c.method->network(c.cfg);
   c.seg_head = c.method->trains_seg_head(c.cfg, c.network);

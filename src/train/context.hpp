@@ -21,6 +21,7 @@ class Method;
 
 struct Context {
   config::ExperimentConfig cfg;
+  nlohmann::json canonical;  // the experiment's canonical form (what its run id hashes)
   const Method* method = nullptr;
   std::string network;    // the network of the motion stage
   bool seg_head = false;  // the motion stage trains the FG/BG head (L_cls)

@@ -5,9 +5,18 @@
 #include <chrono>
 #include <future>
 
+#include <spdlog/spdlog.h>
+#include <unistd.h>
+
+#include <fstream>
+
 #include "core/error.hpp"
+#include "core/fs.hpp"
+#include "core/provenance.hpp"
+#include "core/sha256.hpp"
 #include "eval/metrics.hpp"
 #include "model/checkpoint.hpp"
+#include "train/distributed.hpp"
 #include "train/stage.hpp"
 #include "train/supervision.hpp"
 
@@ -47,6 +56,122 @@ struct LabelledFrame {
   int frame = data::kCurFrame;
 };
 
+namespace fs = std::filesystem;
+using json = nlohmann::json;
+
+// Stage-1 reuse. PreSegNet's training reads none of the motion stage's keys, and on one build, thread count
+// and device it is deterministic (the presegnet_best.pt of Table 6's six rows at one seed are the same
+// bytes), so the runs of a loss ablation at one seed share it: the first one to finish stage 1 records it
+// under <cache_dir>/stage1/<key>/ and the others load it. The identity is the canonical form without the
+// keys only the motion stage reads, plus what else decides the numbers; a key added later that only the
+// motion stage reads is still in it, which costs reuse, never a wrong one.
+json stage1_identity(const Context& c) {
+  json k = c.canonical;
+  if (k.contains("loss")) {
+    json l = json::object();
+    if (k["loss"].contains("alpha_bg")) l["alpha_bg"] = k["loss"]["alpha_bg"];  // the FG/BG loss's BG weight
+    k["loss"] = l;
+  }
+  if (k.contains("model")) k["model"].erase("name");  // the motion network
+  if (k.contains("train"))
+    for (const char* t : {"epochs", "batch_size", "samples_per_epoch", "beta1", "beta2"}) k["train"].erase(t);
+  const Provenance p = provenance();
+  const dist::Group* g = dist::current();
+  k["stage1"] = {{"data_hash", c.hash},
+                 {"build", p.git_sha + (p.git_dirty ? "+" + p.git_diff_sha256 : "")},
+                 {"libtorch", p.libtorch},
+                 {"threads", at::get_num_threads()},
+                 {"device", c.device.str()},
+                 {"ranks", g ? g->world() : 1}};
+  return k;
+}
+
+fs::path stage1_dir(const Context& c, const json& identity) {
+  return fs::path(c.cfg.runtime.cache_dir) / "stage1" / sha256_hex(identity.dump()).substr(0, 24);
+}
+
+bool stage1_reusable(const Context& c) {
+  const Provenance p = provenance();
+  return c.cfg.runtime.reuse_presegnet && !p.git_sha.empty() && p.git_sha != "unknown";
+}
+
+// The recorded stage 1 of `identity`: its stage1.json (log lines, summary, source run), or nothing when
+// there is none or it does not read back (a warning: then stage 1 trains).
+std::optional<json> find_stage1(const Context& c, const json& identity) {
+  const fs::path dir = stage1_dir(c, identity);
+  if (!fs::exists(dir / "stage1.json")) return std::nullopt;
+  try {
+    json r = json::parse(read_file(dir / "stage1.json"));
+    if (r.at("identity") != identity) return std::nullopt;  // a hash prefix shared by another identity
+    model::load_checkpoint(dir / "presegnet_best.pt", "presegnet");
+    return r;
+  } catch (const std::exception& e) {
+    spdlog::warn("{}: recorded PreSegNet not usable ({}); training stage 1", dir.string(), e.what());
+    return std::nullopt;
+  }
+}
+
+// Records this run's finished stage 1 (rank 0): presegnet_best.pt, its train.jsonl lines and its summary,
+// in a folder that appears whole (renamed into place) or not at all; a record already there stays.
+void record_stage1(const Context& c, const json& identity, const RunFolder& run) {
+  const fs::path dir = stage1_dir(c, identity);
+  if (fs::exists(dir)) return;
+  const fs::path tmp = dir.string() + ".tmp-" + std::to_string(::getpid());
+  try {
+    json lines = json::array();
+    std::ifstream in(run.dir / "train.jsonl");
+    for (std::string line; std::getline(in, line);) {
+      if (line.empty()) continue;
+      json j = json::parse(line);
+      if (j.value("stage", "") == "presegnet") lines.push_back(std::move(j));
+    }
+    fs::remove_all(tmp);
+    fs::create_directories(tmp);
+    fs::copy_file(run.dir / "checkpoints" / "presegnet_best.pt", tmp / "presegnet_best.pt");
+    const json rec = {{"identity", identity},
+                      {"source_run", run.dir.filename().string()},
+                      {"log", lines},
+                      {"summary", run.summary->value("presegnet", json::object())}};
+    write_file_atomic(tmp / "stage1.json", rec.dump(1) + "\n");
+    std::error_code ec;
+    fs::rename(tmp, dir, ec);  // another run recorded the same stage 1 first: keep that one
+    if (ec) fs::remove_all(tmp);
+  } catch (const std::exception& e) {
+    std::error_code ec;
+    fs::remove_all(tmp, ec);
+    spdlog::warn("{}: could not record PreSegNet for reuse ({})", dir.string(), e.what());
+  }
+}
+
+// Takes the recorded stage 1 into this run: the weights into `net` (every rank), and on rank 0 the
+// checkpoint into the run folder, the log lines (marked `reused_from`) into train.jsonl in place of any
+// of an earlier attempt, the summary into metrics.json's training.presegnet.
+void reuse_stage1(const Context& c, const json& identity, const json& rec, model::NetworkImpl& net, const RunFolder& run) {
+  const fs::path dir = stage1_dir(c, identity);
+  auto loaded = model::load_checkpoint(dir / "presegnet_best.pt", "presegnet");
+  copy_weights(*loaded.net, net);
+  const dist::Group* g = dist::current();
+  if (g && g->rank() != 0) return;
+  const std::string source = rec.value("source_run", "");
+  fs::create_directories(run.dir / "checkpoints");
+  const fs::path best = run.dir / "checkpoints" / "presegnet_best.pt";
+  fs::copy_file(dir / "presegnet_best.pt", best.string() + ".tmp", fs::copy_options::overwrite_existing);
+  fs::rename(best.string() + ".tmp", best);
+  const fs::path log = run.dir / "train.jsonl";
+  drop_lines_from(log, "presegnet", 1);
+  for (json line : rec.at("log")) {
+    line["reused_from"] = source;
+    append_line(log, line);
+  }
+  if (run.summary) {
+    json sm = rec.value("summary", json::object());
+    sm["reused_from"] = source;
+    (*run.summary)["presegnet"] = sm;
+  }
+  spdlog::info("{}: PreSegNet reused from run {} (the same stage-1 computation; runtime.reuse_presegnet=false "
+               "trains it again)", run.dir.string(), source.substr(0, 12));
+}
+
 }  // namespace
 
 bool presegnet_stage(Context& c, const RunFolder& run) {
@@ -54,6 +179,25 @@ bool presegnet_stage(Context& c, const RunFolder& run) {
   torch::manual_seed(std::uint64_t(c.cfg.seed) + 17);
   auto seg_net = model::make_network("presegnet", model_options(c, true));
   seg_net->to(c.device);
+  const bool reusable = stage1_reusable(c);
+  const json identity = reusable ? stage1_identity(c) : json();
+  {
+    dist::Group* g = dist::current();
+    std::optional<json> rec;
+    if (reusable && (!g || g->rank() == 0)) rec = find_stage1(c, identity);
+    bool reuse = rec.has_value();
+    if (g && reusable) {  // rank 0 decides; the others read the same record
+      std::vector<torch::Tensor> flag{torch::tensor({reuse ? 1.0 : 0.0}, torch::kFloat64)};
+      g->broadcast(flag);
+      reuse = flag[0].item<double>() > 0;
+      if (reuse && !rec) rec = json::parse(read_file(stage1_dir(c, identity) / "stage1.json"));
+    }
+    if (reuse) {
+      reuse_stage1(c, identity, *rec, *seg_net, run);
+      predict_fg_masks(c, *seg_net, train_items);
+      return true;
+    }
+  }
   // Items: the (sample, keyframe) pairs whose keyframe carries labels.
   auto frames = std::make_shared<std::vector<LabelledFrame>>();
   for (const auto& e : train_items) {
@@ -114,6 +258,7 @@ bool presegnet_stage(Context& c, const RunFolder& run) {
       const auto m = val_accuracy(c, *seg_net, val_items);
       (*run.summary)["presegnet"]["val"] = {{"bg_acc", m.bg_acc}, {"fg_acc", m.fg_acc}, {"overall_acc", m.overall_acc}};
     }
+    if (reusable) record_stage1(c, identity, run);
   }
   predict_fg_masks(c, *seg_net, train_items);
   return true;

@@ -34,19 +34,6 @@ json StageTimes::to_json() const {
 
 void write_status(const fs::path& dir, const json& status) { write_file_atomic(dir / "status.json", status.dump(2) + "\n"); }
 
-namespace {
-
-void set_lr(torch::optim::Adam& opt, double lr) {
-  for (auto& g : opt.param_groups()) static_cast<torch::optim::AdamOptions&>(g.options()).lr(lr);
-}
-
-double lr_at(const config::TrainConfig& t, int epoch) {  // epoch 1-based; decays after each milestone epoch
-  double lr = t.lr;
-  for (int m : t.milestones)
-    if (epoch > m) lr *= t.gamma;
-  return lr;
-}
-
 void append_line(const fs::path& p, const json& j) {
   std::ofstream f(p, std::ios::app);
   f << j.dump() << "\n";
@@ -54,7 +41,6 @@ void append_line(const fs::path& p, const json& j) {
   if (!f) throw RuntimeFailure(p.string() + ": write failed (" + std::strerror(errno) + ")");
 }
 
-// Copies the weights (parameters and buffers) of `from` into `to`.
 void copy_weights(model::NetworkImpl& from, model::NetworkImpl& to) {
   torch::NoGradGuard ng;
   auto src = model::state_dict(from);
@@ -62,7 +48,6 @@ void copy_weights(model::NetworkImpl& from, model::NetworkImpl& to) {
   for (std::size_t i = 0; i < dst.size(); ++i) dst[i].second.copy_(src[i].second);
 }
 
-// Epochs logged by a killed attempt after its last checkpoint are redone: drop their lines.
 void drop_lines_from(const fs::path& log, const std::string& stage, int start) {
   if (!fs::exists(log)) return;
   std::ifstream in(log);
@@ -78,6 +63,19 @@ void drop_lines_from(const fs::path& log, const std::string& stage, int start) {
     kept += line + "\n";
   }
   write_file_atomic(log, kept);
+}
+
+namespace {
+
+void set_lr(torch::optim::Adam& opt, double lr) {
+  for (auto& g : opt.param_groups()) static_cast<torch::optim::AdamOptions&>(g.options()).lr(lr);
+}
+
+double lr_at(const config::TrainConfig& t, int epoch) {  // epoch 1-based; decays after each milestone epoch
+  double lr = t.lr;
+  for (int m : t.milestones)
+    if (epoch > m) lr *= t.gamma;
+  return lr;
 }
 
 // Crash injection for the resume tests: MOTIONLAB_TEST_KILL_AT=<stage>:<epoch>:<batch> sends SIGKILL there.

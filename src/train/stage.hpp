@@ -47,4 +47,14 @@ bool run_stage(const Context& c, model::Network net, const StageSpec& st, const 
 // Writes status.json of a run folder atomically.
 void write_status(const std::filesystem::path& dir, const nlohmann::json& status);
 
+// Appends one JSON line to a log (train.jsonl); RuntimeFailure naming the file when the write fails.
+void append_line(const std::filesystem::path& log, const nlohmann::json& line);
+
+// Drops the lines of `stage` from epoch `start` on (and lines cut by a kill) from a train.jsonl: epochs
+// logged by a killed attempt after its last checkpoint are redone.
+void drop_lines_from(const std::filesystem::path& log, const std::string& stage, int start);
+
+// Copies the weights (parameters and buffers) of `from` into `to`.
+void copy_weights(model::NetworkImpl& from, model::NetworkImpl& to);
+
 }  // namespace motionlab::train

@@ -157,6 +157,71 @@ TEST(CliTrain, WeakMotionFbTrainsBothStagesAndEvaluates) {
   EXPECT_EQ(with_val["static"], before["static"]);
 }
 
+// Runs of a loss ablation at one seed share stage 1: the second run loads the PreSegNet the first recorded
+// (the same bytes), and its motion stage then trains exactly as with a PreSegNet of its own.
+TEST(CliTrain, PreSegNetIsReusedByARunWithTheSameStageOne) {
+  TempDir d;
+  prepare(d);
+  auto runs_of = [&d](const std::string& name) { return "runtime.runs_dir=" + (d / name).string(); };
+  auto the_run = [&d](const std::string& name) { return fs::directory_iterator(d / name)->path(); };
+  auto presegnet_lines = [](const fs::path& run) {
+    std::vector<nlohmann::json> out;
+    std::istringstream lines(read_file(run / "train.jsonl"));
+    for (std::string line; std::getline(lines, line);) {
+      auto j = nlohmann::json::parse(line);
+      if (j["stage"] == "presegnet") out.push_back(j);
+    }
+    return out;
+  };
+  const std::vector<std::string> s1 = {"train.stage1_epochs=3", "train.epochs=2"};
+  auto args = [&](const std::string& runs, std::vector<std::string> more) {
+    auto a = tiny_args(d, "weakmotion_fb", s1);
+    a.push_back(runs_of(runs));  // the last runtime.runs_dir wins
+    a.insert(a.end(), more.begin(), more.end());
+    return a;
+  };
+  const auto a = run_motionlab(args("a", {"loss.preset=rccd_smooth"}));
+  ASSERT_EQ(a.exit_code, 0) << a.err;
+  EXPECT_EQ(a.err.find("PreSegNet reused"), std::string::npos) << a.err;
+  std::vector<fs::path> records;
+  for (const auto& e : fs::directory_iterator(d / "cache/stage1")) records.push_back(e.path());
+  ASSERT_EQ(records.size(), 1u);
+  // Another loss (Table 6 (d)) and another motion network: the same stage 1, taken from run a.
+  const auto b = run_motionlab(args("b", {"loss.preset=chamfer_gm", "model.name=selfmotionnet"}));
+  ASSERT_EQ(b.exit_code, 0) << b.err;
+  EXPECT_NE(b.err.find("PreSegNet reused from run"), std::string::npos) << b.err;
+  const fs::path ra = the_run("a"), rb = the_run("b");
+  EXPECT_EQ(read_file(rb / "checkpoints/presegnet_best.pt"), read_file(ra / "checkpoints/presegnet_best.pt"));
+  EXPECT_FALSE(fs::exists(rb / "checkpoints/presegnet_last.pt"));  // nothing trained
+  const auto la = presegnet_lines(ra), lb = presegnet_lines(rb);
+  ASSERT_EQ(la.size(), 3u);
+  ASSERT_EQ(lb.size(), 3u);
+  for (std::size_t i = 0; i < la.size(); ++i) {
+    EXPECT_EQ(lb[i]["reused_from"], ra.filename().string());
+    EXPECT_EQ(lb[i]["select_score"], la[i]["select_score"]);
+  }
+  const auto ma = nlohmann::json::parse(read_file(ra / "metrics.json"));
+  const auto mb = nlohmann::json::parse(read_file(rb / "metrics.json"));
+  EXPECT_EQ(mb["training"]["presegnet"]["val"], ma["training"]["presegnet"]["val"]);
+  EXPECT_EQ(mb["training"]["presegnet"]["reused_from"], ra.filename().string());
+  // The same run with its own stage 1 (reuse off) ends with the same metrics, bit for bit.
+  const auto c = run_motionlab(args("c", {"loss.preset=chamfer_gm", "model.name=selfmotionnet", "runtime.reuse_presegnet=false"}));
+  ASSERT_EQ(c.exit_code, 0) << c.err;
+  EXPECT_EQ(c.err.find("PreSegNet reused"), std::string::npos) << c.err;
+  const fs::path rc = the_run("c");
+  EXPECT_EQ(rc.filename(), rb.filename());  // a runtime key: the same run id
+  const auto mc = nlohmann::json::parse(read_file(rc / "metrics.json"));
+  for (const char* g : {"static", "slow", "fast"}) EXPECT_EQ(mc[g], mb[g]) << g;
+  EXPECT_EQ(mc["training"]["presegnet"]["val"], mb["training"]["presegnet"]["val"]);
+  // Another seed, or another stage-1 key, is another stage 1.
+  const auto e = run_motionlab(args("e", {"train.stage1_batch_size=3"}));
+  ASSERT_EQ(e.exit_code, 0) << e.err;
+  EXPECT_EQ(e.err.find("PreSegNet reused"), std::string::npos) << e.err;
+  std::size_t n = 0;
+  for (const auto& x : fs::directory_iterator(d / "cache/stage1")) n += !x.path().filename().string().empty();
+  EXPECT_EQ(n, 2u);
+}
+
 TEST(CliTrain, WeakMotionFbWithFullLabelsSkipsPreSegNet) {
   TempDir d;
   prepare(d);

@@ -189,10 +189,15 @@ struct RuntimeConfig {
   std::string log_level = "info";
   std::string cache_dir = "results/cache";
   std::string device = "auto";
+  bool reuse_presegnet = true;
 
   template <class V>
   void visit(V& v) {
     v("threads", threads, Rule().between(0, 1024).doc("intra-op threads (0 = all cores)"));
+    v("reuse_presegnet", reuse_presegnet,
+      Rule().doc("take PreSegNet (stage 1) from an earlier run whose stage 1 is the same computation (same "
+                 "data, seed, stage-1 keys, build, threads and device; under cache_dir/stage1) instead of "
+                 "training it again"));
     v("device", device, Rule().doc("where training and evaluation run: auto (a GPU when LibTorch has one, else the "
                                    "CPU), cpu, cuda or cuda:N"));
     v("runs_dir", runs_dir, Rule().doc("where run folders are created"));
