@@ -208,6 +208,10 @@ bool presegnet_stage(Context& c, const RunFolder& run) {
     }
   }
   if (frames->empty()) throw InputError("no labelled keyframes in the training split for PreSegNet");
+  // A stage resumed from an earlier process's checkpoint may have been trained by another build: only a
+  // stage 1 trained here from its first epoch is recorded for reuse.
+  const bool fresh = !fs::exists(run.dir / "checkpoints" / "presegnet_last.pt") &&
+                     !fs::exists(run.dir / "checkpoints" / "presegnet_prev.pt");
   StageSpec st;
   st.name = "presegnet";
   st.epochs = c.cfg.train.stage1_epochs;
@@ -258,7 +262,7 @@ bool presegnet_stage(Context& c, const RunFolder& run) {
       const auto m = val_accuracy(c, *seg_net, val_items);
       (*run.summary)["presegnet"]["val"] = {{"bg_acc", m.bg_acc}, {"fg_acc", m.fg_acc}, {"overall_acc", m.overall_acc}};
     }
-    if (reusable) record_stage1(c, identity, run);
+    if (reusable && fresh) record_stage1(c, identity, run);
   }
   predict_fg_masks(c, *seg_net, train_items);
   return true;

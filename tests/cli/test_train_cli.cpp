@@ -217,9 +217,21 @@ TEST(CliTrain, PreSegNetIsReusedByARunWithTheSameStageOne) {
   const auto e = run_motionlab(args("e", {"train.stage1_batch_size=3"}));
   ASSERT_EQ(e.exit_code, 0) << e.err;
   EXPECT_EQ(e.err.find("PreSegNet reused"), std::string::npos) << e.err;
-  std::size_t n = 0;
-  for (const auto& x : fs::directory_iterator(d / "cache/stage1")) n += !x.path().filename().string().empty();
-  EXPECT_EQ(n, 2u);
+  auto records_now = [&d] {
+    std::size_t n = 0;
+    for (const auto& x : fs::directory_iterator(d / "cache/stage1")) n += !x.path().filename().string().empty();
+    return n;
+  };
+  EXPECT_EQ(records_now(), 2u);
+  // A stage 1 resumed from a killed attempt (which may have been another build) trains on, but is not recorded.
+  setenv("MOTIONLAB_TEST_KILL_AT", "presegnet:2:0", 1);
+  const auto killed = run_motionlab(args("f", {"train.stage1_batch_size=5"}));
+  unsetenv("MOTIONLAB_TEST_KILL_AT");
+  EXPECT_NE(killed.exit_code, 0);
+  const auto resumed = run_motionlab(args("f", {"train.stage1_batch_size=5"}));
+  ASSERT_EQ(resumed.exit_code, 0) << resumed.err;
+  EXPECT_NE(resumed.err.find("resuming presegnet from epoch 2"), std::string::npos) << resumed.err;
+  EXPECT_EQ(records_now(), 2u);
 }
 
 TEST(CliTrain, WeakMotionFbWithFullLabelsSkipsPreSegNet) {
