@@ -64,6 +64,21 @@ void write_file_atomic(const fs::path& path, std::string_view bytes) {
   }
 }
 
+int remove_stale_temp_files(const fs::path& dir) {
+  std::error_code ec;
+  if (!fs::is_directory(dir, ec)) return 0;
+  auto digits = [](const std::string& s) { return !s.empty() && s.find_first_not_of("0123456789") == std::string::npos; };
+  int removed = 0;
+  for (const auto& e : fs::directory_iterator(dir, ec)) {
+    const std::string n = e.path().filename().string();
+    const auto t = n.rfind(".tmp"), u = n.rfind('_');
+    if (n.size() < 2 || n[0] != '.' || t == std::string::npos || t == 0 || u == std::string::npos || u < t) continue;
+    if (!digits(n.substr(t + 4, u - t - 4)) || !digits(n.substr(u + 1)) || !e.is_regular_file(ec)) continue;
+    if (fs::remove(e.path(), ec)) ++removed;
+  }
+  return removed;
+}
+
 std::optional<FolderLock> FolderLock::try_acquire(const std::filesystem::path& folder, long* holder,
                                                   const std::string& name) {
   if (holder) *holder = 0;

@@ -15,6 +15,11 @@ std::string read_file(const std::filesystem::path& path);
 // Writes `bytes` to `path` atomically: a reader sees the old file or the new one, never a partial one.
 void write_file_atomic(const std::filesystem::path& path, std::string_view bytes);
 
+// Removes the temp files that write_file_atomic left in `dir` (not below it) when its process was killed
+// between writing and renaming (".<name>.tmp<pid>_<n>"); the number removed. Only for a folder whose
+// writers are known to be gone, e.g. one whose FolderLock the caller holds.
+int remove_stale_temp_files(const std::filesystem::path& dir);
+
 // An exclusive flock(2) on FOLDER/.lock (or another file name), held while the object lives (the kernel drops it when the process
 // dies, so a killed process never leaves a stale lock). The file records the holder's pid.
 class FolderLock {

@@ -276,13 +276,15 @@ std::vector<RunRow> Store::sweep_runs(const std::string& sweep) {
 }
 
 std::optional<std::string> Store::claim(const std::string& sweep, const std::string& owner, double now, double stale_s,
-                                        bool rerun_failed, int max_attempts) {
+                                        bool rerun_failed, int max_attempts, const std::vector<std::string>* among) {
   std::optional<std::string> got;
   transaction([&] {
     Stmt s(db_, "SELECT r.run_id FROM sweep_runs w JOIN runs r ON r.run_id = w.run_id WHERE w.sweep = ?1 AND ("
                 "(r.state = 'pending') OR (r.state = 'running' AND r.heartbeat < ?2) OR "
-                "(?3 = 1 AND r.state = 'failed' AND r.attempts < ?4)) ORDER BY w.row, w.seed LIMIT 1");
+                "(?3 = 1 AND r.state = 'failed' AND r.attempts < ?4)) AND "
+                "(?5 IS NULL OR r.run_id IN (SELECT value FROM json_each(?5))) ORDER BY w.row, w.seed LIMIT 1");
     s.bind(1, sweep).bind(2, now - stale_s).bind(3, rerun_failed ? 1 : 0).bind(4, max_attempts);
+    if (among) s.bind(5, json(*among).dump());
     if (!s.step()) return;
     got = s.text(0);
     Stmt(db_, "UPDATE runs SET state = 'running', lease_owner = ?2, heartbeat = ?3, attempts = attempts + 1, "

@@ -62,9 +62,11 @@ class Store {
   std::vector<RunRow> sweep_runs(const std::string& sweep);
 
   // Claims a run of the sweep for `owner`: a pending one, or a running one whose heartbeat is older than
-  // `stale_s`, or (rerun_failed) a failed one. Atomic across processes. Returns its id.
+  // `stale_s`, or (rerun_failed) a failed one. Atomic across processes. Returns its id. With `among`, only
+  // those run ids are candidates (a runner's own jobs: another runner may have registered a newer version
+  // of the spec, with rows this one cannot train).
   std::optional<std::string> claim(const std::string& sweep, const std::string& owner, double now, double stale_s,
-                                   bool rerun_failed, int max_attempts);
+                                   bool rerun_failed, int max_attempts, const std::vector<std::string>* among = nullptr);
   void heartbeat(const std::string& run_id, const std::string& owner, double now);
   void set_state(const std::string& run_id, const std::string& state, const std::string& reason);
   void reset(const std::string& run_id);  // back to pending with 0 attempts (--force)

@@ -339,7 +339,8 @@ RunnerSummary run(const RunnerOptions& opt) {
   SweepSpec spec;
   const auto jobs = register_jobs(o, db, spec);
   std::map<std::string, const Job*> by_id;
-  for (const auto& j : jobs) by_id[j.experiment.run_id] = &j;
+  std::vector<std::string> job_ids;
+  for (const auto& j : jobs) by_id[j.experiment.run_id] = &j, job_ids.push_back(j.experiment.run_id);
   const std::string code = provenance().code_version;
   if (o.rerun_on_new_code && !o.force) {
     int stale = 0;
@@ -392,7 +393,7 @@ RunnerSummary run(const RunnerOptions& opt) {
     store::Store local(o.db);  // one connection per worker thread
     const std::string me = owner + "/" + std::to_string(w);
     while (!stop) {
-      const auto id = local.claim(spec.name, me, store::now_seconds(), o.stale_s, o.rerun_failed, o.max_attempts);
+      const auto id = local.claim(spec.name, me, store::now_seconds(), o.stale_s, o.rerun_failed, o.max_attempts, &job_ids);
       if (!id) break;
       const Job& j = *by_id.at(*id);
       // A folder finished by an earlier (killed) sweep only needs importing; with --rerun-on-new-code, one
@@ -458,6 +459,13 @@ RunnerSummary run(const RunnerOptions& opt) {
   const double cpu = double(ru.ru_utime.tv_sec + ru.ru_stime.tv_sec) + 1e-6 * double(ru.ru_utime.tv_usec + ru.ru_stime.tv_usec);
   const int used = std::min(cores, std::min(o.jobs, sum.total) * threads);
   sum.cpu_utilisation = sum.wall_s > 0 && used > 0 ? cpu / (sum.wall_s * used) : 0.0;
+  {
+    int newer = 0;  // rows another runner registered from a changed spec while this one ran
+    for (const auto& r : db.sweep_runs(spec.name)) newer += !by_id.count(r.run_id) && r.state != "done";
+    if (newer)
+      spdlog::warn("sweep {}: {} run(s) of a newer version of {} are not this runner's; `sweep run` with that "
+                   "spec trains them", spec.name, newer, o.spec.string());
+  }
   for (const auto& j : jobs) {
     const auto r = db.run(j.experiment.run_id);
     const std::string s = r ? r->state : "pending";

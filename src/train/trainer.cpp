@@ -109,6 +109,9 @@ Prepared prepare_folder(const config::ResolvedExperiment& exp, const Context& c,
   Prepared p;
   fs::create_directories(dir);
   p.lock.emplace(lock_run(dir));
+  // A training killed while it wrote a file left its temp file; nobody else writes here now (the lock).
+  const int stale = remove_stale_temp_files(dir) + remove_stale_temp_files(dir / "checkpoints");
+  if (stale) spdlog::info("{}: removed {} temp file(s) of a killed training", dir.string(), stale);
   write_file_atomic(dir / "config.yaml", config::to_yaml(exp.full));
   write_file_atomic(dir / "config.json", json{{"run_id", exp.run_id}, {"group_id", exp.group_id}, {"canonical", exp.canonical},
                                               {"full", exp.full}}.dump(2) + "\n");

@@ -1,5 +1,6 @@
 // The folder lock that keeps one process per run folder: exclusive, released with its holder (also when
-// the holder is killed), and naming the holder's pid to the one refused.
+// the holder is killed), and naming the holder's pid to the one refused; the clean-up of the temp files that
+// a killed atomic writer leaves.
 #include <gtest/gtest.h>
 #include <signal.h>
 #include <sys/wait.h>
@@ -50,4 +51,21 @@ TEST(FolderLock, ExclusiveNamesItsHolderAndDiesWithIt) {
   ::close(ready[1]);
 
   EXPECT_NE(test::input_error_of([&] { FolderLock::try_acquire(d / "missing"); }).find("missing"), std::string::npos);
+}
+
+TEST(AtomicWrite, TempFilesOfAKilledWriterAreRemovedAndNothingElse) {
+  test::TempDir d;
+  write_file_atomic(d / "metrics.json", "{}\n");
+  d.write(".motion_last.pt.tmp4242_3141592653", "half a checkpoint");  // what a SIGKILL leaves
+  d.write(".config.yaml.tmp17_0", "half");
+  d.write("notes.tmp1_2", "a user's file: not hidden");
+  d.write(".hidden.tmp_1", "no pid");
+  d.write(".x.tmp12_ab", "not a number");
+  d.write("sub/.y.tmp1_2", "below the folder");
+  EXPECT_EQ(remove_stale_temp_files(d.path()), 2);
+  EXPECT_FALSE(std::filesystem::exists(d / ".motion_last.pt.tmp4242_3141592653"));
+  EXPECT_FALSE(std::filesystem::exists(d / ".config.yaml.tmp17_0"));
+  for (const char* kept : {"metrics.json", "notes.tmp1_2", ".hidden.tmp_1", ".x.tmp12_ab", "sub/.y.tmp1_2"})
+    EXPECT_TRUE(std::filesystem::exists(d / kept)) << kept;
+  EXPECT_EQ(remove_stale_temp_files(d / "missing"), 0);
 }

@@ -203,6 +203,22 @@ TEST(Store, ClaimsAreExclusiveImportsIdempotentAndNewerSchemasRefused) {
     }
     EXPECT_EQ(got.size(), 3u);
     EXPECT_FALSE(a.claim("s", "w9", store::now_seconds(), 60, false, 2));
+    {
+      // A runner claims only its own jobs: rows added by another runner's newer spec are not among them.
+      store::Store c(db);
+      c.add_sweep_run("s", "run3", "g", 3, "row", 1, nlohmann::json::object());
+      c.add_sweep_run("s", "run4", "g", 4, "row", 1, nlohmann::json::object());
+      const std::vector<std::string> mine = {"run0", "run1", "run4"};
+      const auto x = c.claim("s", "w8", store::now_seconds(), 60, false, 2, &mine);
+      ASSERT_TRUE(x);
+      EXPECT_EQ(*x, "run4");
+      EXPECT_FALSE(c.claim("s", "w8", store::now_seconds(), 60, false, 2, &mine));
+      const std::vector<std::string> none;
+      EXPECT_FALSE(c.claim("s", "w8", store::now_seconds(), 60, false, 2, &none));
+      const auto y = c.claim("s", "w8", store::now_seconds(), 60, false, 2);
+      ASSERT_TRUE(y);
+      EXPECT_EQ(*y, "run3");
+    }
     // A lease without heartbeat for longer than stale_s is taken over.
     EXPECT_TRUE(b.claim("s", "w9", store::now_seconds() + 120, 60, false, 2));
     d.write("run/metrics.json", R"({"split": "test", "static": {"count": 5, "mean": 0.1, "median": 0.0},
