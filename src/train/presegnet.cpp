@@ -73,6 +73,7 @@ json stage1_identity(const Context& c) {
     k["loss"] = l;
   }
   if (k.contains("model")) k["model"].erase("name");  // the motion network
+  k.erase("method");  // WeakMotion-FB and the CVPR WeakMotion both run this function, which never reads it
   if (k.contains("train"))
     for (const char* t : {"epochs", "batch_size", "samples_per_epoch", "beta1", "beta2"}) k["train"].erase(t);
   const Provenance p = provenance();

@@ -213,6 +213,10 @@ TEST(CliTrain, PreSegNetIsReusedByARunWithTheSameStageOne) {
   const auto mc = nlohmann::json::parse(read_file(rc / "metrics.json"));
   for (const char* g : {"static", "slow", "fast"}) EXPECT_EQ(mc[g], mb[g]) << g;
   EXPECT_EQ(mc["training"]["presegnet"]["val"], mb["training"]["presegnet"]["val"]);
+  // The CVPR WeakMotion trains the same PreSegNet.
+  const auto cvpr = run_motionlab(args("g", {"method=weakmotion_cvpr", "loss.preset=ccd_cvpr"}));
+  ASSERT_EQ(cvpr.exit_code, 0) << cvpr.err;
+  EXPECT_NE(cvpr.err.find("PreSegNet reused from run " + ra.filename().string().substr(0, 12)), std::string::npos) << cvpr.err;
   // Another seed, or another stage-1 key, is another stage 1.
   const auto e = run_motionlab(args("e", {"train.stage1_batch_size=3"}));
   ASSERT_EQ(e.exit_code, 0) << e.err;
