@@ -5,8 +5,11 @@
 #include <chrono>
 #include <future>
 
+#include <signal.h>
 #include <spdlog/spdlog.h>
 #include <unistd.h>
+
+#include <cerrno>
 
 #include <fstream>
 
@@ -61,7 +64,8 @@ using json = nlohmann::json;
 
 // Stage-1 reuse. PreSegNet's training reads none of the motion stage's keys, and on one build, thread count
 // and device it is deterministic (the presegnet_best.pt of Table 6's six rows at one seed are the same
-// bytes), so the runs of a loss ablation at one seed share it: the first one to finish stage 1 records it
+// bytes), so the runs of a loss ablation at one seed (and WeakMotion-FB and the CVPR WeakMotion, which
+// both call this) share it: the first one to finish stage 1 records it
 // under <cache_dir>/stage1/<key>/ and the others load it. The identity is the canonical form without the
 // keys only the motion stage reads, plus what else decides the numbers; a key added later that only the
 // motion stage reads is still in it, which costs reuse, never a wrong one.
@@ -117,6 +121,15 @@ std::optional<json> find_stage1(const Context& c, const json& identity) {
 void record_stage1(const Context& c, const json& identity, const RunFolder& run) {
   const fs::path dir = stage1_dir(c, identity);
   if (fs::exists(dir)) return;
+  // Folders of recorders that were killed before their rename ("<key>.tmp-<pid>", the pid gone) go first.
+  std::error_code ec;
+  for (const auto& e : fs::directory_iterator(dir.parent_path(), ec)) {
+    const std::string n = e.path().filename().string();
+    const auto t = n.find(".tmp-");
+    if (t == std::string::npos) continue;
+    const long pid = std::atol(n.c_str() + t + 5);
+    if (pid > 0 && ::kill(pid_t(pid), 0) != 0 && errno == ESRCH) fs::remove_all(e.path(), ec);
+  }
   const fs::path tmp = dir.string() + ".tmp-" + std::to_string(::getpid());
   try {
     json lines = json::array();
@@ -134,11 +147,9 @@ void record_stage1(const Context& c, const json& identity, const RunFolder& run)
                       {"log", lines},
                       {"summary", run.summary->value("presegnet", json::object())}};
     write_file_atomic(tmp / "stage1.json", rec.dump(1) + "\n");
-    std::error_code ec;
     fs::rename(tmp, dir, ec);  // another run recorded the same stage 1 first: keep that one
-    if (ec) fs::remove_all(tmp);
+    if (ec) fs::remove_all(tmp, ec);
   } catch (const std::exception& e) {
-    std::error_code ec;
     fs::remove_all(tmp, ec);
     spdlog::warn("{}: could not record PreSegNet for reuse ({})", dir.string(), e.what());
   }
@@ -155,9 +166,11 @@ void reuse_stage1(const Context& c, const json& identity, const json& rec, model
   if (g && g->rank() != 0) return;
   const std::string source = rec.value("source_run", "");
   fs::create_directories(run.dir / "checkpoints");
+  // The temp name is write_file_atomic's, whose leftovers a killed run's next attempt removes.
   const fs::path best = run.dir / "checkpoints" / "presegnet_best.pt";
-  fs::copy_file(dir / "presegnet_best.pt", best.string() + ".tmp", fs::copy_options::overwrite_existing);
-  fs::rename(best.string() + ".tmp", best);
+  const fs::path tmp = run.dir / "checkpoints" / (".presegnet_best.pt.tmp" + std::to_string(::getpid()) + "_0");
+  fs::copy_file(dir / "presegnet_best.pt", tmp, fs::copy_options::overwrite_existing);
+  fs::rename(tmp, best);
   const fs::path log = run.dir / "train.jsonl";
   drop_lines_from(log, "presegnet", 1);
   for (json line : rec.at("log")) {

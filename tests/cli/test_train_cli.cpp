@@ -3,6 +3,7 @@
 // configs and caches are refused before any training.
 #include <gtest/gtest.h>
 #include <unistd.h>
+#include <sys/wait.h>
 
 #include <cmath>
 #include <cstdlib>
@@ -217,10 +218,17 @@ TEST(CliTrain, PreSegNetIsReusedByARunWithTheSameStageOne) {
   const auto cvpr = run_motionlab(args("g", {"method=weakmotion_cvpr", "loss.preset=ccd_cvpr"}));
   ASSERT_EQ(cvpr.exit_code, 0) << cvpr.err;
   EXPECT_NE(cvpr.err.find("PreSegNet reused from run " + ra.filename().string().substr(0, 12)), std::string::npos) << cvpr.err;
-  // Another seed, or another stage-1 key, is another stage 1.
+  // Another seed, or another stage-1 key, is another stage 1. Its recording clears the folder a recorder
+  // killed before its rename left (its pid gone).
+  const pid_t gone = ::fork();
+  if (gone == 0) ::_exit(0);
+  ::waitpid(gone, nullptr, 0);
+  const fs::path stale = d / "cache/stage1" / ("0123abcd.tmp-" + std::to_string(gone));
+  d.write("cache/stage1/" + stale.filename().string() + "/stage1.json", "{\"half\":");
   const auto e = run_motionlab(args("e", {"train.stage1_batch_size=3"}));
   ASSERT_EQ(e.exit_code, 0) << e.err;
   EXPECT_EQ(e.err.find("PreSegNet reused"), std::string::npos) << e.err;
+  EXPECT_FALSE(fs::exists(stale));
   auto records_now = [&d] {
     std::size_t n = 0;
     for (const auto& x : fs::directory_iterator(d / "cache/stage1")) n += !x.path().filename().string().empty();
