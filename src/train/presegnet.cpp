@@ -100,15 +100,16 @@ bool stage1_reusable(const Context& c) {
   return c.cfg.runtime.reuse_presegnet && !p.git_sha.empty() && p.git_sha != "unknown";
 }
 
-// The recorded stage 1 of `identity`: its stage1.json (log lines, summary, source run), or nothing when
-// there is none or it does not read back (a warning: then stage 1 trains).
-std::optional<json> find_stage1(const Context& c, const json& identity) {
+// The recorded stage 1 of `identity`: its stage1.json (log lines, summary, source run), its weights loaded
+// into `net`; or nothing when there is none or it does not read back (a warning: then stage 1 trains).
+std::optional<json> find_stage1(const Context& c, const json& identity, model::NetworkImpl& net) {
   const fs::path dir = stage1_dir(c, identity);
   if (!fs::exists(dir / "stage1.json")) return std::nullopt;
   try {
     json r = json::parse(read_file(dir / "stage1.json"));
     if (r.at("identity") != identity) return std::nullopt;  // a hash prefix shared by another identity
-    model::load_checkpoint(dir / "presegnet_best.pt", "presegnet");
+    auto loaded = model::load_checkpoint(dir / "presegnet_best.pt", "presegnet");
+    copy_weights(*loaded.net, net);
     return r;
   } catch (const std::exception& e) {
     spdlog::warn("{}: recorded PreSegNet not usable ({}); training stage 1", dir.string(), e.what());
@@ -155,15 +156,18 @@ void record_stage1(const Context& c, const json& identity, const RunFolder& run)
   }
 }
 
-// Takes the recorded stage 1 into this run: the weights into `net` (every rank), and on rank 0 the
-// checkpoint into the run folder, the log lines (marked `reused_from`) into train.jsonl in place of any
-// of an earlier attempt, the summary into metrics.json's training.presegnet.
+// Takes the recorded stage 1 into this run: the weights into `net` on the ranks other than 0 (rank 0's
+// came with find_stage1), and on rank 0 the checkpoint into the run folder, the log lines (marked
+// `reused_from`) into train.jsonl in place of any of an earlier attempt, the summary into metrics.json's
+// training.presegnet.
 void reuse_stage1(const Context& c, const json& identity, const json& rec, model::NetworkImpl& net, const RunFolder& run) {
   const fs::path dir = stage1_dir(c, identity);
-  auto loaded = model::load_checkpoint(dir / "presegnet_best.pt", "presegnet");
-  copy_weights(*loaded.net, net);
   const dist::Group* g = dist::current();
-  if (g && g->rank() != 0) return;
+  if (g && g->rank() != 0) {
+    auto loaded = model::load_checkpoint(dir / "presegnet_best.pt", "presegnet");
+    copy_weights(*loaded.net, net);
+    return;
+  }
   const std::string source = rec.value("source_run", "");
   fs::create_directories(run.dir / "checkpoints");
   // The temp name is write_file_atomic's, whose leftovers a killed run's next attempt removes.
@@ -198,7 +202,7 @@ bool presegnet_stage(Context& c, const RunFolder& run) {
   {
     dist::Group* g = dist::current();
     std::optional<json> rec;
-    if (reusable && (!g || g->rank() == 0)) rec = find_stage1(c, identity);
+    if (reusable && (!g || g->rank() == 0)) rec = find_stage1(c, identity, *seg_net);
     bool reuse = rec.has_value();
     if (g && reusable) {  // rank 0 decides; the others read the same record
       std::vector<torch::Tensor> flag{torch::tensor({reuse ? 1.0 : 0.0}, torch::kFloat64)};
