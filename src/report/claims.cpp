@@ -188,9 +188,16 @@ SweepClaims evaluate_claims(const fs::path& db_path, const std::string& sweep) {
       if (r.label == label) return r.cells[k];
     return Cell{};
   };
+  auto at_zero = [&](const std::string& label) {
+    for (const auto& r : t.rows)
+      if (r.label == label) return r.at_zero_seeds;
+    return std::vector<std::int64_t>{};
+  };
   for (auto& c : out.claims) {
     c.a = cell(c.from, c.metric);
     c.b = cell(c.to, c.metric);
+    c.a_at_zero = at_zero(c.from);
+    c.b_at_zero = at_zero(c.to);
     if (!c.has_paper && c.a.has_paper && c.b.has_paper && c.a.paper != c.b.paper) {
       c.has_paper = true;
       c.paper_from = c.a.paper;
@@ -245,8 +252,17 @@ std::string render_claims_markdown(const SweepClaims& s, bool heading) {
               change_text(relative_change(c.metric, c.paper_from) ? (c.paper_to - c.paper_from) / c.paper_from : c.paper_to - c.paper_from,
                           relative_change(c.metric, c.paper_from), c.metric) + ")";
     else paper = c.expect < 0 ? "lower" : "higher";
-    const std::string ours = pm(c.a, c.metric) + " (n " + std::to_string(c.a.n) + ") \u2192 " + pm(c.b, c.metric) + " (n " +
-                             std::to_string(c.b.n) + ")";
+    const auto n_text = [](const Cell& x, const std::vector<std::int64_t>& zero) {
+      std::string t = "(n " + std::to_string(x.n);
+      if (!zero.empty()) {
+        t += zero.size() > 1 ? "; seeds " : "; seed ";
+        for (std::size_t i = 0; i < zero.size(); ++i) t += (i ? ", " : "") + std::to_string(zero[i]);
+        t += " at zero motion";
+      }
+      return t + ")";
+    };
+    const std::string ours = pm(c.a, c.metric) + " " + n_text(c.a, c.a_at_zero) + " \u2192 " + pm(c.b, c.metric) + " " +
+                             n_text(c.b, c.b_at_zero);
     const std::string change = c.has_delta ? change_text(c.delta, relative_change(c.metric, c.a.mean), c.metric) : "-";
     const std::string verdict = c.verdict == "reproduced" || c.verdict == "reversed" ? "**" + c.verdict + "**" : c.verdict;
     o << "| " << c.text << " | " << c.metric << " | " << c.from << " | " << c.to << " | " << paper << " | " << ours << " | "
@@ -277,7 +293,9 @@ std::string render_scoreboard(const std::vector<SweepClaims>& all) {
        "direction with p < 0.05; not significant = p >= 0.05; pending = a row with fewer than two seeds done. "
        "Errors are relative changes, tested by Welch's t-test on the logarithms of the per-seed values (the ratio "
        "of the two rows; an error's seed noise grows with its mean), with the raw-scale p beside it; accuracies "
-       "are absolute changes in points, tested on the values.\n\n";
+       "are absolute changes in points, tested on the values. A seed \"at zero motion\" has slow and fast errors both at "
+       "least 95 % of a prediction of no motion on the same cells: it never learned to move, which makes its row bimodal "
+       "and its mean a poor summary.\n\n";
   o << "**" << n << " claims: " << rep << " reproduced, " << ns << " not significant, " << rev << " reversed, " << pen
     << " pending.**\n\n| Sweep | Claims | Reproduced | Not significant | Reversed | Pending |\n|---|---|---|---|---|---|\n";
   for (const auto* s : order)

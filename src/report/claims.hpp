@@ -29,6 +29,7 @@ struct ClaimResult {
   double paper_from = 0, paper_to = 0;
   int expect = 0;  // the paper's direction of to - from: -1 lower, +1 higher
   Cell a, b;       // this benchmark: the `from` and the `to` row
+  std::vector<std::int64_t> a_at_zero, b_at_zero;  // their seeds no better than zero motion (Row::at_zero_seeds)
   bool has_delta = false;
   double delta = 0;  // relative change (b - a) / a, or the absolute one when a is 0
   bool has_p = false;

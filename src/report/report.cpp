@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <map>
 #include <sstream>
 
@@ -90,6 +91,25 @@ std::string delta(const Cell& c) {
 }
 
 std::string paper_num(const Cell& c, const std::string& metric) { return c.has_paper ? num(c.paper, metric) : "-"; }
+
+}  // namespace
+
+std::string at_zero_note(const Table& t) {
+  std::string rows;
+  for (const auto& r : t.rows) {
+    if (r.at_zero_seeds.empty()) continue;
+    rows += rows.empty() ? "" : "; ";
+    rows += r.label + ": seed" + (r.at_zero_seeds.size() > 1 ? "s " : " ");
+    for (std::size_t i = 0; i < r.at_zero_seeds.size(); ++i) rows += (i ? ", " : "") + std::to_string(r.at_zero_seeds[i]);
+  }
+  if (rows.empty()) return "";
+  char pct[16];
+  std::snprintf(pct, sizeof pct, "%.0f", 100 * kAtZeroMotion);
+  return std::string("Runs no better than zero motion (slow and fast errors both at least ") + pct +
+         " % of the zero predictor's on the same cells): " + rows + ".";
+}
+
+namespace {
 
 }  // namespace
 
@@ -191,6 +211,16 @@ Table build_table(const fs::path& db_path, const std::string& sweep, const std::
     }
     t.rows.push_back(r);
   }
+  for (const auto& o : obs) {
+    const auto get = [&](const char* k) {
+      auto it = o.values.find(k);
+      return it == o.values.end() ? std::numeric_limits<double>::quiet_NaN() : it->second;
+    };
+    const double slow = get("slow.mean"), fast = get("fast.mean"), zs = get("zero_motion.slow"), zf = get("zero_motion.fast");
+    if (!(zs > 0) || !(zf > 0) || !(slow >= kAtZeroMotion * zs) || !(fast >= kAtZeroMotion * zf)) continue;
+    for (auto& r : t.rows)
+      if (r.label == o.label) r.at_zero_seeds.push_back(o.seed);
+  }
   t.factorial = factorial_effects(spec, obs, t.columns);
   // Calibration rows: `zero_motion` scores a prediction of no motion on the same cells (eval/metrics.hpp
   // records it with every evaluation; the mean over the done runs, which share the test cells).
@@ -270,6 +300,7 @@ std::string render_markdown(const Table& t) {
     }
     o << "\n";
   }
+  if (const std::string z = at_zero_note(t); !z.empty()) o << "\n" << z << "\n";
   if (t.factorial) o << render_factorial_markdown(*t.factorial, t.columns);
   o << t.claims_markdown;
   for (const auto& n : t.notes) o << "\n> " << n << "\n";
@@ -331,6 +362,7 @@ std::string render_html(const Table& t) {
     o << "</tr>\n";
   }
   o << "</table>\n";
+  if (const std::string z = at_zero_note(t); !z.empty()) o << "<p>" << html_escape(z) << "</p>\n";
   if (t.factorial) o << render_factorial_html(*t.factorial, t.columns);
   // One bar chart per column: ours (blue, with a std error bar) and the paper (grey).
   for (std::size_t k = 0; k < t.columns.size(); ++k) {

@@ -526,6 +526,51 @@ TEST(Report, ZeroMotionRowAndPreSegNetAccuracyComeFromTheRunsMetrics) {
   EXPECT_NE(md.find("| Zero motion (no prediction) | - | 0.0000"), std::string::npos) << md;
 }
 
+// A seed that never left zero motion (slow and fast both >= 95 % of its zero-motion score) is named under
+// the table and beside its row's numbers in the claims; one just below the threshold on fast is not.
+TEST(Report, RunsAtZeroMotionAreNamedInTheTableAndTheClaims) {
+  test::TempDir d;
+  const fs::path db = d / "z.sqlite";
+  store::Store s(db);
+  s.upsert_sweep("z", nlohmann::json::parse(R"({"name": "z",
+      "axes": [{"kind": "variants", "variants": [{"label": "A"}, {"label": "B"}]}],
+      "report": {"columns": ["slow.mean", "fast.mean"],
+                 "claims": [{"claim": "B moves less well", "from": "A", "to": "B", "metric": "slow.mean", "expect": "higher"}]}})"));
+  // (row, seed) -> (slow, fast); zero motion scores 3.0 / 10.0 on these cells.
+  const std::map<std::pair<int, int>, std::pair<double, double>> err{
+      {{0, 0}, {1.0, 3.0}}, {{0, 1}, {1.1, 3.2}}, {{0, 2}, {2.9, 9.6}},  // A seed 2: 0.967 / 0.96 -> at zero
+      {{1, 0}, {2.9, 9.4}},                                              // B seed 0: fast 0.94 -> not at zero
+      {{1, 1}, {3.0, 9.6}},                                              // B seed 1: 1.0 / 0.96 -> at zero
+      {{1, 2}, {3.4, 11.0}}};                                            // B seed 2: worse than zero -> at zero
+  for (const auto& [key, e] : err) {
+    const auto [r, k] = key;
+    const std::string id = "z" + std::to_string(r) + std::to_string(k);
+    s.add_sweep_run("z", id, "g" + std::to_string(r), r, r ? "B" : "A", k, nlohmann::json::object());
+    d.write(id + "/metrics.json",
+            nlohmann::json{{"split", "test"},
+                           {"slow", {{"count", 10}, {"mean", e.first}, {"median", 0.0}}},
+                           {"fast", {{"count", 10}, {"mean", e.second}, {"median", 0.0}}},
+                           {"zero_motion", {{"static", 0.0}, {"slow", 3.0}, {"fast", 10.0}}}}
+                .dump());
+    d.write(id + "/status.json", R"({"state": "done"})");
+    s.import_run(id, d / id);
+  }
+  const auto t = report::build_table(db, "z");
+  ASSERT_EQ(t.rows.size(), 2u);
+  EXPECT_EQ(t.rows[0].at_zero_seeds, (std::vector<std::int64_t>{2}));
+  EXPECT_EQ(t.rows[1].at_zero_seeds, (std::vector<std::int64_t>{1, 2}));
+  const std::string md = report::render_markdown(t);
+  EXPECT_NE(md.find("Runs no better than zero motion (slow and fast errors both at least 95 % of the zero predictor's on the "
+                    "same cells): A: seed 2; B: seeds 1, 2."),
+            std::string::npos)
+      << md;
+  const auto c = report::evaluate_claims(db, "z");
+  ASSERT_EQ(c.claims.size(), 1u);
+  const std::string cm = report::render_claims_markdown(c, false);
+  EXPECT_NE(cm.find("(n 3; seed 2 at zero motion) \u2192 "), std::string::npos) << cm;
+  EXPECT_NE(cm.find("(n 3; seeds 1, 2 at zero motion) |"), std::string::npos) << cm;
+}
+
 TEST(Report, UnknownSweepOrFormatIsAnError) {
   test::TempDir d;
   const auto db = fixed_db(d);
