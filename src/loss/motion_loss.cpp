@@ -230,7 +230,7 @@ LossResult motion_loss(const torch::Tensor& disp, const std::vector<MotionLossSa
   jobs.run(threads);
 
   // Pass 2: the terms, with autograd through the matched pairs only.
-  std::vector<torch::Tensor> chamfer_f, chamfer_p, smooth, statics, sample_losses;
+  std::vector<torch::Tensor> chamfer_f, chamfer_p, smooth, statics, sample_losses, lengths;
   for (std::size_t b = 0; b < batch.size(); ++b) {
     const MotionLossSample& s = batch[b];
     Work& w = work[b];
@@ -244,6 +244,7 @@ LossResult motion_loss(const torch::Tensor& disp, const std::vector<MotionLossSa
         const torch::Tensor yb = w.past.index_select(0, w.idx_b) - w.cur;
         w0 = torch::exp(-((yf + yb).pow(2).sum(1) + 1e-6) * inv_2theta2) + 1e-6;
       }
+      lengths.push_back(w.motion.detach().to(torch::kFloat32).norm(2, 1).mean());
       const double half = cvpr ? 0.5 : 1.0;
       auto [fs, ft] = chamfer_term(w.warped_f, w.fut, w.idx_f, w.idx_tf, w0, penalty);
       const torch::Tensor term_f = half * (fs + ft);
@@ -317,6 +318,7 @@ LossResult motion_loss(const torch::Tensor& disp, const std::vector<MotionLossSa
   if (!chamfer_p.empty()) res.terms["chamfer_past"] = mean_of(chamfer_p).item<double>();
   if (!smooth.empty()) res.terms["smooth"] = mean_of(smooth).item<double>();
   if (!statics.empty()) res.terms["static"] = mean_of(statics).item<double>();
+  if (!lengths.empty()) res.terms["motion_length"] = mean_of(lengths).item<double>();  // a diagnostic, not in total
   res.terms["total"] = total.item<double>();
   res.total = total;
   return res;

@@ -28,7 +28,9 @@ struct MotionLossSample {
 
 struct LossResult {
   torch::Tensor total;                   // scalar with autograd history (zero without grad when all skipped)
-  std::map<std::string, double> terms;   // batch values of each term
+  std::map<std::string, double> terms;   // batch values of each term; `motion_length` (not a term of the total):
+                                         // the mean length (m) of the 0.5 s motion of the supervised current
+                                         // points, 0 for a network that predicts no motion
   int skipped_samples = 0;               // samples whose Chamfer terms were skipped (an empty frame)
 };
 

@@ -1,6 +1,8 @@
 // The loss library: golden values of the public CCD and seg loss, finite-difference gradients, the Barron
 // special cases, robustness and zero-loss properties, and bad input.
 #include <gtest/gtest.h>
+
+#include <cmath>
 #include <torch/torch.h>
 
 #include <nlohmann/json.hpp>
@@ -269,7 +271,13 @@ TEST(MotionLoss, ZeroForAPerfectRigidMotionWithoutOutliers) {
     s.non_empty.narrow(0, 5, 6).narrow(1, 5, 6).fill_(1);  // the cells of the points: no BG cell in ccd_cvpr
     const Eval e = run(o, {s}, disp, g, 20);
     EXPECT_NEAR(e.loss, 0.0, 1e-7) << name;
+    // The diagnostic motion_length: every point moves by |(0.75, -0.5)|; it is not part of the total.
+    ASSERT_TRUE(e.result.terms.count("motion_length")) << name;
+    EXPECT_NEAR(e.result.terms.at("motion_length"), std::hypot(0.75, 0.5), 1e-6) << name;
   }
+  MotionLossSample still = s;
+  const Eval z = run(preset("rccd"), {still}, torch::zeros({1, 2, 16, 16}), g, 20);
+  EXPECT_DOUBLE_EQ(z.result.terms.at("motion_length"), 0.0);  // zero motion reads 0
 }
 
 TEST(MotionLoss, PenaltyWarmupTrainsWithL1FirstThenThePenalty) {
