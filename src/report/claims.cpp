@@ -257,7 +257,7 @@ std::string render_claims_markdown(const SweepClaims& s, bool heading) {
       if (!zero.empty()) {
         t += zero.size() > 1 ? "; seeds " : "; seed ";
         for (std::size_t i = 0; i < zero.size(); ++i) t += (i ? ", " : "") + std::to_string(zero[i]);
-        t += " at zero motion";
+        t += " no better than zero motion";
       }
       return t + ")";
     };
@@ -293,9 +293,9 @@ std::string render_scoreboard(const std::vector<SweepClaims>& all) {
        "direction with p < 0.05; not significant = p >= 0.05; pending = a row with fewer than two seeds done. "
        "Errors are relative changes, tested by Welch's t-test on the logarithms of the per-seed values (the ratio "
        "of the two rows; an error's seed noise grows with its mean), with the raw-scale p beside it; accuracies "
-       "are absolute changes in points, tested on the values. A seed \"at zero motion\" has slow and fast errors both at "
-       "least 95 % of a prediction of no motion on the same cells: it never learned to move, which makes its row bimodal "
-       "and its mean a poor summary.\n\n";
+       "are absolute changes in points, tested on the values. A seed \"no better than zero motion\" has slow and fast errors "
+       "both at least 95 % of a prediction of no motion on the same cells: it learned nothing of the moving objects (it "
+       "may still move the static world), which makes its row bimodal and its mean a poor summary.\n\n";
   o << "**" << n << " claims: " << rep << " reproduced, " << ns << " not significant, " << rev << " reversed, " << pen
     << " pending.**\n\n| Sweep | Claims | Reproduced | Not significant | Reversed | Pending |\n|---|---|---|---|---|---|\n";
   for (const auto* s : order)

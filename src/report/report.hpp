@@ -34,11 +34,11 @@ struct Row {
   bool calibration = false;  // a reference row computed from the runs' metrics (report.calibration), no runs of its own
   std::vector<Cell> cells;
   // Seeds whose slow and fast errors are no better than their zero-motion score (within kAtZeroMotion):
-  // a run that never left zero motion makes a row bimodal and its mean misleading.
+  // a run that learned nothing of the moving objects makes a row bimodal and its mean misleading.
   std::vector<std::int64_t> at_zero_seeds;
 };
 
-// A run is "at zero motion" when its slow and fast mean errors are both at least this share of the same
+// A run is "no better than zero motion" when its slow and fast mean errors are both at least this share of the same
 // cells' zero-motion errors (metrics.json `zero_motion`).
 inline constexpr double kAtZeroMotion = 0.95;
 
@@ -69,7 +69,7 @@ Table build_table(const std::filesystem::path& db, const std::string& sweep, con
                   const std::vector<std::string>& columns = {});
 
 std::string render_markdown(const Table& t);
-// One line naming the rows' runs at zero motion (Row::at_zero_seeds); empty when there are none.
+// One line naming the rows' runs no better than zero motion (Row::at_zero_seeds); empty when there are none.
 std::string at_zero_note(const Table& t);
 std::string render_latex(const Table& t);
 std::string render_html(const Table& t);

@@ -528,7 +528,7 @@ TEST(Report, ZeroMotionRowAndPreSegNetAccuracyComeFromTheRunsMetrics) {
 
 // A seed that never left zero motion (slow and fast both >= 95 % of its zero-motion score) is named under
 // the table and beside its row's numbers in the claims; one just below the threshold on fast is not.
-TEST(Report, RunsAtZeroMotionAreNamedInTheTableAndTheClaims) {
+TEST(Report, RunsNoBetterThanZeroMotionAreNamedInTheTableAndTheClaims) {
   test::TempDir d;
   const fs::path db = d / "z.sqlite";
   store::Store s(db);
@@ -567,8 +567,8 @@ TEST(Report, RunsAtZeroMotionAreNamedInTheTableAndTheClaims) {
   const auto c = report::evaluate_claims(db, "z");
   ASSERT_EQ(c.claims.size(), 1u);
   const std::string cm = report::render_claims_markdown(c, false);
-  EXPECT_NE(cm.find("(n 3; seed 2 at zero motion) \u2192 "), std::string::npos) << cm;
-  EXPECT_NE(cm.find("(n 3; seeds 1, 2 at zero motion) |"), std::string::npos) << cm;
+  EXPECT_NE(cm.find("(n 3; seed 2 no better than zero motion) \u2192 "), std::string::npos) << cm;
+  EXPECT_NE(cm.find("(n 3; seeds 1, 2 no better than zero motion) |"), std::string::npos) << cm;
 }
 
 TEST(Report, UnknownSweepOrFormatIsAnError) {
