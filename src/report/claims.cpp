@@ -294,7 +294,7 @@ std::string render_scoreboard(const std::vector<SweepClaims>& all) {
        "Errors are relative changes, tested by Welch's t-test on the logarithms of the per-seed values (the ratio "
        "of the two rows; an error's seed noise grows with its mean), with the raw-scale p beside it; accuracies "
        "are absolute changes in points, tested on the values. A seed \"no better than zero motion\" has slow and fast errors "
-       "both at least 95 % of a prediction of no motion on the same cells: it learned nothing of the moving objects (it "
+       "both at least 90 % of a prediction of no motion on the same cells: it learned nothing of the moving objects (it "
        "may still move the static world), which makes its row bimodal and its mean a poor summary.\n\n";
   o << "**" << n << " claims: " << rep << " reproduced, " << ns << " not significant, " << rev << " reversed, " << pen
     << " pending.**\n\n| Sweep | Claims | Reproduced | Not significant | Reversed | Pending |\n|---|---|---|---|---|---|\n";

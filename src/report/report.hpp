@@ -40,7 +40,7 @@ struct Row {
 
 // A run is "no better than zero motion" when its slow and fast mean errors are both at least this share of the same
 // cells' zero-motion errors (metrics.json `zero_motion`).
-inline constexpr double kAtZeroMotion = 0.95;
+inline constexpr double kAtZeroMotion = 0.9;
 
 struct Table {
   std::string sweep, title, split, baseline;

@@ -526,7 +526,7 @@ TEST(Report, ZeroMotionRowAndPreSegNetAccuracyComeFromTheRunsMetrics) {
   EXPECT_NE(md.find("| Zero motion (no prediction) | - | 0.0000"), std::string::npos) << md;
 }
 
-// A seed that never left zero motion (slow and fast both >= 95 % of its zero-motion score) is named under
+// A seed no better than zero motion (slow and fast both >= 90 % of its zero-motion score) is named under
 // the table and beside its row's numbers in the claims; one just below the threshold on fast is not.
 TEST(Report, RunsNoBetterThanZeroMotionAreNamedInTheTableAndTheClaims) {
   test::TempDir d;
@@ -539,7 +539,7 @@ TEST(Report, RunsNoBetterThanZeroMotionAreNamedInTheTableAndTheClaims) {
   // (row, seed) -> (slow, fast); zero motion scores 3.0 / 10.0 on these cells.
   const std::map<std::pair<int, int>, std::pair<double, double>> err{
       {{0, 0}, {1.0, 3.0}}, {{0, 1}, {1.1, 3.2}}, {{0, 2}, {2.9, 9.6}},  // A seed 2: 0.967 / 0.96 -> at zero
-      {{1, 0}, {2.9, 9.4}},                                              // B seed 0: fast 0.94 -> not at zero
+      {{1, 0}, {2.9, 8.8}},                                              // B seed 0: fast 0.88 -> not at zero
       {{1, 1}, {3.0, 9.6}},                                              // B seed 1: 1.0 / 0.96 -> at zero
       {{1, 2}, {3.4, 11.0}}};                                            // B seed 2: worse than zero -> at zero
   for (const auto& [key, e] : err) {
@@ -560,7 +560,7 @@ TEST(Report, RunsNoBetterThanZeroMotionAreNamedInTheTableAndTheClaims) {
   EXPECT_EQ(t.rows[0].at_zero_seeds, (std::vector<std::int64_t>{2}));
   EXPECT_EQ(t.rows[1].at_zero_seeds, (std::vector<std::int64_t>{1, 2}));
   const std::string md = report::render_markdown(t);
-  EXPECT_NE(md.find("Runs no better than zero motion (slow and fast errors both at least 95 % of the zero predictor's on the "
+  EXPECT_NE(md.find("Runs no better than zero motion (slow and fast errors both at least 90 % of the zero predictor's on the "
                     "same cells): A: seed 2; B: seeds 1, 2."),
             std::string::npos)
       << md;
