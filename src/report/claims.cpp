@@ -182,22 +182,15 @@ SweepClaims evaluate_claims(const fs::path& db_path, const std::string& sweep) {
   } catch (const InputError& e) {
     throw InputError("sweep " + sweep + " (as stored): " + e.what() + " (run `motionlab sweep collect SPEC` after editing it)");
   }
-  auto cell = [&](const std::string& label, const std::string& metric) {
-    const auto k = std::size_t(std::find(columns.begin(), columns.end(), metric) - columns.begin());
+  auto row_of = [&](const std::string& label) -> const Row* {
     for (const auto& r : t.rows)
-      if (r.label == label) return r.cells[k];
-    return Cell{};
-  };
-  auto at_zero = [&](const std::string& label) {
-    for (const auto& r : t.rows)
-      if (r.label == label) return r.at_zero_seeds;
-    return std::vector<std::int64_t>{};
+      if (r.label == label) return &r;
+    return nullptr;
   };
   for (auto& c : out.claims) {
-    c.a = cell(c.from, c.metric);
-    c.b = cell(c.to, c.metric);
-    c.a_at_zero = at_zero(c.from);
-    c.b_at_zero = at_zero(c.to);
+    const auto k = std::size_t(std::find(columns.begin(), columns.end(), c.metric) - columns.begin());
+    if (const Row* r = row_of(c.from)) c.a = r->cells[k], c.a_at_zero = r->at_zero_seeds;
+    if (const Row* r = row_of(c.to)) c.b = r->cells[k], c.b_at_zero = r->at_zero_seeds;
     if (!c.has_paper && c.a.has_paper && c.b.has_paper && c.a.paper != c.b.paper) {
       c.has_paper = true;
       c.paper_from = c.a.paper;
