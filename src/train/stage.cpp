@@ -134,6 +134,21 @@ std::optional<int> resume_from(const fs::path& path, model::NetworkImpl& net, to
 
 }  // namespace
 
+std::string zero_motion_warning(const loss::MotionLossOptions& loss, int epoch, const Terms& epoch_terms) {
+  const auto it = epoch_terms.find("motion_length");
+  if (it == epoch_terms.end() || epoch < loss.penalty_warmup_epochs + 3 || !(it->second < kZeroMotionLength)) return {};
+  char len[32];
+  std::snprintf(len, sizeof len, "%.4f", it->second);
+  std::string w = "motion epoch " + std::to_string(epoch) + ": the supervised points' predicted motion averages " + len +
+                  " m per 0.5 s, the network sits at zero motion (it will score as the zero predictor unless it leaves)";
+  const bool bounded = loss.penalty.name != "l1" && loss.penalty.name != "l2";
+  if (bounded && loss.penalty_warmup_epochs == 0)
+    w += "; a bounded penalty (" + loss.penalty.name +
+         ") has almost no gradient for metre-long residuals there: loss.penalty_warmup_epochs: 2 starts on L1 "
+         "(docs/findings.md)";
+  return w;
+}
+
 bool run_stage(const Context& c, model::Network net, const StageSpec& st, const RunFolder& run) {
   dist::Group* g = dist::current();
   const bool lead = !g || g->rank() == 0;  // writes the files
@@ -185,6 +200,7 @@ bool run_stage(const Context& c, model::Network net, const StageSpec& st, const 
   StageTimes total;
   std::size_t total_samples = 0;
   double total_s = 0;
+  bool zero_warned = false;  // the zero-motion warning, once until the network leaves zero motion
   for (int epoch = start; epoch <= st.epochs; ++epoch) {
     const double lr = lr_at(c.cfg.train, epoch);
     set_lr(opt, lr);
@@ -313,6 +329,13 @@ bool run_stage(const Context& c, model::Network net, const StageSpec& st, const 
     total_s += secs;
     if (!lead) continue;
     append_line(log, line);
+    if (const std::string w = zero_motion_warning(c.motion_loss, epoch, line["terms"].get<Terms>()); !w.empty()) {
+      if (!zero_warned) spdlog::warn("{}: {}", dir.string(), w);
+      zero_warned = true;
+    } else if (zero_warned && line["terms"].contains("motion_length")) {
+      spdlog::info("{}: motion epoch {}: the network left zero motion", dir.string(), epoch);
+      zero_warned = false;
+    }
     // The last checkpoint becomes the previous one before the new one is written: a kill or a full disk
     // at any moment leaves at least one readable checkpoint.
     std::error_code ec;

@@ -44,6 +44,15 @@ struct StageSpec {
 // weights. `step` must return a loss with a graph there (no skipped batches).
 bool run_stage(const Context& c, model::Network net, const StageSpec& st, const RunFolder& run);
 
+// A motion stage at zero motion: from epoch penalty_warmup_epochs + 3 on, the mean predicted 0.5 s motion of
+// the supervised points (train.jsonl's `motion_length`) below kZeroMotionLength, under a third of the protocol's
+// 0.2 m-per-second zeroing rule. Such a run scores as the zero predictor (docs/findings.md: a bounded
+// penalty from this start). The warning for the log, naming the cure where there is one; empty otherwise.
+// Measured (gm_start's plain GM, cpu profile): a seed that ends at zero motion has 0.019 / 0.016 at epochs
+// 2 / 3, a seed that moves 0.074 / 0.66.
+constexpr double kZeroMotionLength = 0.03;  // m per 0.5 s
+std::string zero_motion_warning(const loss::MotionLossOptions& loss, int epoch, const Terms& epoch_terms);
+
 // Writes status.json of a run folder atomically.
 void write_status(const std::filesystem::path& dir, const nlohmann::json& status);
 

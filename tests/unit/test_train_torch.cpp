@@ -9,6 +9,7 @@
 #include "core/config/methods.hpp"
 #include "data/labels.hpp"
 #include "train/method.hpp"
+#include "train/stage.hpp"
 #include "train/supervision.hpp"
 
 using namespace motionlab;
@@ -204,4 +205,33 @@ TEST(MotionNetLoss, EvalOutputIsTheOneSecondDisplacementOfMovingCells) {
   EXPECT_EQ(y.offsets.sizes(), (std::vector<std::int64_t>{1, 8, 16, 16}));
   EXPECT_TRUE(torch::allclose(y.disp, model::cumulative_displacement(y.offsets).select(1, 1)));
   EXPECT_TRUE(torch::allclose(y.fgbg.select(1, 1), std::get<0>(y.cell_class.narrow(1, 1, 4).max(1))));
+}
+
+// The log's zero-motion warning (train/stage.hpp): from the third epoch after the penalty warm-up, a mean
+// predicted motion below kZeroMotionLength warns, naming the L1 start only where a bounded penalty trains
+// without one; a moving network, an early epoch, or a stage without the term (PreSegNet) does not.
+TEST(ZeroMotionWarning, WarnsForANetworkAtZeroMotionAndNamesTheCureWhereThereIsOne) {
+  loss::MotionLossOptions o;
+  o.penalty.name = "geman_mcclure";
+  const train::Terms stuck{{"motion", 0.7}, {"motion_length", 0.0011}};
+  const train::Terms moving{{"motion", 0.7}, {"motion_length", 0.35}};
+  const train::Terms edge{{"motion_length", train::kZeroMotionLength}};
+  EXPECT_EQ(train::zero_motion_warning(o, 2, stuck), "");
+  const std::string w = train::zero_motion_warning(o, 3, stuck);
+  EXPECT_NE(w.find("motion epoch 3"), std::string::npos) << w;
+  EXPECT_NE(w.find("0.0011 m per 0.5 s"), std::string::npos) << w;
+  EXPECT_NE(w.find("loss.penalty_warmup_epochs: 2"), std::string::npos) << w;
+  EXPECT_EQ(train::zero_motion_warning(o, 3, moving), "");
+  EXPECT_EQ(train::zero_motion_warning(o, 3, edge), "");  // below the threshold, not at it
+  EXPECT_EQ(train::zero_motion_warning(o, 30, {{"cls", 0.1}}), "");
+  o.penalty_warmup_epochs = 2;  // the warm-up's epochs do not count, and the cure is already applied
+  EXPECT_EQ(train::zero_motion_warning(o, 4, stuck), "");
+  const std::string after = train::zero_motion_warning(o, 5, stuck);
+  EXPECT_NE(after.find("zero motion"), std::string::npos) << after;
+  EXPECT_EQ(after.find("penalty_warmup_epochs"), std::string::npos) << after;
+  o.penalty_warmup_epochs = 0;
+  o.penalty.name = "l1";  // an unbounded penalty: the warning without the GM advice
+  const std::string l1 = train::zero_motion_warning(o, 3, stuck);
+  EXPECT_FALSE(l1.empty());
+  EXPECT_EQ(l1.find("penalty_warmup_epochs"), std::string::npos) << l1;
 }
