@@ -7,6 +7,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
 #include <random>
 #include <thread>
@@ -484,15 +485,20 @@ TEST(CliSweep, OnARealSlurmClusterWorkersDrainTheSweepAndCancelledRunsComeBack) 
   const int done_before = query_int(d / "r.sqlite", "SELECT COUNT(*) FROM runs WHERE state = 'done'");
   EXPECT_LT(done_before, 3) << p.out;
   EXPECT_EQ(query_int(d / "r.sqlite", "SELECT COUNT(*) FROM runs WHERE state = 'running'"), 0) << p.out;
-  // Second submission: two workers finish what is left.
+  // Second submission: two workers finish what is left (one where the first job finished two runs before
+  // its cancel landed, as a loaded machine can make it: submit never starts more workers than pending runs).
   p = run_motionlab(sweep_args(d, "submit", {"--workers", "2", "--cpus-per-task", "1", "--out", (d / "slurm").string()}), d.path());
   ASSERT_EQ(p.exit_code, 0) << p.err;
+  const int workers2 = std::min(2, 3 - done_before);
+  EXPECT_NE(p.out.find(": " + std::to_string(workers2) + " workers for " + std::to_string(3 - done_before)), std::string::npos)
+      << p.out;
   const std::string job2 = submitted_job(p.out);
   ASSERT_FALSE(job2.empty()) << p.out;
   ASSERT_TRUE(wait_job_gone(job2, 300));
   p = run_motionlab(sweep_args(d, "collect"), d.path());
   EXPECT_NE(p.out.find("3 of 3 done"), std::string::npos) << p.out;
-  EXPECT_NE(p.out.find("SLURM job " + job2 + " (2 workers): finished"), std::string::npos) << p.out;
+  EXPECT_NE(p.out.find("SLURM job " + job2 + " (" + std::to_string(workers2) + " workers): finished"), std::string::npos)
+      << p.out;
   // Every run trained to the end exactly once (the cancelled one resumed from its checkpoint and dropped
   // the log lines of the epoch it redid), and every checkpoint loads.
   expect_each_run_trained_once(d);
