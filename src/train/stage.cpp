@@ -308,8 +308,9 @@ bool run_stage(const Context& c, model::Network net, const StageSpec& st, const 
     if (bar) bar->finish();
     if (g) dist::check_in_sync(*g, *net, "after " + st.name + " epoch " + std::to_string(epoch));
     const double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - e0).count();
-    json terms = json::object();
-    for (const auto& [k, v] : sums) terms[k] = v / std::max(1, counted);
+    Terms means;
+    for (const auto& [k, v] : sums) means[k] = v / std::max(1, counted);
+    const json terms = means.empty() ? json::object() : json(means);
     json line = {{"stage", st.name}, {"epoch", epoch}, {"lr", lr}, {"loss", loss_sum / std::max(1, counted)},
                  {"terms", terms}, {"items", order.size()}, {"seconds", secs}, {"samples_per_s", double(order.size()) / secs},
                  {"times", times.to_json()}};
@@ -329,10 +330,10 @@ bool run_stage(const Context& c, model::Network net, const StageSpec& st, const 
     total_s += secs;
     if (!lead) continue;
     append_line(log, line);
-    if (const std::string w = zero_motion_warning(c.motion_loss, epoch, line["terms"].get<Terms>()); !w.empty()) {
+    if (const std::string w = zero_motion_warning(c.motion_loss, epoch, means); !w.empty()) {
       if (!zero_warned) spdlog::warn("{}: {}", dir.string(), w);
       zero_warned = true;
-    } else if (zero_warned && line["terms"].contains("motion_length")) {
+    } else if (zero_warned && means.count("motion_length")) {
       spdlog::info("{}: motion epoch {}: the network left zero motion", dir.string(), epoch);
       zero_warned = false;
     }
