@@ -114,6 +114,46 @@ if(MOTIONLAB_WITH_TORCH)
   else()
     message(WARNING "gloo/algorithm.h not found (Debian: libgloo-dev): `train --nproc` will be unavailable")
   endif()
+  # NCCL for the GPU tensors of data-parallel training: a LibTorch with CUDA and nccl.h (pip's PyTorch: the
+  # nvidia-nccl package's include folder; scripts/device-check.sh finds it). nccl_backend.cpp is compiled
+  # and linked on trial first; where that fails the build goes on without NCCL (Gloo reduces everything).
+  option(MOTIONLAB_NCCL "NCCL where LibTorch has CUDA and nccl.h is found" ON)
+  set(MOTIONLAB_NCCL_INCLUDE_DIR "" CACHE PATH "Folder of nccl.h")
+  if(MOTIONLAB_NCCL AND (TORCH_CUDA_LIBRARIES OR EXISTS "${TORCH_INSTALL_PREFIX}/lib/libtorch_cuda.so"))
+    find_path(MOTIONLAB_NCCL_H nccl.h HINTS ${MOTIONLAB_NCCL_INCLUDE_DIR} ENV NCCL_HOME PATH_SUFFIXES include)
+    find_library(MOTIONLAB_NCCL_LIB NAMES nccl libnccl.so.2
+                 HINTS ${MOTIONLAB_NCCL_INCLUDE_DIR}/../lib ENV NCCL_HOME PATH_SUFFIXES lib)
+    find_package(CUDAToolkit QUIET)
+    if(MOTIONLAB_NCCL_H)
+      set(nccl_includes ${MOTIONLAB_NCCL_H} ${CUDAToolkit_INCLUDE_DIRS})
+      set(nccl_libs ${TORCH_LIBRARIES})
+      if(MOTIONLAB_NCCL_LIB)
+        list(APPEND nccl_libs ${MOTIONLAB_NCCL_LIB})
+      endif()
+      try_compile(MOTIONLAB_NCCL_WORKS ${CMAKE_BINARY_DIR}/nccl-check
+        SOURCES ${CMAKE_SOURCE_DIR}/src/train/nccl_backend.cpp ${CMAKE_SOURCE_DIR}/cmake/nccl_check.cpp
+        CMAKE_FLAGS "-DINCLUDE_DIRECTORIES=${CMAKE_SOURCE_DIR}/src;${nccl_includes}"
+        COMPILE_DEFINITIONS -DMOTIONLAB_HAVE_NCCL -DUSE_C10D_NCCL
+        LINK_LIBRARIES ${nccl_libs}
+        CXX_STANDARD 17
+        OUTPUT_VARIABLE nccl_out)
+      file(WRITE ${CMAKE_BINARY_DIR}/nccl-check.log "${nccl_out}")
+      if(MOTIONLAB_NCCL_WORKS)
+        set_source_files_properties(src/train/nccl_backend.cpp PROPERTIES
+          COMPILE_DEFINITIONS "MOTIONLAB_HAVE_NCCL;USE_C10D_NCCL" INCLUDE_DIRECTORIES "${nccl_includes}"
+          SKIP_PRECOMPILE_HEADERS ON)
+        if(MOTIONLAB_NCCL_LIB)
+          target_link_libraries(motionlab_lib PUBLIC ${MOTIONLAB_NCCL_LIB})
+        endif()
+        message(STATUS "NCCL: on (${MOTIONLAB_NCCL_H})")
+      else()
+        message(WARNING "NCCL: the trial build of src/train/nccl_backend.cpp failed (${CMAKE_BINARY_DIR}/nccl-check.log); "
+                        "data-parallel GPU training reduces through Gloo")
+      endif()
+    else()
+      message(STATUS "NCCL: off (nccl.h not found; set MOTIONLAB_NCCL_INCLUDE_DIR)")
+    endif()
+  endif()
 else()
   add_library(motionlab_lib INTERFACE)
   target_link_libraries(motionlab_lib INTERFACE motionlab_core)

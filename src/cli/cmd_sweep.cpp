@@ -166,8 +166,7 @@ void add_sweep_commands(CLI::App& app, Action& action) {
     sb->add_option("--mem", o->submit.mem, "Memory per worker (e.g. 16G)");
     sb->add_option("--sbatch-arg", o->submit.sbatch_args, "Extra #SBATCH line (repeatable), e.g. --constraint=a100");
     sb->add_option("--gpus-per-job", o->submit.gpus_per_job,
-                   "GPUs per worker (--gres=gpu:G), each training data-parallel over G ranks (CPU ranks until the "
-                   "CUDA path lands)")
+                   "GPUs per worker (--gres=gpu:G), each training data-parallel over G ranks, one GPU each")
         ->check(CLI::Range(0, 64))
         ->capture_default_str();
     sb->add_option("--out", o->submit.out_dir, "Folder for scripts and worker logs")->capture_default_str();

@@ -13,6 +13,7 @@
 #include "cli/launch.hpp"
 #include "core/fs.hpp"
 #include "core/threads.hpp"
+#include "train/context.hpp"
 #include "train/distributed.hpp"
 #include "train/trainer.hpp"
 
@@ -25,6 +26,7 @@ struct TrainCmdOptions {
   std::vector<std::string> overrides;
   int nproc = 1;
   int dist_timeout_s = 1800;
+  std::string dist_backend = "auto";
 };
 
 // The child command of `train --nproc N`: this command line without --nproc, with --threads set to the
@@ -90,6 +92,10 @@ int run_train(const TrainCmdOptions& o) {
   }
   namespace dist = train::dist;
   const dist::Env env = dist::env_from_environment();
+  const dist::Backend want = o.dist_backend == "nccl"   ? dist::Backend::kNccl
+                             : o.dist_backend == "gloo" ? dist::Backend::kGloo
+                                                        : dist::Backend::kAuto;
+  if (o.nproc > 1 || env.world > 1) dist::check_backend(want);
   if (o.nproc > 1) {
     if (env.world > 1)
       throw InputError("--nproc: this process already is rank " + std::to_string(env.rank) + " of " + std::to_string(env.world) +
@@ -99,7 +105,9 @@ int run_train(const TrainCmdOptions& o) {
   }
   std::unique_ptr<dist::Group> group;
   if (env.world > 1) {
-    group = dist::Group::connect(env, std::chrono::seconds(o.dist_timeout_s));
+    const torch::Device dev = train::resolve_device(exp.config.runtime.device, env.local_rank);
+    group = dist::Group::connect(env, std::chrono::seconds(o.dist_timeout_s), want, dev.is_cuda() ? int(dev.index()) : -1);
+    if (env.rank == 0) spdlog::info("{} ranks, collectives over {}", env.world, group->backend());
     if (env.rank != 0 && spdlog::get_level() < spdlog::level::warn) spdlog::set_level(spdlog::level::warn);
   }
   struct Current {
@@ -182,13 +190,18 @@ void add_train_command(CLI::App& app, Action& action) {
   t->add_option("overrides", o->overrides, "key=value overrides");
   t->add_option("--cache", o->cache, "Sample cache folder (default: derived from the data config)");
   t->add_option("--nproc", o->nproc,
-                "Data-parallel ranks on this machine (Gloo; each takes train.batch_size / N samples of every batch "
+                "Data-parallel ranks on this machine (each takes train.batch_size / N samples of every batch "
                 "and --threads / N cores). Under srun or torchrun, one rank per process comes from the environment")
       ->check(CLI::Range(1, 256))
       ->capture_default_str();
   t->add_option("--dist-timeout", o->dist_timeout_s,
                 "Data-parallel: seconds to wait for the other ranks at the rendezvous and at every collective")
       ->check(CLI::Range(1, 86400))
+      ->capture_default_str();
+  t->add_option("--dist-backend", o->dist_backend,
+                "Data-parallel collectives: auto (NCCL for GPU tensors where this build has it, Gloo for the rest), "
+                "gloo (all through Gloo; ranks that share a GPU need it), nccl")
+      ->check(CLI::IsMember({"auto", "gloo", "nccl"}))
       ->capture_default_str();
   t->callback([&action, o] { action = [o] { return run_train(*o); }; });
 }

@@ -3,6 +3,7 @@
 #pragma once
 
 #include <ATen/autocast_mode.h>
+#include <c10/core/impl/DeviceGuardImplInterface.h>
 #include <torch/cuda.h>
 #include <torch/version.h>
 
@@ -69,6 +70,12 @@ class Bf16Autocast {
   bool was_on_;
   at::ScalarType was_type_;
 };
+
+// Makes a GPU the process's current device (where LibTorch puts its CUDA context, pinned host memory and
+// NCCL's communicator): a data-parallel rank sets its own, else every rank would also open one on GPU 0.
+inline void set_current_device(const c10::Device& d) {
+  if (d.is_cuda()) c10::impl::getDeviceGuardImpl(d.type())->setDevice(d);
+}
 
 // Waits for the device's queued work (timing of GPU phases); nothing on the CPU.
 inline void synchronize(const c10::Device& d) {

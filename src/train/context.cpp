@@ -3,13 +3,16 @@
 #include <algorithm>
 #include <random>
 
+#include <spdlog/spdlog.h>
 #include <torch/cuda.h>
 #include <torch/version.h>
 
 #include "core/error.hpp"
 #include "core/threads.hpp"
+#include "core/torch_compat.hpp"
 #include "data/cache.hpp"
 #include "data/sample_record.hpp"
+#include "train/distributed.hpp"
 #include "train/method.hpp"
 #include "train/trainer.hpp"
 
@@ -28,12 +31,17 @@ std::uint64_t str_hash(const std::string& s) {
   return h;
 }
 
-torch::Device resolve_device(const std::string& name) {
+int rank_cuda_index(int index, int local_rank, int count) {
+  if (index >= 0) return index;
+  return count > 0 ? std::max(0, local_rank) % count : 0;
+}
+
+torch::Device resolve_device(const std::string& name, int local_rank) {
   const bool has_cuda = torch::cuda::is_available();
-  if (name == "auto") return has_cuda ? torch::Device(torch::kCUDA, 0) : torch::Device(torch::kCPU);
+  if (name == "auto" && !has_cuda) return torch::Device(torch::kCPU);
   if (name == "cpu") return torch::Device(torch::kCPU);
-  int index = 0;
-  if (name != "cuda") {
+  int index = -1;
+  if (name != "cuda" && name != "auto") {
     std::size_t used = 0;
     try {
       if (name.rfind("cuda:", 0) != 0) throw std::invalid_argument(name);
@@ -51,7 +59,7 @@ torch::Device resolve_device(const std::string& name) {
   if (index >= count)
     throw InputError("runtime.device: " + name + ", but LibTorch sees " + std::to_string(count) + " CUDA device" +
                      (count == 1 ? "" : "s"));
-  return torch::Device(torch::kCUDA, static_cast<c10::DeviceIndex>(index));
+  return torch::Device(torch::kCUDA, static_cast<c10::DeviceIndex>(rank_cuda_index(index, local_rank, count)));
 }
 
 model::NetOutput forward(const Context& c, model::NetworkImpl& net, const torch::Tensor& x) {
@@ -84,7 +92,10 @@ Context make_context(const config::ResolvedExperiment& exp, const std::filesyste
       cache_override.empty() ? data::default_cache_dir(c.cfg.runtime.cache_dir, c.cfg.data) : cache_override;
   c.cache = data::open_cache(cache, c.hash);
   c.threads = ThreadBudget::resolve(c.cfg.runtime.threads).total;
-  c.device = resolve_device(c.cfg.runtime.device);
+  const dist::Group* g = dist::current();
+  c.device = resolve_device(c.cfg.runtime.device, g ? g->local_rank() : 0);
+  compat::set_current_device(c.device);
+  if (g && c.device.is_cuda()) spdlog::info("{}: training on {}", g->who(), c.device.str());
   return c;
 }
 

@@ -36,9 +36,15 @@ struct Context {
   std::map<std::string, std::array<std::vector<std::uint8_t>, 3>> predicted_fg;  // PreSegNet masks per sample
 };
 
-// runtime.device as a torch device: auto = cuda:0 when LibTorch has a GPU, else the CPU. InputError naming
-// the key for a malformed name or a GPU this LibTorch cannot reach.
-torch::Device resolve_device(const std::string& name);
+// runtime.device as a torch device for the process that is rank `local_rank` on its machine: auto = a GPU
+// when LibTorch has one, else the CPU; auto and cuda take GPU local_rank mod the visible count (one GPU a
+// rank where a node has as many as it runs ranks: `train --nproc`, torchrun, srun with a GPU a task), cuda:N
+// GPU N for every rank. InputError naming the key for a malformed name or a GPU this LibTorch cannot reach.
+torch::Device resolve_device(const std::string& name, int local_rank = 0);
+
+// The GPU index of that rule, for a name already known to be cuda, cuda:N (index >= 0) or auto: `index`
+// when the name has one (-1: none), else local_rank mod count.
+int rank_cuda_index(int index, int local_rank, int count);
 
 // Resolves the method and its network (InputError naming model.name or method), opens the cache.
 Context make_context(const config::ResolvedExperiment& exp, const std::filesystem::path& cache_override);

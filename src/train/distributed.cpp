@@ -10,12 +10,18 @@
 
 #include <cstdlib>
 #include <numeric>
+#include <set>
 
 #include "core/error.hpp"
 
+#include <torch/csrc/distributed/c10d/TCPStore.hpp>
+#include <torch/cuda.h>
+
+#include "train/context.hpp"
+#include "train/nccl_backend.hpp"
+
 #ifdef MOTIONLAB_HAVE_GLOO
 #include <torch/csrc/distributed/c10d/ProcessGroupGloo.hpp>
-#include <torch/csrc/distributed/c10d/TCPStore.hpp>
 #endif
 
 extern char** environ;
@@ -132,53 +138,119 @@ std::pair<std::size_t, std::size_t> shard(std::size_t n, int rank, int world) {
 }
 
 #ifdef MOTIONLAB_HAVE_GLOO
+constexpr bool kGloo = true;
+#else
+constexpr bool kGloo = false;
+#endif
 
-bool available() { return true; }
+bool available() { return kGloo || nccl_built(); }
+bool gloo_built() { return kGloo; }
 
 struct Group::Impl {
   c10::intrusive_ptr<c10d::Store> store;
-  c10::intrusive_ptr<c10d::ProcessGroupGloo> pg;
+#ifdef MOTIONLAB_HAVE_GLOO
+  c10::intrusive_ptr<c10d::ProcessGroupGloo> gloo;  // host tensors (and device tensors through host copies)
+#endif
+  std::unique_ptr<Nccl> nccl;                      // CUDA tensors, where chosen
   std::chrono::milliseconds timeout{0};
+  int distinct_calls = 0;
 };
 
 namespace {
 
 // A collective that failed: another rank stopped (killed, crashed, its node gone) or hung past the timeout.
-[[noreturn]] void collective_failed(const Group& g, const char* what, const std::exception& e, std::chrono::milliseconds t) {
+[[noreturn]] void collective_failed(const Group& g, const char* what, const char* by, const std::exception& e,
+                                    std::chrono::milliseconds t) {
   const std::string m = first_line(e.what());
   const bool timed_out = m.find("imed out") != std::string::npos || m.find("imeout") != std::string::npos;
   if (timed_out)
     throw RuntimeFailure(g.who() + ": " + what + " failed: no answer from the other ranks within " +
-                         std::to_string(t.count() / 1000) + " s (gloo: " + m + ")");
-  throw PeerLost(g.who() + ": " + what + " failed: another rank stopped (gloo: " + m + "); its own error says why");
+                         std::to_string(t.count() / 1000) + " s (" + by + ": " + m + ")");
+  throw PeerLost(g.who() + ": " + what + " failed: another rank stopped (" + by + ": " + m + "); its own error says why");
 }
 
-// Gloo reduces host tensors: device tensors go through host copies.
-template <typename F>
-void run(const Group& g, const Group::Impl& impl, const char* what, std::vector<torch::Tensor>& t, F&& f) {
+// One collective on every tensor of `t`: NCCL for CUDA tensors where the group has it, else Gloo (device
+// tensors through host copies), else NCCL for host tensors too (through a copy on the rank's GPU).
+void run(const Group& g, const Group::Impl& impl, const char* what, std::vector<torch::Tensor>& t, ReduceKind op,
+         int root) {
   bool host = true;
   for (const auto& x : t) host = host && x.is_cpu();
-  std::vector<torch::Tensor> h;
-  if (!host)
-    for (const auto& x : t) h.push_back(x.to(torch::kCPU));
-  std::vector<torch::Tensor>& use = host ? t : h;
+  const bool nccl = impl.nccl && (!host || !kGloo);
   try {
-    f(use)->wait(impl.timeout);
+    if (nccl) {
+      for (auto& x : t) root < 0 ? impl.nccl->allreduce(x, op) : impl.nccl->broadcast(x, root);
+      return;
+    }
+#ifdef MOTIONLAB_HAVE_GLOO
+    std::vector<torch::Tensor> h;
+    if (!host)
+      for (const auto& x : t) h.push_back(x.to(torch::kCPU));
+    std::vector<torch::Tensor>& use = host ? t : h;
+    c10::intrusive_ptr<c10d::Work> work;
+    if (root >= 0) {
+      c10d::BroadcastOptions o;
+      o.rootRank = root;
+      work = impl.gloo->broadcast(use, o);
+    } else {
+      c10d::AllreduceOptions o;
+      o.reduceOp = op == ReduceKind::kMin ? c10d::ReduceOp::MIN : op == ReduceKind::kMax ? c10d::ReduceOp::MAX : c10d::ReduceOp::SUM;
+      work = impl.gloo->allreduce(use, o);
+    }
+    work->wait(impl.timeout);
+    if (!host)
+      for (std::size_t i = 0; i < t.size(); ++i) t[i].copy_(h[i]);
+#endif
   } catch (const Error&) {
     throw;
   } catch (const std::exception& e) {
-    collective_failed(g, what, e, impl.timeout);
+    collective_failed(g, what, nccl ? "nccl" : "gloo", e, impl.timeout);
   }
-  if (!host)
-    for (std::size_t i = 0; i < t.size(); ++i) t[i].copy_(h[i]);
 }
 
 }  // namespace
 
-std::unique_ptr<Group> Group::connect(const Env& env, std::chrono::milliseconds timeout) {
+std::string Group::backend() const {
+  if (impl_ && impl_->nccl) return kGloo ? "nccl (GPU tensors) and gloo (host tensors)" : "nccl";
+  return "gloo";
+}
+
+void check_backend(Backend want) {
+  if (want == Backend::kNccl && !nccl_built())
+    throw InputError("--dist-backend nccl: this motionlab was built without NCCL (it needs a LibTorch with CUDA and "
+                     "nccl.h when CMake configures; see docs/gpu.md)");
+  if (want == Backend::kNccl && !torch::cuda::is_available()) throw InputError("--dist-backend nccl: this machine shows no CUDA device");
+  if (want == Backend::kGloo && !kGloo)
+    throw InputError("--dist-backend gloo: this motionlab was built without Gloo (install libgloo-dev and rebuild)");
+}
+
+bool Group::distinct_across(const std::string& mine) {
+  const std::string key = "motionlab/distinct/" + std::to_string(impl_->distinct_calls++) + "/";
+  impl_->store->set(key + std::to_string(rank_), std::vector<std::uint8_t>(mine.begin(), mine.end()));
+  std::set<std::string> seen;
+  bool all = true;
+  for (int r = 0; r < world_; ++r) {
+    std::vector<std::uint8_t> v;
+    try {
+      v = impl_->store->get(key + std::to_string(r));
+    } catch (const std::exception& e) {
+      collective_failed(*this, "comparing across the ranks", "store", e, impl_->timeout);
+    }
+    const std::string s(v.begin(), v.end());
+    all = all && !s.empty();
+    seen.insert(s);
+  }
+  return all && int(seen.size()) == world_;
+}
+
+std::unique_ptr<Group> Group::connect(const Env& env, std::chrono::milliseconds timeout, Backend want, int gpu) {
+  const std::string who = "rank " + std::to_string(env.rank) + " of " + std::to_string(env.world);
+  check_backend(want);
+  if (!kGloo && !nccl_built())
+    throw RuntimeFailure(who + ": this motionlab was built without Gloo (install libgloo-dev and rebuild) and cannot "
+                         "train data-parallel");
   quiet_glog();
   std::unique_ptr<Group> g(new Group());
-  g->rank_ = env.rank, g->world_ = env.world;
+  g->rank_ = env.rank, g->world_ = env.world, g->local_rank_ = env.local_rank;
   g->impl_ = std::make_unique<Impl>();
   g->impl_->timeout = timeout;
   const std::string where = env.master_addr + ":" + std::to_string(env.master_port);
@@ -201,6 +273,7 @@ std::unique_ptr<Group> Group::connect(const Env& env, std::chrono::milliseconds 
     throw RuntimeFailure(g->who() + ": no rendezvous at " + where + " within " + secs +
                          ": is rank 0 running there? (MASTER_ADDR / MASTER_PORT; " + m + ")");
   }
+#ifdef MOTIONLAB_HAVE_GLOO
   try {
     auto o = c10d::ProcessGroupGloo::Options::create();
     o->timeout = timeout;
@@ -208,36 +281,39 @@ std::unique_ptr<Group> Group::connect(const Env& env, std::chrono::milliseconds 
     o->devices.push_back(env.master_addr == "127.0.0.1" || env.master_addr == "localhost"
                              ? c10d::ProcessGroupGloo::createDeviceForHostname("127.0.0.1")
                              : c10d::ProcessGroupGloo::createDefaultDevice());
-    g->impl_->pg = c10::make_intrusive<c10d::ProcessGroupGloo>(g->impl_->store, env.rank, env.world, o);
+    g->impl_->gloo = c10::make_intrusive<c10d::ProcessGroupGloo>(g->impl_->store, env.rank, env.world, o);
   } catch (const std::exception& e) {
     throw RuntimeFailure(g->who() + ": could not connect to the other ranks within " + secs + " (gloo: " +
                          first_line(e.what()) + ")");
+  }
+#endif
+  if (want == Backend::kNccl || (want == Backend::kAuto && nccl_built())) {
+    try {
+      // Every rank on a GPU of its own: each posts where its GPU is ("" for none) and reads the others'.
+      const bool own = want == Backend::kNccl || g->distinct_across(gpu >= 0 ? gpu_place(gpu) : std::string());
+      if (!own && !kGloo)
+        throw RuntimeFailure(g->who() + ": the ranks share a GPU or train on CPUs, NCCL needs a GPU a rank, and this "
+                             "motionlab has no Gloo");
+      if (own) {
+        const int on = gpu >= 0 ? gpu : rank_cuda_index(-1, env.local_rank, int(torch::cuda::device_count()));
+        g->impl_->nccl = make_nccl(g->impl_->store, env.rank, env.world, on, timeout);
+      }
+    } catch (const Error&) {
+      throw;
+    } catch (const std::exception& e) {
+      throw RuntimeFailure(g->who() + ": could not set up NCCL (" + first_line(e.what()) + ")");
+    }
   }
   return g;
 }
 
 Group::~Group() = default;
 
-void Group::sum(std::vector<torch::Tensor>& t) {
-  run(*this, *impl_, "summing across the ranks", t, [&](std::vector<torch::Tensor>& v) { return impl_->pg->allreduce(v); });
-}
-
-void Group::max(std::vector<torch::Tensor>& t) {
-  c10d::AllreduceOptions o;
-  o.reduceOp = c10d::ReduceOp::MAX;
-  run(*this, *impl_, "comparing across the ranks", t, [&](std::vector<torch::Tensor>& v) { return impl_->pg->allreduce(v, o); });
-}
-
-void Group::min(std::vector<torch::Tensor>& t) {
-  c10d::AllreduceOptions o;
-  o.reduceOp = c10d::ReduceOp::MIN;
-  run(*this, *impl_, "comparing across the ranks", t, [&](std::vector<torch::Tensor>& v) { return impl_->pg->allreduce(v, o); });
-}
-
+void Group::sum(std::vector<torch::Tensor>& t) { run(*this, *impl_, "summing across the ranks", t, ReduceKind::kSum, -1); }
+void Group::max(std::vector<torch::Tensor>& t) { run(*this, *impl_, "comparing across the ranks", t, ReduceKind::kMax, -1); }
+void Group::min(std::vector<torch::Tensor>& t) { run(*this, *impl_, "comparing across the ranks", t, ReduceKind::kMin, -1); }
 void Group::broadcast(std::vector<torch::Tensor>& t, int root) {
-  c10d::BroadcastOptions o;
-  o.rootRank = root;
-  run(*this, *impl_, "broadcasting from rank 0", t, [&](std::vector<torch::Tensor>& v) { return impl_->pg->broadcast(v, o); });
+  run(*this, *impl_, "broadcasting from rank 0", t, ReduceKind::kSum, root);
 }
 
 void Group::barrier() {
@@ -245,25 +321,6 @@ void Group::barrier() {
   sum(t);
 }
 
-#else  // no Gloo in this build
-
-bool available() { return false; }
-
-struct Group::Impl {};
-
-std::unique_ptr<Group> Group::connect(const Env& env, std::chrono::milliseconds) {
-  throw RuntimeFailure("rank " + std::to_string(env.rank) + " of " + std::to_string(env.world) +
-                       ": this motionlab was built without Gloo (install libgloo-dev and rebuild) and cannot train "
-                       "data-parallel");
-}
-Group::~Group() = default;
-void Group::sum(std::vector<torch::Tensor>&) {}
-void Group::max(std::vector<torch::Tensor>&) {}
-void Group::min(std::vector<torch::Tensor>&) {}
-void Group::broadcast(std::vector<torch::Tensor>&, int) {}
-void Group::barrier() {}
-
-#endif
 
 std::pair<std::vector<double>, std::vector<double>> range_across(Group& g, const std::vector<double>& values) {
   std::vector<torch::Tensor> lo{torch::tensor(values, torch::kFloat64)}, hi{lo[0].clone()};

@@ -1,4 +1,4 @@
-// Data-parallel training over a c10d process group (Gloo on CPUs): who the ranks are (from the launcher's
+// Data-parallel training over c10d process groups (Gloo on CPUs, NCCL for GPU tensors where built): who the ranks are (from the launcher's
 // or torchrun's RANK / WORLD_SIZE / MASTER_ADDR / MASTER_PORT, or srun's SLURM_PROCID / SLURM_STEP_NUM_TASKS),
 // the group's collectives with errors a user can read (a rank that died, a master that never answered),
 // and the pieces a training step uses: parameters broadcast from rank 0, gradients summed in buckets,
@@ -39,19 +39,35 @@ struct Env {
 Env env_from(const std::map<std::string, std::string>& vars);
 Env env_from_environment();
 
-// Whether this build has a process group backend (Gloo): without one, connect() says so.
+// Whether this build has a process group backend (Gloo, or NCCL in a CUDA build): without one, connect()
+// says so.
 bool available();
+bool gloo_built();  // Gloo (host tensors; libgloo-dev's headers at configure time)
+
+// Which backend reduces what: auto = NCCL for CUDA tensors where the build has NCCL and every rank has a GPU
+// of its own, Gloo for the rest (and for every tensor otherwise, device tensors through host copies).
+enum class Backend { kAuto, kGloo, kNccl };
+
+// InputError naming --dist-backend when this build or machine cannot give `want`.
+void check_backend(Backend want);
 
 class Group {
  public:
-  // Joins (rank 0: hosts) the rendezvous at env.master_addr:master_port and builds the Gloo group;
-  // `timeout` bounds the rendezvous and every collective. RuntimeFailure naming the address on a timeout.
-  static std::unique_ptr<Group> connect(const Env& env, std::chrono::milliseconds timeout);
+  // Joins (rank 0: hosts) the rendezvous at env.master_addr:master_port and builds the groups of `want`;
+  // `timeout` bounds the rendezvous and every collective (NCCL's: its watchdog ends the process).
+  // RuntimeFailure naming the address on a timeout; InputError for a backend this build or machine lacks.
+  // `gpu`: the GPU this rank trains on (-1: the CPU). Under auto the ranks take NCCL only if every one of
+  // them trains on a GPU of its own (NCCL cannot put two ranks on one GPU): they compare where their GPUs
+  // are through the rendezvous, and all decide alike.
+  static std::unique_ptr<Group> connect(const Env& env, std::chrono::milliseconds timeout, Backend want = Backend::kAuto,
+                                        int gpu = -1);
   ~Group();
 
   int rank() const { return rank_; }
   int world() const { return world_; }
+  int local_rank() const { return local_rank_; }  // the rank's place on its machine (its GPU)
   std::string who() const;  // "rank 1 of 2"
+  std::string backend() const;  // "gloo", "nccl", "nccl (GPU tensors) and gloo (host tensors)"
 
   // In place, every rank with the same shapes in the same order.
   void sum(std::vector<torch::Tensor>& tensors);
@@ -59,13 +75,16 @@ class Group {
   void min(std::vector<torch::Tensor>& tensors);
   void broadcast(std::vector<torch::Tensor>& tensors, int root = 0);
   void barrier();
+  // Whether every rank's `mine` is non-empty and no two ranks' are equal (each rank posts its own to the
+  // rendezvous store and reads all the others'; the same answer on every rank).
+  bool distinct_across(const std::string& mine);
 
   struct Impl;
 
  private:
   Group() = default;
   std::unique_ptr<Impl> impl_;
-  int rank_ = 0, world_ = 1;
+  int rank_ = 0, world_ = 1, local_rank_ = 0;
 };
 
 // The group of this process's training (null: one process). Set by the train command.

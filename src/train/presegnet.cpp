@@ -86,7 +86,7 @@ json stage1_identity(const Context& c) {
                  {"build", p.git_sha + (p.git_dirty ? "+" + p.git_diff_sha256 : "")},
                  {"libtorch", p.libtorch},
                  {"threads", at::get_num_threads()},
-                 {"device", c.device.str()},
+                 {"device", c.device.is_cuda() ? "cuda" : "cpu"},  // the type: each rank has its own GPU
                  {"ranks", g ? g->world() : 1}};
   return k;
 }

@@ -189,6 +189,14 @@ TEST(CliTrainDdp, BadRankEnvironmentIsRefused) {
   r = run_with_env({"RANK=0", "WORLD_SIZE=2", "MASTER_ADDR=127.0.0.1", "MASTER_PORT=29500"}, tiny(d, "runs", {"--nproc", "2"}));
   EXPECT_EQ(r.exit_code, 2) << r.err;
   EXPECT_NE(r.err.find("--nproc: this process already is rank 0 of 2"), std::string::npos) << r.err;
+  // A backend this build lacks (this CPU build: NCCL) is refused before any rank starts.
+  r = run_motionlab(tiny(d, "runs", {"--nproc", "2", "--dist-backend", "nccl"}));
+  EXPECT_EQ(r.exit_code, 2) << r.err;
+  EXPECT_EQ(r.err_lines().size(), 1u) << r.err;
+  EXPECT_NE(r.err.find("--dist-backend nccl: this motionlab was built without NCCL"), std::string::npos) << r.err;
+  r = run_motionlab(tiny(d, "runs", {"--nproc", "2", "--dist-backend", "mpi"}));
+  EXPECT_EQ(r.exit_code, 2) << r.err;
+  EXPECT_NE(r.err.find("--dist-backend"), std::string::npos) << r.err;
   EXPECT_FALSE(fs::exists(d / "runs"));
 }
 

@@ -1,7 +1,8 @@
 // The GPU path: the loss and its gradient on a GPU against the CPU's, a network's forward and backward on a
-// GPU against the CPU's, bf16 autocast there (skipped, saying so, without a CUDA device: they run in
+// GPU against the CPU's, bf16 autocast there, an NCCL group's collectives (skipped, saying so, without a CUDA device: they run in
 // scripts/device-check.sh); and runtime.device's resolution and errors, which run everywhere.
 #include <gtest/gtest.h>
+#include <cstdio>
 #include <torch/torch.h>
 
 #include "core/error.hpp"
@@ -10,6 +11,8 @@
 #include "model/networks.hpp"
 #include "support/testing.hpp"
 #include "train/context.hpp"
+#include "train/distributed.hpp"
+#include "train/nccl_backend.hpp"
 
 using namespace motionlab;
 
@@ -46,6 +49,26 @@ TEST(Device, AutoIsTheCpuWithoutAGpuAndBadNamesAreRefused) {
     EXPECT_NE(test::input_error_of([&] { train::resolve_device(bad); }).find("is not auto, cpu, cuda or cuda:N"),
               std::string::npos)
         << bad;
+}
+
+// Data-parallel ranks on a GPU node: cuda and auto give local rank r GPU r (mod the GPUs it sees: srun with
+// one GPU a task shows each task its own as GPU 0, and ranks beyond the count share); cuda:N pins all.
+TEST(Device, EachLocalRankTakesItsOwnGpuUnlessTheConfigNamesOne) {
+  EXPECT_EQ(train::rank_cuda_index(-1, 0, 8), 0);
+  EXPECT_EQ(train::rank_cuda_index(-1, 3, 8), 3);
+  EXPECT_EQ(train::rank_cuda_index(-1, 7, 8), 7);
+  EXPECT_EQ(train::rank_cuda_index(-1, 5, 1), 0);   // srun --gpus-per-task=1: every task sees its GPU as 0
+  EXPECT_EQ(train::rank_cuda_index(-1, 5, 4), 1);   // 8 ranks on 4 GPUs: two a GPU
+  EXPECT_EQ(train::rank_cuda_index(2, 0, 4), 2);    // cuda:2 for every rank
+  EXPECT_EQ(train::rank_cuda_index(2, 3, 4), 2);
+  if (torch::cuda::is_available()) {
+    const int n = int(torch::cuda::device_count());
+    EXPECT_EQ(train::resolve_device("cuda", 1).index(), 1 % n);
+    EXPECT_EQ(train::resolve_device("auto", n).index(), 0);
+    EXPECT_EQ(train::resolve_device("cuda:0", 1).index(), 0);
+  } else {
+    EXPECT_TRUE(train::resolve_device("auto", 3).is_cpu());
+  }
 }
 
 // 12k points per frame, RCCD + smoothness and the Chamfer-L2 baseline, two samples: value and gradient
@@ -126,4 +149,42 @@ TEST(CudaModel, Bf16AutocastRunsOnTheGpuAndIsRestored) {
   EXPECT_FALSE(compat::autocast_enabled(c10::DeviceType::CUDA));
   EXPECT_LT((b.disp - f.disp).abs().max().item<double>(), 0.05 * (f.disp.abs().max().item<double>() + 1e-3));
   EXPECT_GT((b.disp - f.disp).abs().max().item<double>(), 0.0) << "bf16 changed nothing: autocast did not apply";
+}
+
+// NCCL on a GPU: a one-rank group (NCCL wants a GPU a rank, so one GPU holds no two-rank group; the
+// two-rank semantics are the Gloo tests') sums, compares and broadcasts GPU tensors and host tensors, and
+// the gradient sum and the BatchNorm statistics sum run on GPU tensors, through the NCCL path.
+TEST(CudaDistributed, AOneRankNcclGroupReducesGpuAndHostTensors) {
+  REQUIRE_CUDA();
+  namespace dist = train::dist;
+  if (!dist::nccl_built()) GTEST_SKIP() << "this build has no NCCL (see the configure log: nccl.h, nccl-check.log)";
+  dist::Env e;
+  e.rank = 0, e.world = 1, e.master_addr = "127.0.0.1", e.master_port = dist::free_local_port();
+  auto g = dist::Group::connect(e, std::chrono::seconds(60), dist::Backend::kNccl);
+  EXPECT_NE(g->backend().find("nccl"), std::string::npos) << g->backend();
+  const std::string place = dist::gpu_place(0);  // what auto compares across the ranks
+  EXPECT_NE(place.find(':'), std::string::npos) << place;
+  std::printf("GPU 0 is at %s; collectives over %s\n", place.c_str(), g->backend().c_str());
+  const torch::Device gpu(torch::kCUDA, 0);
+  const torch::Tensor x = torch::arange(7, torch::TensorOptions().dtype(torch::kFloat32).device(gpu)) - 3;
+  for (int op = 0; op < 4; ++op) {
+    std::vector<torch::Tensor> t{x.clone()};
+    if (op == 0) g->sum(t);
+    if (op == 1) g->max(t);
+    if (op == 2) g->min(t);
+    if (op == 3) g->broadcast(t, 0);
+    EXPECT_TRUE(t[0].is_cuda());
+    EXPECT_TRUE(torch::equal(t[0].cpu(), x.cpu())) << op;
+  }
+  const auto [lo, hi] = dist::range_across(*g, {1.0, 4294967295.0});  // host float64 tensors
+  EXPECT_EQ(lo, (std::vector<double>{1.0, 4294967295.0}));
+  EXPECT_EQ(hi, lo);
+  torch::Tensor p = torch::randn({1000}, torch::TensorOptions().device(gpu)).requires_grad_(true);
+  (p * p).sum().backward();
+  const torch::Tensor grad = p.grad().clone();
+  dist::sum_gradients(*g, {p}, 1024);
+  EXPECT_TRUE(torch::equal(p.grad(), grad));
+  torch::Tensor stats = torch::full({2, 16}, 0.25, torch::TensorOptions().dtype(torch::kFloat64).device(gpu));
+  dist::sum_across(*g)(stats);
+  EXPECT_TRUE(torch::equal(stats.cpu(), torch::full({2, 16}, 0.25, torch::kFloat64)));
 }

@@ -11,6 +11,7 @@
 #include "model/sync_bn.hpp"
 #include "support/testing.hpp"
 #include "train/distributed.hpp"
+#include "train/nccl_backend.hpp"
 
 using namespace motionlab;
 namespace dist = motionlab::train::dist;
@@ -19,17 +20,17 @@ namespace {
 
 // The tests on a real group: skipped (saying so) in a build without Gloo.
 #define REQUIRE_GLOO() \
-  if (!dist::available()) GTEST_SKIP() << "this build has no Gloo (libgloo-dev)"
+  if (!dist::gloo_built()) GTEST_SKIP() << "this build has no Gloo (libgloo-dev)"
 
 // Runs fn(group) on two ranks (threads) of a real Gloo group on the loopback.
-void on_two_ranks(const std::function<void(dist::Group&)>& fn) {
+void on_two_ranks(const std::function<void(dist::Group&)>& fn, dist::Backend backend = dist::Backend::kGloo) {
   const int port = dist::free_local_port();
   std::vector<std::string> errors(2);
   auto rank = [&](int r) {
     try {
       dist::Env e;
       e.rank = r, e.world = 2, e.master_addr = "127.0.0.1", e.master_port = port;
-      auto g = dist::Group::connect(e, std::chrono::seconds(20));
+      auto g = dist::Group::connect(e, std::chrono::seconds(20), backend);
       fn(*g);
     } catch (const std::exception& ex) {
       errors[std::size_t(r)] = ex.what();
@@ -227,4 +228,48 @@ TEST(Distributed, RanksComeFromTheLauncherTorchrunOrSrun) {
             std::string::npos);
   EXPECT_NE(bad({{"RANK", "0"}}).find("WORLD_SIZE is not set"), std::string::npos);
   EXPECT_NE(bad({{"SLURM_PROCID", "0"}, {"SLURM_STEP_NUM_TASKS", "2"}}).find("SLURM_LAUNCH_NODE_IPADDR"), std::string::npos);
+}
+
+// --dist-backend: what the build or the machine lacks is one error naming the option, before any rank
+// starts; auto takes what there is. (NCCL itself runs in scripts/device-check.sh: CudaDistributed.*.)
+TEST(Distributed, ABackendTheBuildOrMachineLacksIsOneErrorNamingTheOption) {
+  if (!dist::nccl_built())
+    EXPECT_NE(test::input_error_of([] { dist::check_backend(dist::Backend::kNccl); })
+                  .find("--dist-backend nccl: this motionlab was built without NCCL"),
+              std::string::npos);
+  else if (!torch::cuda::is_available())
+    EXPECT_NE(test::input_error_of([] { dist::check_backend(dist::Backend::kNccl); }).find("no CUDA device"), std::string::npos);
+  if (!dist::gloo_built())
+    EXPECT_NE(test::input_error_of([] { dist::check_backend(dist::Backend::kGloo); }).find("--dist-backend gloo"),
+              std::string::npos);
+  else
+    EXPECT_NO_THROW(dist::check_backend(dist::Backend::kGloo));
+  EXPECT_NO_THROW(dist::check_backend(dist::Backend::kAuto));
+}
+
+// auto: Gloo alone where there is no GPU (or no NCCL); NCCL joins for GPU tensors where both are.
+TEST(Distributed, AutoTakesNcclForGpuTensorsOnlyWhereThereAreBoth) {
+  REQUIRE_GLOO();
+  const bool both = dist::nccl_built() && torch::cuda::is_available();
+  on_two_ranks([both](dist::Group& g) { EXPECT_EQ(g.backend(), both ? "nccl (GPU tensors) and gloo (host tensors)" : "gloo"); },
+               dist::Backend::kAuto);
+  // Host tensors take Gloo either way: the sum is right.
+  on_two_ranks(
+      [](dist::Group& g) {
+        std::vector<torch::Tensor> t{torch::full({3}, double(g.rank() + 1), torch::kFloat64)};
+        g.sum(t);
+        EXPECT_TRUE(torch::equal(t[0], torch::full({3}, 3.0, torch::kFloat64)));
+      },
+      dist::Backend::kAuto);
+}
+
+// How the ranks decide on NCCL under auto: only when each has a GPU of its own, and all alike.
+TEST(Distributed, RanksAgreeWhetherEachHasSomethingOfItsOwn) {
+  REQUIRE_GLOO();
+  on_two_ranks([](dist::Group& g) {
+    EXPECT_TRUE(g.distinct_across(g.rank() == 0 ? "node0 0000:1b:00" : "node0 0000:1c:00"));
+    EXPECT_FALSE(g.distinct_across("node0 0000:1b:00"));                              // one GPU for both
+    EXPECT_FALSE(g.distinct_across(g.rank() == 0 ? "" : "node1 0000:1b:00"));         // a rank on the CPU
+    EXPECT_TRUE(g.distinct_across(g.rank() == 0 ? "node0 0000:1b:00" : "node1 0000:1b:00"));  // two nodes
+  });
 }
