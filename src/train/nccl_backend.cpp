@@ -27,6 +27,15 @@ c10d::ReduceOp reduce_op(ReduceKind k) {
   return c10d::ReduceOp::SUM;
 }
 
+// LibTorch 2.2 and later want shutdown() before the group is destroyed (else a warning at exit); older
+// ones have none.
+template <typename T>
+auto shutdown_if_any(T& pg, int) -> decltype(pg.shutdown(), void()) {
+  pg.shutdown();
+}
+template <typename T>
+void shutdown_if_any(T&, long) {}
+
 class NcclGroup final : public Nccl {
  public:
   NcclGroup(const c10::intrusive_ptr<c10d::Store>& store, int rank, int world, int gpu, std::chrono::milliseconds timeout)
@@ -34,6 +43,14 @@ class NcclGroup final : public Nccl {
     auto o = c10d::ProcessGroupNCCL::Options::create();
     o->timeout = timeout;
     pg_ = c10::make_intrusive<c10d::ProcessGroupNCCL>(c10::make_intrusive<c10d::PrefixStore>("nccl", store), rank, world, o);
+  }
+
+  ~NcclGroup() override {
+    try {
+      shutdown_if_any(*pg_, 0);
+    } catch (const std::exception&) {
+      // a peer already gone: nothing left to flush
+    }
   }
 
   void allreduce(torch::Tensor& t, ReduceKind k) override {
