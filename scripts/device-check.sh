@@ -33,6 +33,11 @@ command -v ninja >/dev/null && generator=(-G Ninja)
 nccl_inc=$(python3 - <<'PY' 2>/dev/null || true
 import glob, os, site
 roots = site.getsitepackages() + [site.getusersitepackages()]
+try:
+    import torch  # the folder torch itself sits in first (a venv, conda, dist-packages)
+    roots.insert(0, os.path.dirname(os.path.dirname(torch.__file__)))
+except ImportError:
+    pass
 for r in roots:
     for h in sorted(glob.glob(os.path.join(r, "nvidia", "**", "nccl.h"), recursive=True)):
         print(os.path.dirname(h)); raise SystemExit
