@@ -130,6 +130,7 @@ if(MOTIONLAB_WITH_TORCH)
       if(MOTIONLAB_NCCL_LIB)
         list(APPEND nccl_libs ${MOTIONLAB_NCCL_LIB})
       endif()
+      unset(MOTIONLAB_NCCL_WORKS CACHE)  # tried at every configure: a failed try is not remembered
       try_compile(MOTIONLAB_NCCL_WORKS ${CMAKE_BINARY_DIR}/nccl-check
         SOURCES ${CMAKE_SOURCE_DIR}/src/train/nccl_backend.cpp ${CMAKE_SOURCE_DIR}/cmake/nccl_check.cpp
         CMAKE_FLAGS "-DINCLUDE_DIRECTORIES=${CMAKE_SOURCE_DIR}/src;${nccl_includes}"

@@ -64,6 +64,7 @@ if ! build; then
   build || { grep -m 20 -B2 -A6 "error" build/device-build.log; exit 1; }
 fi
 say "built"
+build/device/motionlab --version
 
 # The CUDA tests (they skip, saying so, without a GPU) and the CPU tests they lean on.
 build/device/tests/motionlab_torch_tests --gtest_filter='Cuda*:SyncBatchNorm.*:MotionLoss.DenseNeighbour*:DenseNeighbours.*' 2>&1 | tail -40

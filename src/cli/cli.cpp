@@ -10,6 +10,7 @@
 #include "core/process.hpp"
 #include "core/provenance.hpp"
 #include "core/threads.hpp"
+#include "train/capabilities.hpp"
 
 namespace motionlab::cli {
 
@@ -62,7 +63,9 @@ int run_cli(const std::vector<std::string>& args) {
       "(WeakMotion-FB/NG, SelfMotion-NG, RCCD), with sweeps, a results store and paper-style reports.",
       "motionlab"};
   app.require_subcommand(1);
-  app.set_version_flag("--version", version_line(), "Print the version (git sha, LibTorch) and exit");
+  app.set_version_flag(
+      "--version", [] { return version_line() + "\n" + train::capabilities_line(); },
+      "Print the version (git sha, LibTorch) and what this build trains on, and exit");
   bool verbose = false;
   std::string log_level = "info";
   app.add_flag("-v,--verbose", verbose, "Debug logging and full error details");

@@ -27,6 +27,8 @@ TEST(Cli, VersionNamesGitAndLibTorch) {
   EXPECT_EQ(r.exit_code, 0);
   EXPECT_NE(r.out.find("motionlab 0.1.0 (git "), std::string::npos) << r.out;
   EXPECT_NE(r.out.find("LibTorch 1.13"), std::string::npos) << r.out;
+  // What the build trains on: this CPU build, with Gloo (libgloo-dev, scripts/setup.sh) and no NCCL.
+  EXPECT_NE(r.out.find("\ndevices: cpu (no GPU visible); data-parallel: gloo\n"), std::string::npos) << r.out;
 }
 
 TEST(Cli, ListPrintsRegistries) {
