@@ -1,4 +1,5 @@
 #include "cli/cli.hpp"
+#include "cli/validators.hpp"
 
 #include <c10/util/Exception.h>
 
@@ -9,6 +10,8 @@
 #include "core/log.hpp"
 #include "core/process.hpp"
 #include "core/provenance.hpp"
+#include "core/signals.hpp"
+#include "core/strings.hpp"
 #include "core/threads.hpp"
 #include "train/capabilities.hpp"
 
@@ -72,7 +75,7 @@ int run_cli(const std::vector<std::string>& args) {
   app.add_option("--log-level", log_level, "trace, debug, info, warn, error, off")->capture_default_str();
   int threads = 0;
   app.add_option("--threads", threads, "Cores to use (0 = $MOTIONLAB_THREADS, else all)")
-      ->check(CLI::Range(0, 4096))
+      ->check(integer_in(0, 4096))
       ->capture_default_str();
 
   Action action;
@@ -100,7 +103,17 @@ int run_cli(const std::vector<std::string>& args) {
     return int(ExitCode::kBadInput);
   }
 
+  // Arguments become paths, keys and JSON: bytes that are no UTF-8 are refused here, by position, rather
+  // than as a JSON library's exception later.
+  for (std::size_t i = 1; i < args.size(); ++i)
+    if (const auto bad = find_invalid_utf8(args[i])) {
+      std::cerr << "error: argument " << i << " ('" << one_line(args[i].substr(0, *bad)) << "...') is not valid UTF-8 at byte " << *bad
+                << " (paths, keys and values must be UTF-8)\n";
+      return int(ExitCode::kBadInput);
+    }
+
   try {
+    install_stop_handlers();
     init_logging(verbose ? "debug" : log_level);
     forward_torch_warnings();
     // LibTorch defaults to one thread here; every command starts from the explicit budget.
@@ -108,13 +121,17 @@ int run_cli(const std::vector<std::string>& args) {
     ThreadBudget::resolve(threads).apply_to_torch();
     return action ? action() : int(ExitCode::kBadInput);
   } catch (const Error& e) {
-    std::cerr << "error: " << e.what() << "\n";
+    // one_line: a message that carries a user's text (a key, a path) stays one line whatever it holds.
+    std::cerr << "error: " << one_line(e.what()) << "\n";
     return int(e.code());
   } catch (const c10::Error& e) {
-    std::cerr << "error: libtorch: " << (verbose ? e.what() : e.what_without_backtrace()) << "\n";
+    std::cerr << "error: libtorch: " << one_line(verbose ? e.what() : e.what_without_backtrace()) << "\n";
+    return int(ExitCode::kRuntime);
+  } catch (const std::bad_alloc&) {
+    std::cerr << "error: out of memory\n";
     return int(ExitCode::kRuntime);
   } catch (const std::exception& e) {
-    std::cerr << "error: " << e.what() << "\n";
+    std::cerr << "error: " << one_line(e.what()) << "\n";
     return int(ExitCode::kRuntime);
   }
 }

@@ -1,10 +1,14 @@
 // `motionlab data ground`: RANSAC ground segmentation of one sweep (more `data` commands come with the
 // dataset reader and the synthetic generator).
 #include <CLI/CLI.hpp>
+#include <algorithm>
 #include <cstdio>
+#include <cstring>
 #include <iostream>
 
 #include "cli/cli.hpp"
+#include "cli/validators.hpp"
+#include "core/fs.hpp"
 #include "core/npy.hpp"
 #include "core/resources.hpp"
 #include "core/threads.hpp"
@@ -20,7 +24,9 @@ namespace motionlab::cli {
 
 struct DataGroundOptions {
   std::string points, out, metrics;
-  geometry::GroundOptions ransac;
+  config::GroundConfig ground;  // the data.ground keys, checked by their own rules (so --distance nan is refused)
+  std::uint64_t seed = geometry::GroundOptions().seed;
+  geometry::GroundOptions ransac;  // from `ground` and `seed` once checked
   int threads = 0, fields = 0;
 };
 
@@ -48,10 +54,28 @@ void print_ground_metrics(const DataGroundOptions& opt, const data::PointCloud& 
   }
 }
 
-int run_data_ground(const DataGroundOptions& opt) {
-  if (!geometry::ground_segmenters().contains(opt.ransac.method))
-    throw InputError("--method: unknown ground segmenter '" + opt.ransac.method + "' (one of: " +
+int run_data_ground(DataGroundOptions opt) {
+  if (!geometry::ground_segmenters().contains(opt.ground.method))
+    throw InputError("--method: unknown ground segmenter '" + opt.ground.method + "' (one of: " +
                      join(geometry::ground_segmenters().names(), ", ") + ")");
+  // The flags are the data.ground keys: the same rules (ranges, finite numbers) as in a config.
+  try {
+    config::check_rules(opt.ground, "data.ground");
+  } catch (const InputError& e) {
+    std::string key = std::string(e.what()).substr(std::strlen("data.ground."));
+    key = key.substr(0, key.find(':'));
+    std::string flag = key;
+    if (flag.size() > 4 && flag.compare(flag.size() - 4, 4, "_deg") == 0) flag.resize(flag.size() - 4);
+    std::replace(flag.begin(), flag.end(), '_', '-');
+    throw InputError("--" + flag + " (" + e.what() + ")");
+  }
+  check_output_file(opt.out, "--out");
+  {
+    config::DataConfig d;
+    d.ground = opt.ground;
+    opt.ransac = data::ground_options_for(d);
+    opt.ransac.seed = opt.seed;
+  }
   const data::PointCloud cloud =
       data::read_pcd_bin(opt.points, opt.fields > 0 ? opt.fields : data::point_fields_of(opt.points));
   const auto r =
@@ -149,10 +173,10 @@ void add_data_command(CLI::App& app, Action& action) {
     auto* s = d->add_subcommand("synth", "Generate a synthetic driving dataset in the nuScenes layout");
     s->add_option("--out", so->out, "Output dataroot (created; must be empty unless --overwrite)")->required();
     s->add_option("--profile", so->profile, "Size profile: tiny, cpu, paper")->capture_default_str();
-    s->add_option("--scenes", so->scenes, "Number of scenes (0 = the profile's)")->capture_default_str();
-    s->add_option("--seed", so->seed, "Seed (same seed and options = identical bytes)")->capture_default_str();
+    s->add_option("--scenes", so->scenes, "Number of scenes (0 = the profile's)")->check(integer_in(0, 5000))->capture_default_str();
+    s->add_option("--seed", so->seed, "Seed (same seed and options = identical bytes)")->check(integer_in(0, 9007199254740992.0))->capture_default_str();
     s->add_option("--version", so->version, "Table folder name")->capture_default_str();
-    s->add_option("--threads", so->threads, "Threads (0 = the budget)")->capture_default_str();
+    s->add_option("--threads", so->threads, "Threads (0 = the budget)")->capture_default_str()->check(integer_in(0, 4096));
     s->add_flag("--overwrite", so->overwrite, "Replace an existing non-empty output folder");
     s->callback([&action, so] { action = [so] { return run_data_synth(*so); }; });
   }
@@ -165,7 +189,7 @@ void add_data_command(CLI::App& app, Action& action) {
     p->add_option("--config", po->config, "Experiment config to take the data settings from (instead of --profile)");
     p->add_option("--version", po->version, "Table folder (default: the config's data.version)");
     p->add_option("--split", po->splits, "Splits to prepare, comma-separated")->capture_default_str();
-    p->add_option("--threads", po->threads, "Threads (0 = the budget)")->capture_default_str();
+    p->add_option("--threads", po->threads, "Threads (0 = the budget)")->capture_default_str()->check(integer_in(0, 4096));
     p->add_option("overrides", po->overrides, "key=value overrides of the config");
     p->callback([&action, po] { action = [po] { return run_data_prepare(*po); }; });
   }
@@ -174,32 +198,32 @@ void add_data_command(CLI::App& app, Action& action) {
     auto* c = d->add_subcommand("check", "Validate a nuScenes-format dataroot and print its statistics");
     c->add_option("--dataset", co->check.root, "Dataroot (holds the version folder, samples/, sweeps/)")->required();
     c->add_option("--version", co->version, "Table folder (default: the only one under the dataroot)");
-    c->add_option("--threads", co->check.threads, "Threads (0 = the budget)")->capture_default_str();
+    c->add_option("--threads", co->check.threads, "Threads (0 = the budget)")->capture_default_str()->check(integer_in(0, 4096));
     c->add_option("--ground-keyframes", co->check.ground_keyframes,
                   "Keyframes the paper's RANSAC labels for the ground share (0 = skip)")
         ->capture_default_str()
-        ->check(CLI::Range(0, 1000000));
+        ->check(integer_in(0, 1000000));
     c->callback([&action, co] { action = [co] { return run_data_check(*co); }; });
   }
   auto o = std::make_shared<DataGroundOptions>();
   auto* g = d->add_subcommand("ground", "RANSAC ground of one sweep in its own sensor frame: uint8 per point, 1 = ground");
   g->add_option("--points", o->points, "A .pcd.bin sweep (x, y, z, intensity, ring float32)")->required();
   g->add_option("--out", o->out, "MASK.npy to write")->required();
-  g->add_option("--iterations", o->ransac.iterations, "RANSAC iterations")->capture_default_str()->check(CLI::Range(1, 1000000));
-  g->add_option("--distance", o->ransac.distance, "Inlier distance to the plane (m)")->capture_default_str()->check(CLI::Range(0.001, 10.0));
-  g->add_option("--candidate-max-z", o->ransac.candidate_max_z, "Candidates lie below this height (m)")->capture_default_str();
-  g->add_option("--max-angle", o->ransac.max_angle_deg, "Max tilt of the plane (degrees)")->capture_default_str()->check(CLI::Range(0.0, 90.0));
-  g->add_option("--seed", o->ransac.seed, "RNG seed")->capture_default_str();
-  g->add_option("--method", o->ransac.method, "Segmenter (motionlab list ground)")->capture_default_str();
-  g->add_option("--zone-distance", o->ransac.zone_distance, "zones: inlier distance to a bin's plane (m)")->capture_default_str();
-  g->add_option("--zone-seed", o->ransac.zone_seed, "zones: seed band above the lowest points (m)")->capture_default_str();
-  g->add_option("--zone-max-tilt", o->ransac.zone_max_tilt_deg, "zones: largest tilt of a bin's plane (degrees)")->capture_default_str();
-  g->add_option("--zone-max-elevation", o->ransac.zone_max_elevation, "zones: largest height of a bin's plane off the prior (m)")->capture_default_str();
-  g->add_option("--refit", o->ransac.refit, "Least-squares refits of the best plane (0 = none)")->capture_default_str()->check(CLI::Range(0, 100));
-  g->add_flag("--crop", o->ransac.crop, "Leave points outside the fit box non-ground");
-  g->add_option("--fields", o->fields, "float32 per point: 5 (.pcd.bin) or 4 (KITTI .bin); default from the name")->check(CLI::Range(4, 5));
+  g->add_option("--iterations", o->ground.iterations, "RANSAC iterations")->capture_default_str();
+  g->add_option("--distance", o->ground.distance, "Inlier distance to the plane (m)")->capture_default_str();
+  g->add_option("--candidate-max-z", o->ground.candidate_max_z, "Candidates lie below this height (m)")->capture_default_str();
+  g->add_option("--max-angle", o->ground.max_angle_deg, "Max tilt of the plane (degrees)")->capture_default_str();
+  g->add_option("--seed", o->seed, "RNG seed")->check(integer_in(0, 9007199254740992.0))->capture_default_str();
+  g->add_option("--method", o->ground.method, "Segmenter (motionlab list ground)")->capture_default_str();
+  g->add_option("--zone-distance", o->ground.zone_distance, "zones: inlier distance to a bin's plane (m)")->capture_default_str();
+  g->add_option("--zone-seed", o->ground.zone_seed, "zones: seed band above the lowest points (m)")->capture_default_str();
+  g->add_option("--zone-max-tilt", o->ground.zone_max_tilt_deg, "zones: largest tilt of a bin's plane (degrees)")->capture_default_str();
+  g->add_option("--zone-max-elevation", o->ground.zone_max_elevation, "zones: largest height of a bin's plane off the prior (m)")->capture_default_str();
+  g->add_option("--refit", o->ground.refit, "Least-squares refits of the best plane (0 = none)")->capture_default_str();
+  g->add_flag("--crop", o->ground.crop, "Leave points outside the fit box non-ground");
+  g->add_option("--fields", o->fields, "float32 per point: 5 (.pcd.bin) or 4 (KITTI .bin); default from the name")->check(integer_in(4, 5));
   g->add_option("--metrics", o->metrics, "LABELS.npy (uint8, 1 = ground per point): print IoU, precision, recall");
-  g->add_option("--threads", o->threads, "Threads (0 = the budget)")->capture_default_str();
+  g->add_option("--threads", o->threads, "Threads (0 = the budget)")->capture_default_str()->check(integer_in(0, 4096));
   g->callback([&action, o] { action = [o] { return run_data_ground(*o); }; });
 }
 

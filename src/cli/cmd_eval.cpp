@@ -19,6 +19,7 @@ struct EvalMetricsOptions {
 };
 
 int run_eval_metrics(const EvalMetricsOptions& o) {
+  check_output_file(o.out, "--out");
   // --fgbg-from: another export's FG/BG head zeroes this one's motion (the same samples, in the same order).
   const eval::ExportInputs in = eval::read_export(o.inputs, o.fgbg_from);
   eval::Evaluator ev;

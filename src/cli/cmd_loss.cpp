@@ -62,6 +62,7 @@ struct LossEvalOptions {
 };
 
 int run_loss_eval(const LossEvalOptions& opt) {
+  check_output_file(opt.out, "--out");  // before any work: a folder for --out once kept grad.npy
   const bool seg = opt.loss == "fgbg_seg";
   LossEvalConfig cfg;
   if (!seg) cfg.loss = loss::loss_presets().get(opt.loss).options;
@@ -125,6 +126,7 @@ int run_loss_eval(const LossEvalOptions& opt) {
 
   const fs::path out(opt.out);
   const fs::path grad_path = (out.has_parent_path() ? out.parent_path() : fs::path(".")) / "grad.npy";
+  check_output_file(grad_path, "--out (grad.npy beside it)");
   write_npy_tensor(grad_path, grad);
   write_file_atomic(out, result.dump(2) + "\n");
   std::cout << "loss " << result["loss"].get<double>() << ", grad_abs_sum " << result["grad_abs_sum"].get<double>()

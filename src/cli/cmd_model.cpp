@@ -89,6 +89,7 @@ struct ModelImportOptions {
 };
 
 int run_model_import(const ModelImportOptions& opt) {
+  check_output_file(opt.out, "--out");
   model::Network net = model::make_network(opt.model, profile_options(opt.profile));
   model::import_reference_state(opt.from, *net);
   model::save_checkpoint(opt.out, *net, {{"imported_from", fs::absolute(opt.from).string()}});

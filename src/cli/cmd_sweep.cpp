@@ -5,6 +5,7 @@
 #include <iostream>
 
 #include "cli/cli.hpp"
+#include "cli/validators.hpp"
 #include "core/config/experiment.hpp"
 #include "core/error.hpp"
 #include "core/resources.hpp"
@@ -117,6 +118,8 @@ int run_demo(const DemoCmd& o) {
 void add_runner_options(CLI::App* c, sweep::RunnerOptions& o) {
   c->add_option("spec", o.spec, "Sweep spec (YAML)")->required();
   c->add_option("--db", o.db, "Results database")->capture_default_str();
+  c->add_flag("--take-over-name", o.take_over_name,
+              "This spec file takes over its sweep name from another spec file that registered it (that sweep's rows are replaced)");
 }
 
 }  // namespace
@@ -134,11 +137,11 @@ void add_sweep_commands(CLI::App& app, Action& action) {
     auto o = std::make_shared<sweep::RunnerOptions>();
     auto* r = s->add_subcommand("run", "Run what is missing (done runs are skipped), in parallel within the core budget");
     add_runner_options(r, *o);
-    r->add_option("--jobs", o->jobs, "Parallel training processes")->capture_default_str();
-    r->add_option("--threads-per-job", o->threads_per_job, "Threads per job (0 = cores / jobs)")->capture_default_str();
+    r->add_option("--jobs", o->jobs, "Parallel training processes")->check(integer_in(1, 256))->capture_default_str();
+    r->add_option("--threads-per-job", o->threads_per_job, "Threads per job (0 = cores / jobs)")->check(integer_in(0, 4096))->capture_default_str();
     r->add_option("--ranks-per-job", o->ranks_per_job,
                   "Data-parallel ranks per training (`train --nproc N`; they share the job's threads)")
-        ->check(CLI::Range(1, 256))
+        ->check(integer_in(1, 256))
         ->capture_default_str();
     r->add_flag("--rerun-failed", o->rerun_failed, "Also rerun failed runs");
     r->add_flag("--force", o->force, "Rerun every run, done ones included");
@@ -147,8 +150,8 @@ void add_sweep_commands(CLI::App& app, Action& action) {
                 "Runs done by another code version train again (both results stay in the store)");
     r->add_flag("--join", o->join,
                 "Work beside a running `sweep run` of this spec (default: exit 0 when one holds the spec's lock)");
-    r->add_option("--max-attempts", o->max_attempts, "Attempts per run before it is marked failed")->capture_default_str();
-    r->add_option("--stale-after", o->stale_s, "Seconds without heartbeat before a lease is taken over")->capture_default_str();
+    r->add_option("--max-attempts", o->max_attempts, "Attempts per run before it is marked failed")->check(integer_in(1, 1000000))->capture_default_str();
+    r->add_option("--stale-after", o->stale_s, "Seconds without heartbeat before a lease is taken over")->check(number_in(1, 1e7))->capture_default_str();
     r->callback([&action, o] { action = [o] { return run_sweep_run(*o); }; });
   }
   {
@@ -159,22 +162,22 @@ void add_sweep_commands(CLI::App& app, Action& action) {
     auto o = std::make_shared<SubmitCmd>();
     auto* sb = s->add_subcommand("submit", "SLURM: an sbatch array of `sweep run` workers that drain the pending runs");
     add_runner_options(sb, o->runner);
-    sb->add_option("--workers", o->submit.workers, "Array tasks (0 = one per pending run, at most 32)")->capture_default_str();
-    sb->add_option("--cpus-per-task", o->submit.cpus_per_task, "Cores per worker (0 = this machine's)")->capture_default_str();
+    sb->add_option("--workers", o->submit.workers, "Array tasks (0 = one per pending run, at most 32)")->check(integer_in(0, 100000))->capture_default_str();
+    sb->add_option("--cpus-per-task", o->submit.cpus_per_task, "Cores per worker (0 = this machine's)")->check(integer_in(0, 4096))->capture_default_str();
     sb->add_option("--partition", o->submit.partition, "SLURM partition");
     sb->add_option("--time", o->submit.time_limit, "Time limit per worker (SLURM format, e.g. 04:00:00)");
     sb->add_option("--mem", o->submit.mem, "Memory per worker (e.g. 16G)");
     sb->add_option("--sbatch-arg", o->submit.sbatch_args, "Extra #SBATCH line (repeatable), e.g. --constraint=a100");
     sb->add_option("--gpus-per-job", o->submit.gpus_per_job,
                    "GPUs per worker (--gres=gpu:G), each training data-parallel over G ranks, one GPU each")
-        ->check(CLI::Range(0, 64))
+        ->check(integer_in(0, 64))
         ->capture_default_str();
     sb->add_option("--out", o->submit.out_dir, "Folder for scripts and worker logs")->capture_default_str();
     sb->add_flag("--dry-run", o->submit.dry_run, "Write the script, do not submit");
     sb->add_option("--sbatch", o->submit.sbatch, "The sbatch command")->capture_default_str();
     sb->add_flag("--rerun-failed", o->runner.rerun_failed, "Also rerun failed runs");
-    sb->add_option("--max-attempts", o->runner.max_attempts, "Attempts per run before it is marked failed")->capture_default_str();
-    sb->add_option("--stale-after", o->runner.stale_s, "Seconds without heartbeat before a lease is taken over")->capture_default_str();
+    sb->add_option("--max-attempts", o->runner.max_attempts, "Attempts per run before it is marked failed")->check(integer_in(1, 1000000))->capture_default_str();
+    sb->add_option("--stale-after", o->runner.stale_s, "Seconds without heartbeat before a lease is taken over")->check(number_in(1, 1e7))->capture_default_str();
     sb->callback([&action, o] { action = [o] { sweep::submit(o->runner, o->submit, std::cout); return 0; }; });
   }
   {
@@ -185,7 +188,7 @@ void add_sweep_commands(CLI::App& app, Action& action) {
     c->add_option("--squeue", *squeue, "The squeue command")->capture_default_str();
     c->add_flag("--reevaluate", o->reevaluate,
                 "Score every finished run again (eval RUN_DIR on test and val) before importing it, e.g. after an evaluator change");
-    c->add_option("--threads-per-job", o->threads_per_job, "Threads of each evaluation (0 = all cores)")->capture_default_str();
+    c->add_option("--threads-per-job", o->threads_per_job, "Threads of each evaluation (0 = all cores)")->check(integer_in(0, 4096))->capture_default_str();
     c->callback([&action, o, squeue] {
       action = [o, squeue] {
         const auto sum = sweep::collect(*o, std::cout, *squeue);
@@ -215,7 +218,7 @@ void add_sweep_commands(CLI::App& app, Action& action) {
   {
     auto o = std::make_shared<DemoCmd>();
     auto* d = app.add_subcommand("demo", "Synthetic dataset -> prepare -> the demo sweep (Table 6 rows) -> report");
-    d->add_option("--jobs", o->jobs, "Parallel training processes")->capture_default_str();
+    d->add_option("--jobs", o->jobs, "Parallel training processes")->check(integer_in(1, 256))->capture_default_str();
     d->add_option("--out", o->out, "Report folder")->capture_default_str();
     d->add_option("--db", o->db, "Results database")->capture_default_str();
     d->add_option("--spec", o->spec, "Sweep spec (default: sweeps/demo.yaml)");

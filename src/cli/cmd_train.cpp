@@ -8,6 +8,7 @@
 #include <iostream>
 
 #include "cli/cli.hpp"
+#include "cli/validators.hpp"
 #include "core/config/experiment.hpp"
 #include "core/error.hpp"
 #include "cli/launch.hpp"
@@ -192,11 +193,11 @@ void add_train_command(CLI::App& app, Action& action) {
   t->add_option("--nproc", o->nproc,
                 "Data-parallel ranks on this machine (each takes train.batch_size / N samples of every batch "
                 "and --threads / N cores). Under srun or torchrun, one rank per process comes from the environment")
-      ->check(CLI::Range(1, 256))
+      ->check(integer_in(1, 256))
       ->capture_default_str();
   t->add_option("--dist-timeout", o->dist_timeout_s,
                 "Data-parallel: seconds to wait for the other ranks at the rendezvous and at every collective")
-      ->check(CLI::Range(1, 86400))
+      ->check(integer_in(1, 86400))
       ->capture_default_str();
   t->add_option("--dist-backend", o->dist_backend,
                 "Data-parallel collectives: auto (NCCL for GPU tensors where this build has it, Gloo for the rest), "
@@ -211,11 +212,11 @@ void add_eval_run_options(CLI::App& eval, Action& action) {
   eval.add_option("run_dir", o->run_dir, "Run folder (results/runs/<run_id>)");
   eval.add_option("--split", o->split, "Split to evaluate")->capture_default_str();
   eval.add_option("--cache", o->cache, "Sample cache folder (default: derived from the run's config)");
-  eval.add_option("--threads", o->threads, "Threads (0 = the run's)")->capture_default_str();
+  eval.add_option("--threads", o->threads, "Threads (0 = the run's)")->check(integer_in(0, 4096))->capture_default_str();
   eval.add_option("--export", o->export_dir,
                   "Also write the protocol's inputs (eval_*.npy, batched, as `eval metrics` reads them) and "
                   "eval_samples.json to this new folder");
-  eval.add_option("--samples", o->samples, "With --export: only the first N samples of the split");
+  eval.add_option("--samples", o->samples, "With --export: only the first N samples of the split")->check(integer_in(0, 1e9));
   eval.callback([&action, o, &eval] {
     if (eval.get_subcommands().empty()) {
       if (o->run_dir.empty()) throw CLI::RequiredError("RUN_DIR (or the metrics subcommand)");

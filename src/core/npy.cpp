@@ -242,7 +242,7 @@ std::string serialize_npy(const NpyArray& a) {
   return out;
 }
 
-NpyArray read_npy(const std::filesystem::path& path) { return parse_npy(read_file(path), path.string()); }
+NpyArray read_npy(const std::filesystem::path& path) { return parse_npy(read_file(path, kMaxNpyBytes), path.string()); }
 
 void write_npy(const std::filesystem::path& path, const NpyArray& array) {
   write_file_atomic(path, serialize_npy(array));

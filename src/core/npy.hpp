@@ -39,6 +39,8 @@ std::string shape_string(const std::vector<std::int64_t>& shape);  // "(2, 256, 
 NpyArray parse_npy(std::string_view bytes, const std::string& name);
 std::string serialize_npy(const NpyArray& array);
 
+// The largest .npy file read_npy takes (checked against the file size before reading).
+constexpr std::uint64_t kMaxNpyBytes = std::uint64_t(4) << 30;
 NpyArray read_npy(const std::filesystem::path& path);
 // InputError naming `name`, the first NaN or Inf and its index, for a float32 / float64 array; others pass.
 void require_finite(const NpyArray& array, const std::string& name);

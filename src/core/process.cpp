@@ -16,7 +16,7 @@ void tune_allocator() {
 }
 
 void redirect_child_stdio(const char* log, bool append) {
-  const int fd = ::open(log, O_WRONLY | O_CREAT | (append ? O_APPEND : O_TRUNC), 0644);
+  const int fd = ::open(log, O_WRONLY | O_CREAT | O_NOFOLLOW | O_CLOEXEC | (append ? O_APPEND : O_TRUNC), 0644);
   if (fd >= 0) {
     ::dup2(fd, 1);
     ::dup2(fd, 2);

@@ -23,3 +23,19 @@ std::vector<std::string> split(std::string_view text, char sep);
 std::string trim(std::string_view text);
 
 }  // namespace motionlab
+
+namespace motionlab {
+
+// The rule for every name that becomes a file name or a shell word (sweep names, dataset versions, ...):
+// 1 to kMaxNameLength characters of [A-Za-z0-9._-], starting with a letter or a digit (so no hidden file,
+// no `..`, no option-like leading '-'). Empty when `name` follows it, else what is wrong (for a message).
+constexpr std::size_t kMaxNameLength = 100;
+std::string name_problem(std::string_view name);
+// `what: 'name' ...: <problem>` as an InputError when the name breaks the rule.
+void check_name(std::string_view what, std::string_view name);
+
+// The text with control characters (newline, carriage return, NUL, ...) written as escapes (\n, \r, \x00),
+// so that a message always stays one line.
+std::string one_line(std::string_view text);
+
+}  // namespace motionlab

@@ -6,6 +6,7 @@
 #include <exception>
 #include <mutex>
 #include <string>
+#include <system_error>
 #include <thread>
 #include <vector>
 
@@ -25,7 +26,8 @@ int g_command_line_threads = 0;
 void ThreadBudget::set_command_line(int threads) { g_command_line_threads = threads; }
 
 ThreadBudget ThreadBudget::resolve(int requested) {
-  if (requested < 0) throw InputError("threads: expected a number >= 0, got " + std::to_string(requested));
+  if (requested < 0 || requested > kMaxThreads)
+    throw InputError("threads: expected a number in [0, " + std::to_string(kMaxThreads) + "], got " + std::to_string(requested));
   ThreadBudget b;
   if (g_command_line_threads > 0) {
     b.total = g_command_line_threads;  // the user's --threads wins over every config value
@@ -34,7 +36,7 @@ ThreadBudget ThreadBudget::resolve(int requested) {
   } else if (const char* env = std::getenv("MOTIONLAB_THREADS"); env && *env) {
     char* end = nullptr;
     const long v = std::strtol(env, &end, 10);
-    if (*end || v < 1 || v > 4096)
+    if (*end || v < 1 || v > kMaxThreads)
       throw InputError(std::string("MOTIONLAB_THREADS: expected a positive integer, got '") + env + "'");
     b.total = int(v);
   } else {
@@ -66,7 +68,15 @@ void parallel_for(std::size_t n, int threads, const std::function<void(std::size
     }
   };
   std::vector<std::thread> pool;
-  for (int k = 1; k < t; ++k) pool.emplace_back(work);
+  // A thread the system refuses (a limit on processes) leaves the work to those that started: never
+  // std::terminate with threads unjoined (`data ground --threads 100000` once aborted).
+  for (int k = 1; k < t; ++k) {
+    try {
+      pool.emplace_back(work);
+    } catch (const std::system_error&) {
+      break;
+    }
+  }
   work();
   for (auto& th : pool) th.join();
   if (error) std::rethrow_exception(error);

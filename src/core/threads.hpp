@@ -7,6 +7,9 @@
 
 namespace motionlab {
 
+// The most threads any option may ask for (--threads, runtime.threads, $MOTIONLAB_THREADS).
+constexpr int kMaxThreads = 4096;
+
 struct ThreadBudget {
   int total = 1;  // cores this process may use
 

@@ -38,6 +38,10 @@ struct ZipEntry {
   std::uint64_t offset = 0, size = 0;
 };
 
+// off + len <= size without overflow: a zip64 field of 2^64 - 10 (a "negative" offset) once wrapped past
+// the bounds checks and read outside the file (signal 11).
+bool fits(std::uint64_t off, std::uint64_t len, std::size_t size) { return off <= size && len <= size - off; }
+
 // Central-directory listing of a stored (uncompressed) zip, as torch.save writes it; zip64 aware.
 std::map<std::string, ZipEntry> read_zip(const std::string& b, const std::string& name) {
   if (b.size() < 22) fail(name, "too small for a zip archive");
@@ -53,12 +57,12 @@ std::map<std::string, ZipEntry> read_zip(const std::string& b, const std::string
   if (cd_off == 0xFFFFFFFFu || count == 0xFFFF) {
     if (eocd < 20 || u32(b, eocd - 20) != 0x07064b50) fail(name, "zip64 locator missing");
     const std::uint64_t z64 = u64(b, eocd - 20 + 8);
-    if (z64 + 56 > b.size() || u32(b, std::size_t(z64)) != 0x06064b50) fail(name, "zip64 directory record missing");
+    if (!fits(z64, 56, b.size()) || u32(b, std::size_t(z64)) != 0x06064b50) fail(name, "zip64 directory record missing");
     count = u64(b, std::size_t(z64) + 32);
     cd_size = u64(b, std::size_t(z64) + 40);
     cd_off = u64(b, std::size_t(z64) + 48);
   }
-  if (cd_off + cd_size > b.size()) fail(name, "zip directory lies outside the file (truncated?)");
+  if (!fits(cd_off, cd_size, b.size())) fail(name, "zip directory lies outside the file (truncated?)");
   std::map<std::string, ZipEntry> out;
   std::size_t p = std::size_t(cd_off);
   for (std::uint64_t k = 0; k < count; ++k) {
@@ -82,10 +86,10 @@ std::map<std::string, ZipEntry> read_zip(const std::string& b, const std::string
       x += 4 + std::size_t(len);
     }
     if (method != 0) fail(name, "entry '" + fname + "' is compressed (method " + std::to_string(method) + ")");
-    if (local + 30 > b.size() || u32(b, std::size_t(local)) != 0x04034b50)
+    if (!fits(local, 30, b.size()) || u32(b, std::size_t(local)) != 0x04034b50)
       fail(name, "entry '" + fname + "' has no local header (truncated?)");
     const std::uint64_t data = local + 30 + u16(b, std::size_t(local) + 26) + u16(b, std::size_t(local) + 28);
-    if (data + usize > b.size()) fail(name, "entry '" + fname + "' is truncated");
+    if (!fits(data, usize, b.size())) fail(name, "entry '" + fname + "' is truncated");
     out[fname] = {data, usize};
     p += 46 + nlen + xlen + clen;
   }
@@ -372,11 +376,16 @@ class Unpickler {
       if (std::int64_t(t.storage->size()) < st.numel * std::int64_t(dtype_size(st.dtype)))
         fail(name_, "storage " + st.key + " holds fewer bytes than its element count");
       // Bounds: the largest element index the tensor touches must lie inside the storage.
+      // A negative storage offset once read before the storage (signal 11); products that overflow could
+      // wrap a reach back inside it.
+      if (t.offset < 0) fail(name_, "negative storage offset " + std::to_string(t.offset) + " of a tensor in " + st.key);
       std::int64_t last = t.offset;
       for (std::size_t i = 0; i < t.shape.size(); ++i) {
         if (t.shape[i] < 0 || t.stride[i] < 0) fail(name_, "negative tensor shape or stride");
         if (t.shape[i] == 0) last = -1;
-        if (last >= 0) last += (t.shape[i] - 1) * t.stride[i];
+        std::int64_t reach = 0;
+        if (last >= 0 && (__builtin_mul_overflow(t.shape[i] - 1, t.stride[i], &reach) || __builtin_add_overflow(last, reach, &last)))
+          fail(name_, "tensor shape and stride overflow in " + st.key);
       }
       if (last >= st.numel) fail(name_, "tensor reaches beyond its storage " + st.key);
       return make(t);
@@ -466,7 +475,7 @@ TorchCheckpoint parse_torch_checkpoint(const std::string& bytes, const std::stri
 }
 
 TorchCheckpoint read_torch_checkpoint(const std::filesystem::path& path) {
-  return parse_torch_checkpoint(read_file(path), path.string());
+  return parse_torch_checkpoint(read_file(path, std::uint64_t(4) << 30), path.string());
 }
 
 }  // namespace motionlab

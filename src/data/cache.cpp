@@ -9,6 +9,7 @@
 #include <fstream>
 
 #include "core/error.hpp"
+#include "core/fs.hpp"
 #include "core/sha256.hpp"
 
 namespace fs = std::filesystem;
@@ -85,22 +86,9 @@ void CacheWriter::write(const fs::path& path, const std::string& config_hash, co
   const auto digest = h.digest();
   out.append(reinterpret_cast<const char*>(digest.data()), digest.size());
 
-  const fs::path tmp = path.string() + ".tmp-" + std::to_string(::getpid());
-  const int fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-  if (fd < 0) throw RuntimeFailure(tmp.string() + ": cannot create (" + std::strerror(errno) + ")");
-  std::size_t done = 0;
-  while (done < out.size()) {
-    const ssize_t w = ::write(fd, out.data() + done, out.size() - done);
-    if (w <= 0) {
-      ::close(fd);
-      ::unlink(tmp.c_str());
-      throw RuntimeFailure(tmp.string() + ": write failed (" + std::strerror(errno) + ")");
-    }
-    done += std::size_t(w);
-  }
-  ::fsync(fd);
-  ::close(fd);
-  fs::rename(tmp, path);
+  // A fresh temp name opened with O_EXCL | O_NOFOLLOW, renamed into place: a link planted at a predictable
+  // name is never followed, and the temp file of a killed writer is removed by the next prepare.
+  write_file_atomic(path, out);
 }
 
 CacheFile::CacheFile(CacheFile&& o) noexcept { *this = std::move(o); }
@@ -122,11 +110,15 @@ CacheFile CacheFile::open(const fs::path& path, const std::string& expected_hash
   auto fail = [&](const std::string& what) -> CacheFile {
     throw InputError(path.string() + ": " + what + " (motionlab data prepare rebuilds it)");
   };
-  const int fd = ::open(path.c_str(), O_RDONLY);
-  if (fd < 0) fail("cannot open the cache entry");
-  struct stat st{};
-  ::fstat(fd, &st);
-  const std::size_t size = std::size_t(st.st_size);
+  // A FIFO, a device or a folder at an entry's name is refused without blocking (open_regular_file).
+  OpenFile of;
+  try {
+    of = open_regular_file(path, kMaxCacheEntryBytes);
+  } catch (const InputError& e) {
+    throw InputError(std::string(e.what()) + " (a cache entry; motionlab data prepare rebuilds it)");
+  }
+  const int fd = of.fd;
+  const std::size_t size = std::size_t(of.size);
   if (size < 16 + 32) {
     ::close(fd);
     fail("truncated cache entry (" + std::to_string(size) + " bytes)");

@@ -14,6 +14,8 @@
 namespace motionlab::data {
 
 constexpr std::uint32_t kCacheFormatVersion = 1;
+// The largest cache entry a reader maps (a paper-grid sample is about 10 MB).
+constexpr std::uint64_t kMaxCacheEntryBytes = std::uint64_t(1) << 31;
 
 enum class CacheDType : std::uint8_t { kU8 = 1, kI16, kU16, kI32, kU32, kF32, kF64, kI64 };
 std::size_t dtype_size(CacheDType t);

@@ -37,7 +37,7 @@ PointCloud parse_pcd_bin(const std::string& bytes, const std::string& name, int 
 }
 
 PointCloud read_pcd_bin(const std::filesystem::path& path, int fields) {
-  return parse_pcd_bin(read_file(path), path.string(), fields);
+  return parse_pcd_bin(read_file(path, kMaxPointFileBytes), path.string(), fields);
 }
 
 int point_fields_of(const std::filesystem::path& path) {

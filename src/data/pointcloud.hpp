@@ -19,6 +19,8 @@ struct PointCloud {
 // Reads a .pcd.bin (fields = 5), or a KITTI velodyne .bin (fields = 4: x, y, z, reflectance; ring 0).
 // InputError naming the file when its size is not a whole number of points, when it is empty, or when a
 // coordinate is not finite.
+// The largest point file read_pcd_bin takes (a nuScenes sweep is about 1 MB, a 64-beam frame a few MB).
+constexpr std::uint64_t kMaxPointFileBytes = std::uint64_t(256) << 20;
 PointCloud read_pcd_bin(const std::filesystem::path& path, int fields = 5);
 PointCloud parse_pcd_bin(const std::string& bytes, const std::string& name, int fields = 5);
 // 5 for a name ending in .pcd.bin (nuScenes), 4 otherwise (KITTI's .bin).

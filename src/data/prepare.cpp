@@ -9,6 +9,8 @@
 #include <unordered_map>
 
 #include "core/error.hpp"
+#include "core/signals.hpp"
+#include "core/strings.hpp"
 #include "core/fs.hpp"
 #include "core/progress.hpp"
 #include "core/sha256.hpp"
@@ -375,7 +377,7 @@ PrepareSummary prepare_cache(const PrepareOptions& opt) {
     } catch (const json::exception& e) {
       throw InputError(manifest.string() + ": unreadable manifest (" + e.what() + ")");
     }
-    const std::string other = m.value("config_hash", "");
+    const std::string other = m.is_object() && m.contains("config_hash") && m["config_hash"].is_string() ? m["config_hash"].get<std::string>() : "";
     if (other != hash) {
       throw InputError(opt.out.string() + ": cache of another data config (hash " + other.substr(0, 12) + ", this config " +
                        hash.substr(0, 12) + "); use another --out or delete the folder");
@@ -394,6 +396,10 @@ PrepareSummary prepare_cache(const PrepareOptions& opt) {
     for (const auto& s : list) all.push_back(&s);
   }
   fs::create_directories(opt.out / "samples");
+  // Temp files of a killed prepare (SIGKILL, a crash): their writers are gone, so they go (a prepare
+  // running beside this one keeps its own).
+  if (const int n = remove_stale_temp_files(opt.out / "samples", true) + remove_stale_temp_files(opt.out, true))
+    spdlog::info("{}: removed {} temp file(s) of a killed prepare", opt.out.string(), n);
   write_file_atomic(manifest, manifest_json(hash, opt.data, o, "building", specs).dump(1));
 
   std::unique_ptr<Progress> progress;
@@ -404,6 +410,10 @@ PrepareSummary prepare_cache(const PrepareOptions& opt) {
   }
   std::atomic<std::size_t> built{0}, reused{0};
   parallel_for(all.size(), ThreadBudget::resolve(opt.threads).total, [&](std::size_t i) {
+    // SIGTERM / SIGINT: stop between samples; every entry written is whole, the manifest says "building",
+    // and the next prepare builds the rest.
+    throw_if_stopped("data prepare: " + std::to_string(built + reused) + " of " + std::to_string(all.size()) +
+                     " samples ready in " + opt.out.string() + "; run it again to build the rest");
     const SampleSpec& s = *all[i];
     const fs::path file = opt.out / "samples" / (s.name + ".mlc");
     bool ok = false;
@@ -463,9 +473,10 @@ CacheIndex open_cache(const fs::path& root, const std::string& expected_hash) {
   } catch (const json::exception& e) {
     throw InputError(manifest.string() + ": unreadable manifest (" + e.what() + ")");
   }
+  if (!m.is_object()) throw InputError(manifest.string() + ": not a cache manifest (expected a JSON object)");
   CacheIndex idx;
   idx.root = root;
-  idx.hash = m.value("config_hash", "");
+  idx.hash = m.contains("config_hash") && m["config_hash"].is_string() ? m["config_hash"].get<std::string>() : "";
   if (!expected_hash.empty() && idx.hash != expected_hash) {
     throw InputError(root.string() + ": cache built with another data config (hash " + idx.hash.substr(0, 12) +
                      ", expected " + expected_hash.substr(0, 12) + ")");
@@ -473,13 +484,26 @@ CacheIndex open_cache(const fs::path& root, const std::string& expected_hash) {
   if (m.value("state", "") != "complete") {
     throw InputError(root.string() + ": incomplete cache (an interrupted prepare; rerun motionlab data prepare)");
   }
-  idx.data_config = m.value("data_config", json::object());
-  for (const auto& [name, rows] : m.at("splits").items()) {
-    auto& list = idx.splits[name];
-    for (const auto& r : rows) {
-      list.push_back({r.at("name").get<std::string>(), name, r.at("scene").get<int>(), r.at("k").get<int>(),
-                      root / r.at("file").get<std::string>()});
+  // A manifest is motionlab's own file, but a damaged or hand-edited one is bad input with its field named
+  // (it once escaped as a JSON library exception), and an entry names a file inside the cache only.
+  std::string field = "splits";
+  try {
+    idx.data_config = m.value("data_config", json::object());
+    if (!m.contains("splits") || !m["splits"].is_object()) throw InputError(manifest.string() + ": splits: missing or not a mapping (rerun motionlab data prepare)");
+    for (const auto& [name, rows] : m.at("splits").items()) {
+      auto& list = idx.splits[name];
+      std::size_t k = 0;
+      for (const auto& r : rows) {
+        field = "splits." + name + "[" + std::to_string(k++) + "]";
+        const std::string file = r.at("file").get<std::string>();
+        const fs::path rel = fs::path(file).lexically_normal();
+        if (file.empty() || rel.is_absolute() || *rel.begin() == "..")
+          throw InputError(manifest.string() + ": " + field + ".file: '" + one_line(file) + "' lies outside the cache folder");
+        list.push_back({r.at("name").get<std::string>(), name, r.at("scene").get<int>(), r.at("k").get<int>(), root / rel});
+      }
     }
+  } catch (const json::exception& e) {
+    throw InputError(manifest.string() + ": " + field + ": malformed manifest (" + e.what() + "); rerun motionlab data prepare");
   }
   return idx;
 }

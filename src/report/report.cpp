@@ -10,6 +10,7 @@
 
 #include "core/error.hpp"
 #include "core/fs.hpp"
+#include "core/strings.hpp"
 #include "report/claims.hpp"
 #include "report/stats.hpp"
 #include "report/text.hpp"
@@ -424,6 +425,9 @@ std::vector<fs::path> write_reports(const fs::path& db_path, const std::string& 
   } else {
     names = {sweep};
   }
+  // A sweep name becomes file names under --out: one that breaks the name rule (a store written before
+  // the rule, or by hand) is refused before anything is written.
+  for (const auto& n : names) check_name(sweep.empty() ? db_path.string() + ": sweep" : "--sweep", n);
   // Every table first: a sweep that does not exist writes nothing (not even the folder).
   std::vector<Table> tables;
   std::vector<SweepClaims> claims;

@@ -3,6 +3,7 @@
 #include <sqlite3.h>
 
 #include <chrono>
+#include <cstdlib>
 #include <cmath>
 #include <fstream>
 #include <thread>
@@ -21,11 +22,27 @@ double now_seconds() {
 
 namespace {
 
+// Another process kept the store locked past the busy timeout: a runtime failure (exit 1), never "not a
+// usable database".
+class StoreBusy : public RuntimeFailure {
+ public:
+  using RuntimeFailure::RuntimeFailure;
+};
+
+// What a command says when another process keeps the store locked past the busy timeout.
+std::string locked_message(sqlite3* db) {
+  const char* f = sqlite3_db_filename(db, "main");
+  return std::string(f && *f ? f : "the results database") + ": locked by another process for more than " +
+         std::to_string(busy_timeout_ms() / 1000) +
+         " s (a long write, or a process stopped inside a transaction); try again later (MOTIONLAB_DB_BUSY_TIMEOUT sets the wait, s)";
+}
+
 // A prepared statement with RAII and typed binds.
 class Stmt {
  public:
   Stmt(sqlite3* db, const std::string& sql) : db_(db) {
-    if (sqlite3_prepare_v2(db, sql.c_str(), -1, &s_, nullptr) != SQLITE_OK) {
+    if (const int rc = sqlite3_prepare_v2(db, sql.c_str(), -1, &s_, nullptr); rc != SQLITE_OK) {
+      if (rc == SQLITE_BUSY || rc == SQLITE_LOCKED) throw StoreBusy(locked_message(db));
       throw RuntimeFailure(std::string("sqlite: ") + sqlite3_errmsg(db) + " in: " + sql);
     }
   }
@@ -46,6 +63,7 @@ class Stmt {
     const int rc = sqlite3_step(s_);
     if (rc == SQLITE_ROW) return true;
     if (rc == SQLITE_DONE) return false;
+    if (rc == SQLITE_BUSY || rc == SQLITE_LOCKED) throw StoreBusy(locked_message(db_));
     throw RuntimeFailure(std::string("sqlite: ") + sqlite3_errmsg(db_));
   }
   std::string text(int c) const {
@@ -148,6 +166,16 @@ void create_database_at_schema(const fs::path& path, int version) {
   if (rc != SQLITE_OK) throw RuntimeFailure(path.string() + ": " + msg);
 }
 
+int busy_timeout_ms() {
+  if (const char* e = std::getenv("MOTIONLAB_DB_BUSY_TIMEOUT"); e && *e) {
+    char* end = nullptr;
+    const double v = std::strtod(e, &end);
+    if (!*end && std::isfinite(v) && v >= 0 && v <= 86400) return int(v * 1000);
+    throw InputError(std::string("MOTIONLAB_DB_BUSY_TIMEOUT: expected seconds in [0, 86400], got '") + e + "'");
+  }
+  return 30000;
+}
+
 Store::Store(const fs::path& path) : path_(path) {
   if (!path.parent_path().empty()) fs::create_directories(path.parent_path());
   if (sqlite3_open_v2(path.c_str(), &db_, SQLITE_OPEN_READWRITE | SQLITE_OPEN_CREATE | SQLITE_OPEN_FULLMUTEX, nullptr) !=
@@ -157,7 +185,7 @@ Store::Store(const fs::path& path) : path_(path) {
     db_ = nullptr;
     throw InputError(path.string() + ": cannot open the results database (" + msg + ")");
   }
-  sqlite3_busy_timeout(db_, 30000);
+  sqlite3_busy_timeout(db_, busy_timeout_ms());
   sqlite3_create_function(db_, "ml_sqrt", 1, SQLITE_UTF8 | SQLITE_DETERMINISTIC, nullptr, sql_sqrt, nullptr, nullptr);
   try {
     // The schema version first: a store of a newer motionlab is refused before anything (the journal mode
@@ -168,11 +196,27 @@ Store::Store(const fs::path& path) : path_(path) {
       if (v.integer(0) > kSchemaVersion)
         throw InputError(path.string() + ": database schema version " + std::to_string(v.integer(0)) +
                          " is newer than this build's (" + std::to_string(kSchemaVersion) + "); use a newer motionlab");
+      // A negative version once indexed the migrations before their start (signal 11).
+      if (v.integer(0) < 0)
+        throw InputError(path.string() + ": database schema version " + std::to_string(v.integer(0)) +
+                         " is not one motionlab writes (a damaged or foreign database)");
     }
-    exec("PRAGMA journal_mode=WAL");
+    // A store that is already in WAL mode and at this schema is opened without a write (so `report` and
+    // `sweep status` read beside a writer that holds the lock).
+    std::string mode;
+    {
+      Stmt m(db_, "PRAGMA journal_mode");  // finalized before the change (an open statement is a transaction)
+      m.step();
+      mode = m.text(0);
+    }
+    if (mode != "wal") exec("PRAGMA journal_mode=WAL");
     exec("PRAGMA synchronous=NORMAL");
     exec("PRAGMA foreign_keys=ON");
     migrate();
+  } catch (const StoreBusy&) {
+    sqlite3_close(db_);
+    db_ = nullptr;
+    throw;
   } catch (const RuntimeFailure& e) {
     sqlite3_close(db_);
     db_ = nullptr;
@@ -190,14 +234,22 @@ Store::~Store() {
 
 void Store::exec(const std::string& sql) {
   char* err = nullptr;
-  if (sqlite3_exec(db_, sql.c_str(), nullptr, nullptr, &err) != SQLITE_OK) {
-    std::string msg = err ? err : "error";
+  if (const int rc = sqlite3_exec(db_, sql.c_str(), nullptr, nullptr, &err); rc != SQLITE_OK) {
+    const std::string msg = err ? err : "error";
     sqlite3_free(err);
+    if (rc == SQLITE_BUSY || rc == SQLITE_LOCKED) throw StoreBusy(locked_message(db_));
     throw RuntimeFailure("sqlite: " + msg);
   }
 }
 
 void Store::migrate() {
+  int current = 0;
+  {
+    Stmt v(db_, "PRAGMA user_version");
+    v.step();
+    current = v.integer(0);
+  }
+  if (current == kSchemaVersion) return;
   transaction([&] {
     int version = 0;
     {
@@ -215,13 +267,17 @@ void Store::migrate() {
 }
 
 void Store::transaction(const std::function<void()>& fn) {
-  for (int attempt = 0;; ++attempt) {
+  // Each BEGIN waits up to the busy timeout itself; the retries (SQLite returns BUSY at once in some lock
+  // states) end at the same deadline, so a held lock costs one busy timeout, not 200 of them.
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::milliseconds(busy_timeout_ms());
+  for (;;) {
     const int rc = sqlite3_exec(db_, "BEGIN IMMEDIATE", nullptr, nullptr, nullptr);
-    if (rc == SQLITE_BUSY && attempt < 200) {
+    if (rc == SQLITE_BUSY && std::chrono::steady_clock::now() < deadline) {
       std::this_thread::sleep_for(std::chrono::milliseconds(50));
       continue;
     }
-    if (rc != SQLITE_OK) throw RuntimeFailure(path_.string() + ": database is locked (" + sqlite3_errmsg(db_) + ")");
+    if (rc == SQLITE_BUSY || rc == SQLITE_LOCKED) throw StoreBusy(locked_message(db_));
+    if (rc != SQLITE_OK) throw RuntimeFailure(path_.string() + ": cannot start a transaction (" + sqlite3_errmsg(db_) + ")");
     break;
   }
   try {
@@ -233,8 +289,47 @@ void Store::transaction(const std::function<void()>& fn) {
   }
 }
 
-void Store::upsert_sweep(const std::string& name, const json& spec) {
+namespace {
+
+// The spec file a stored sweep row came from, as an absolute path ("" when it records none): file_abs
+// (written since 2026-12-19), else its `file` resolved against the working folder.
+fs::path spec_file_of(const json& spec) {
+  if (!spec.is_object()) return {};
+  if (spec.contains("file_abs") && spec["file_abs"].is_string()) return fs::path(spec["file_abs"].get<std::string>());
+  if (spec.contains("file") && spec["file"].is_string() && !spec["file"].get<std::string>().empty())
+    return fs::absolute(spec["file"].get<std::string>()).lexically_normal();
+  return {};
+}
+
+bool same_file(const fs::path& a, const fs::path& b) {
+  if (a == b) return true;
+  std::error_code ec;
+  if (fs::exists(a, ec) && fs::exists(b, ec)) return fs::equivalent(a, b, ec);
+  return false;
+}
+
+}  // namespace
+
+void Store::upsert_sweep(const std::string& name, const json& spec_in, bool take_over_name) {
+  json spec = spec_in;
+  const fs::path file = spec_file_of(spec);
+  if (!file.empty()) spec["file_abs"] = file.string();
   transaction([&] {
+    // A second spec file with another file's sweep name would silently replace that sweep's rows: refused,
+    // naming both files, unless the user says so (--take-over-name).
+    Stmt q(db_, "SELECT spec_json FROM sweeps WHERE name = ?1");
+    q.bind(1, name);
+    if (q.step() && !take_over_name && !file.empty()) {
+      json old;
+      try {
+        old = json::parse(q.text(0));
+      } catch (...) {
+      }
+      const fs::path holder = spec_file_of(old);
+      if (!holder.empty() && !same_file(holder, file))
+        throw InputError(file.string() + ": name: sweep '" + name + "' is already registered in " + path_.string() +
+                         " by " + holder.string() + "; give this spec another name, or pass --take-over-name to replace its rows");
+    }
     Stmt(db_, "INSERT INTO sweeps(name, spec_json, updated) VALUES (?1, ?2, ?3) ON CONFLICT(name) DO UPDATE SET spec_json = ?2, updated = ?3")
         .bind(1, name).bind(2, spec.dump()).bind(3, now_seconds()).step();
     Stmt(db_, "DELETE FROM sweep_runs WHERE sweep = ?1").bind(1, name).step();
@@ -305,6 +400,13 @@ void Store::set_state(const std::string& run_id, const std::string& state, const
   transaction([&] {
     Stmt(db_, "UPDATE runs SET state = ?2, reason = ?3, finished = ?4, lease_owner = CASE WHEN ?2 = 'running' THEN lease_owner ELSE '' END WHERE run_id = ?1")
         .bind(1, run_id).bind(2, state).bind(3, reason).bind(4, now_seconds()).step();
+  });
+}
+
+void Store::release(const std::string& run_id, const std::string& reason) {
+  transaction([&] {
+    Stmt(db_, "UPDATE runs SET state = 'pending', attempts = MAX(attempts - 1, 0), reason = ?2, lease_owner = '' WHERE run_id = ?1")
+        .bind(1, run_id).bind(2, reason).step();
   });
 }
 

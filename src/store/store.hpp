@@ -54,7 +54,9 @@ class Store {
   // Runs fn in one IMMEDIATE transaction (retried while another writer holds the lock).
   void transaction(const std::function<void()>& fn);
 
-  void upsert_sweep(const std::string& name, const nlohmann::json& spec);
+  // Registers (or updates) a sweep and clears its row list. InputError when another spec file (spec's
+  // `file`) holds the name already, unless take_over_name.
+  void upsert_sweep(const std::string& name, const nlohmann::json& spec, bool take_over_name = false);
   // Registers a run of a sweep (row index and label); keeps an existing run's state.
   void add_sweep_run(const std::string& sweep, const std::string& run_id, const std::string& group_id, int row,
                      const std::string& label, int seed, const nlohmann::json& config);
@@ -70,6 +72,8 @@ class Store {
   void heartbeat(const std::string& run_id, const std::string& owner, double now);
   void set_state(const std::string& run_id, const std::string& state, const std::string& reason);
   void reset(const std::string& run_id);  // back to pending with 0 attempts (--force)
+  // Back to pending without counting the attempt that claimed it (a run the user stopped).
+  void release(const std::string& run_id, const std::string& reason);
 
   // Imports a finished run folder (metrics.json, train.jsonl, status.json, provenance): idempotent.
   void import_run(const std::string& run_id, const std::filesystem::path& run_dir);
@@ -93,6 +97,9 @@ class Store {
 };
 
 double now_seconds();
+
+// The busy timeout of every store connection: $MOTIONLAB_DB_BUSY_TIMEOUT seconds, default 30.
+int busy_timeout_ms();
 
 // A new database at an older schema version (1..kSchemaVersion): what a store written by an earlier
 // motionlab looks like, for the migration tests.

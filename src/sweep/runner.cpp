@@ -21,12 +21,15 @@
 #include <sstream>
 #include <ctime>
 #include <mutex>
+#include <optional>
 #include <thread>
 
 #include "core/error.hpp"
 #include "core/fs.hpp"
 #include "core/process.hpp"
 #include "core/progress.hpp"
+#include "core/signals.hpp"
+#include "core/strings.hpp"
 #include "core/provenance.hpp"
 #include "core/threads.hpp"
 #include "data/prepare.hpp"
@@ -144,10 +147,15 @@ std::string shell_quote(const std::string& s) {
 
 // reimport: import every finished folder again (`collect`), so that a run re-evaluated with `eval RUN_DIR`
 // (or scored by a newer evaluator) reaches the reports.
-std::vector<Job> register_jobs(const RunnerOptions& o, store::Store& db, SweepSpec& spec, bool reimport = false) {
+// The spec is read and expanded before the store is opened (load_jobs), so a bad spec creates no store.
+std::vector<Job> load_jobs(const RunnerOptions& o, SweepSpec& spec) {
   spec = read_sweep(o.spec);
-  auto jobs = expand(spec);
-  db.upsert_sweep(spec.name, spec.to_json());
+  return expand(spec);
+}
+
+void register_jobs(const RunnerOptions& o, store::Store& db, const SweepSpec& spec, const std::vector<Job>& jobs,
+                   bool reimport = false) {
+  db.upsert_sweep(spec.name, spec.to_json(), o.take_over_name);
   for (const auto& j : jobs) {
     db.add_sweep_run(spec.name, j.experiment.run_id, j.experiment.group_id, j.row, j.label, int(j.seed),
                      j.experiment.canonical);
@@ -157,7 +165,6 @@ std::vector<Job> register_jobs(const RunnerOptions& o, store::Store& db, SweepSp
     if (done && r && (r->state != "done" || reimport)) db.import_run(j.experiment.run_id, run_dir(j));
     if (!done && r && r->state == "done") db.reset(j.experiment.run_id);  // stale or deleted folder
   }
-  return jobs;
 }
 
 // Runs `args` (args[0]: the executable) with stdout and stderr appended to `log`; returns its exit code
@@ -177,8 +184,20 @@ int run_process(std::vector<std::string> args, const fs::path& log) {
     ::execv(argv[0], argv.data());
     _exit(127);
   }
+  // Polled, so that a stop request (SIGTERM / SIGINT to the runner) is passed on to the child, which stops
+  // at its next batch; one that has not ended a minute later is killed.
   int st = 0;
-  while (::waitpid(pid, &st, 0) < 0 && errno == EINTR) {
+  std::optional<std::chrono::steady_clock::time_point> asked;
+  for (;;) {
+    const pid_t r = ::waitpid(pid, &st, WNOHANG);
+    if (r == pid) break;
+    if (r < 0 && errno != EINTR) return -1;
+    if (stop_requested() && !asked) {
+      ::kill(pid, SIGTERM);
+      asked = std::chrono::steady_clock::now();
+    }
+    if (asked && std::chrono::steady_clock::now() - *asked > std::chrono::seconds(60)) ::kill(pid, SIGKILL);
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
   }
   if (WIFEXITED(st)) return WEXITSTATUS(st);
   if (WIFSIGNALED(st)) return -WTERMSIG(st);
@@ -265,9 +284,10 @@ void reevaluate(const RunnerOptions& o, std::ostream& out, CollectSummary& sum) 
 }  // namespace
 
 void plan(const RunnerOptions& o, std::ostream& out) {
-  store::Store db(o.db);
   SweepSpec spec;
-  const auto jobs = register_jobs(o, db, spec);
+  const auto jobs = load_jobs(o, spec);
+  store::Store db(o.db);
+  register_jobs(o, db, spec, jobs);
   out << spec.name << ": " << jobs.size() << " jobs (" << spec.seeds.size() << " seed(s) per row), base "
       << spec.base.string() << "\n";
   int done = 0;
@@ -284,9 +304,10 @@ void plan(const RunnerOptions& o, std::ostream& out) {
 }
 
 void status(const RunnerOptions& o, std::ostream& out) {
-  store::Store db(o.db);
   SweepSpec spec;
-  const auto jobs = register_jobs(o, db, spec);
+  const auto jobs = load_jobs(o, spec);
+  store::Store db(o.db);
+  register_jobs(o, db, spec, jobs);
   std::map<std::string, int> count;
   for (const auto& j : jobs) {
     const auto r = db.run(j.experiment.run_id);
@@ -302,13 +323,17 @@ RunnerSummary run(const RunnerOptions& opt) {
   // /proc/self/exe (not its target): a child runs this very binary even if the file was rebuilt meanwhile.
   if (o.executable.empty()) o.executable = "/proc/self/exe";
   if (o.jobs < 1 || o.jobs > 256) throw InputError("--jobs: " + std::to_string(o.jobs) + " is out of range (1..256)");
+  if (o.threads_per_job < 0 || o.threads_per_job > 4096)
+    throw InputError("--threads-per-job: " + std::to_string(o.threads_per_job) + " is out of range (0..4096)");
   const int cores = ThreadBudget::resolve(0).total;
   const int threads = o.threads_per_job > 0 ? o.threads_per_job : std::max(1, cores / o.jobs);
   // The spec's lock first: a second invocation touches nothing.
   std::optional<FolderLock> lock;
   fs::path new_lock_file, new_folder;  // what this call created, removed again when the store cannot be opened
+  SweepSpec spec;
+  const auto jobs = load_jobs(o, spec);
   {
-    const SweepSpec peek = read_sweep(o.spec);
+    const SweepSpec& peek = spec;
     const fs::path folder = o.db.has_parent_path() ? o.db.parent_path() : fs::path(".");
     if (!fs::exists(folder)) new_folder = folder;
     fs::create_directories(folder);
@@ -336,8 +361,7 @@ RunnerSummary run(const RunnerOptions& opt) {
     throw;
   }
   store::Store& db = *opened;
-  SweepSpec spec;
-  const auto jobs = register_jobs(o, db, spec);
+  register_jobs(o, db, spec, jobs);
   std::map<std::string, const Job*> by_id;
   std::vector<std::string> job_ids;
   for (const auto& j : jobs) by_id[j.experiment.run_id] = &j, job_ids.push_back(j.experiment.run_id);
@@ -377,6 +401,7 @@ RunnerSummary run(const RunnerOptions& opt) {
   const auto t0 = std::chrono::steady_clock::now();
   const std::string owner = owner_id();
   std::atomic<bool> stop{false};
+  int stopped = 0;  // runs a stop request interrupted (under mu)
   std::mutex mu;
   ProgressOptions po;
   po.unit = "runs";
@@ -392,7 +417,7 @@ RunnerSummary run(const RunnerOptions& opt) {
   auto worker = [&](int w) {
     store::Store local(o.db);  // one connection per worker thread
     const std::string me = owner + "/" + std::to_string(w);
-    while (!stop) {
+    while (!stop && !stop_requested()) {
       const auto id = local.claim(spec.name, me, store::now_seconds(), o.stale_s, o.rerun_failed, o.max_attempts, &job_ids);
       if (!id) break;
       const Job& j = *by_id.at(*id);
@@ -429,6 +454,12 @@ RunnerSummary run(const RunnerOptions& opt) {
       hb.join();
       std::lock_guard<std::mutex> lk(mu);
       ++sum.ran;
+      if (stop_requested() && !(rc == 0 && folder_done(j))) {
+        // Stopped by the user, not failed: pending again, the attempt not counted.
+        local.release(*id, std::string("stopped by ") + (stop_signal() == SIGINT ? "SIGINT" : "SIGTERM") + "; resumes at the next sweep run");
+        ++stopped;
+        continue;
+      }
       if (rc == 0 && folder_done(j)) {
         local.import_run(*id, run_dir(j));
         bar.advance();
@@ -453,6 +484,15 @@ RunnerSummary run(const RunnerOptions& opt) {
   for (int w = 0; w < std::min<int>(o.jobs, int(jobs.size())); ++w) pool.emplace_back(worker, w);
   for (auto& t : pool) t.join();
   bar.finish();
+  if (stop_requested()) {
+    int done_now = 0;
+    for (const auto& j : jobs) {
+      const auto r = db.run(j.experiment.run_id);
+      done_now += r && r->state == "done";
+    }
+    throw Interrupted(stop_signal(), "sweep " + spec.name + ": " + std::to_string(done_now) + " of " + std::to_string(jobs.size()) +
+                                         " runs done, " + std::to_string(stopped) + " stopped and pending again; run it again to resume");
+  }
   sum.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   struct rusage ru{};
   ::getrusage(RUSAGE_CHILDREN, &ru);
@@ -476,10 +516,31 @@ RunnerSummary run(const RunnerOptions& opt) {
   return sum;
 }
 
+namespace {
+
+// An #SBATCH line is read by sbatch, not by the shell, so its value cannot be quoted: a value with a line
+// break (or any control character) would end the directive and start a shell line of the script. Refused.
+void check_directive(const std::string& what, const std::string& value) {
+  for (const char ch : value) {
+    const auto c = static_cast<unsigned char>(ch);
+    if (c < 0x20 || c == 0x7f)
+      throw InputError(what + ": '" + one_line(value) + "' holds a control character (a line break?); an #SBATCH line cannot carry it");
+  }
+}
+
+}  // namespace
+
 SubmitResult submit(const RunnerOptions& o, const SubmitOptions& so, std::ostream& out) {
-  store::Store db(o.db);
+  check_directive("--partition", so.partition);
+  check_directive("--time", so.time_limit);
+  check_directive("--mem", so.mem);
+  for (const auto& a : so.sbatch_args) check_directive("--sbatch-arg", a);
+  check_directive("the working folder", fs::current_path().string());
+  check_directive("--out", fs::absolute(so.out_dir).string());
   SweepSpec spec;
-  const auto jobs = register_jobs(o, db, spec);
+  const auto jobs = load_jobs(o, spec);
+  store::Store db(o.db);
+  register_jobs(o, db, spec, jobs);
   SubmitResult res;
   for (const auto& j : jobs) {
     const auto r = db.run(j.experiment.run_id);
@@ -543,9 +604,10 @@ CollectSummary collect(const RunnerOptions& opt, std::ostream& out, const std::s
   if (o.executable.empty()) o.executable = "/proc/self/exe";
   CollectSummary sum;
   if (o.reevaluate) reevaluate(o, out, sum);
-  store::Store db(o.db);
   SweepSpec spec;
-  const auto jobs = register_jobs(o, db, spec, true);  // imports finished folders, again if already done
+  const auto jobs = load_jobs(o, spec);
+  store::Store db(o.db);
+  register_jobs(o, db, spec, jobs, true);  // imports finished folders, again if already done
   const auto subs = db.submissions(spec.name);
   // The jobs SLURM still knows (array tasks are listed with their own job ids and as <array>_<task>).
   // squeue is asked only when something here came from SLURM.

@@ -30,6 +30,9 @@ struct RunnerOptions {
   // run: a done run counts as done only for the code version running now (provenance.hpp); a result of
   // another version is kept in the store, its folder moved to <run id>.code-<version>, and the run retrained.
   bool rerun_on_new_code = false;
+  // A spec whose name another spec file registered in the store is refused (its rows would silently be
+  // replaced); true lets this file take the name over.
+  bool take_over_name = false;
 };
 
 struct RunnerSummary {

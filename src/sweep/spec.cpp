@@ -3,8 +3,12 @@
 #include <yaml-cpp/yaml.h>
 
 #include <algorithm>
+#include <cstdio>
+#include <map>
 #include <set>
 
+#include "core/config/schema.hpp"
+#include "core/config/yaml_guard.hpp"
 #include "core/error.hpp"
 #include "core/fs.hpp"
 #include "core/strings.hpp"
@@ -27,18 +31,10 @@ json to_json(const YAML::Node& n) {
   if (n.IsScalar()) {
     const std::string s = n.Scalar();
     if (n.Tag() == "!") return s;  // quoted
-    try {
-      std::size_t pos;
-      const long long v = std::stoll(s, &pos);
-      if (pos == s.size()) return v;
-    } catch (...) {
-    }
-    try {
-      std::size_t pos;
-      const double v = std::stod(s, &pos);
-      if (pos == s.size()) return v;
-    } catch (...) {
-    }
+    // The config reader's number syntax (decimal only: no hex float, no "inf"), so a spec and a config agree
+    // on what a number is.
+    if (std::int64_t i = 0; config::parse_number(s, i)) return i;
+    if (double d = 0; config::parse_number(s, d)) return d;
     if (s == "true" || s == "false") return s == "true";
     if (s == "null" || s == "~") return nullptr;
     return s;
@@ -132,22 +128,25 @@ SweepSpec read_sweep(const fs::path& file) {
 static SweepSpec read_sweep_checked(const fs::path& file) {
   if (!fs::exists(file)) throw InputError(file.string() + ": no such sweep spec");
   if (fs::is_directory(file)) throw InputError(file.string() + ": a folder, not a sweep spec");
-  const std::string text = read_file(file);
+  const std::string text = read_file(file, config::kMaxYamlBytes);
   if (const auto bad = find_invalid_utf8(text)) {
     const int line = 1 + int(std::count(text.begin(), text.begin() + std::ptrdiff_t(*bad), '\n'));
     throw InputError(file.string() + ":" + std::to_string(line) + ": invalid UTF-8 at byte " + std::to_string(*bad));
   }
-  YAML::Node root;
-  try {
-    root = YAML::Load(text);
-  } catch (const YAML::Exception& e) {
-    throw InputError(file.string() + ":" + std::to_string(e.mark.line + 1) + ": YAML syntax error: " + e.msg);
-  }
+  // One document, no NUL, bounded size, depth and alias expansion, no duplicate key (yaml_guard.hpp).
+  const YAML::Node root = config::load_yaml_guarded(text, file.string(), true);
   if (!root.IsMap()) throw InputError(file.string() + ": a sweep spec is a mapping");
   check_keys(file, root, "", {"name", "title", "base", "overrides", "axes", "seeds", "exclude", "report"});
   SweepSpec s;
   s.file = file;
+  if (root["name"] && !root["name"].IsScalar()) fail(file, root["name"], "name", "expected a name");
   s.name = root["name"] ? root["name"].as<std::string>() : file.stem().string();
+  // The name becomes file names (lock, report, figures, SLURM folder) and a SLURM job name: one rule for all.
+  if (const std::string why = name_problem(s.name); !why.empty()) {
+    const std::string shown = one_line(s.name.substr(0, 120));
+    if (root["name"]) fail(file, root["name"], "name", "'" + shown + "' is not a valid sweep name: it " + why);
+    fail(file, root, "name", "the file's stem '" + shown + "' is not a valid sweep name (it " + why + "); set name:");
+  }
   s.title = root["title"] ? root["title"].as<std::string>() : s.name;
   if (!root["base"]) fail(file, root, "base", "missing (the experiment config every job starts from)");
   s.base = (file.parent_path() / root["base"].as<std::string>()).lexically_normal();
@@ -159,10 +158,15 @@ static SweepSpec read_sweep_checked(const fs::path& file) {
   if (root["seeds"]) {
     const auto& n = root["seeds"];
     if (!n.IsSequence() || n.size() == 0) fail(file, n, "seeds", "expected a non-empty list of integers");
+    if (n.size() > kMaxSeeds) fail(file, n, "seeds", std::to_string(n.size()) + " seeds, more than the " + std::to_string(kMaxSeeds) + " a sweep may list");
     s.seeds.clear();
+    std::set<std::int64_t> seen;
     for (const auto& e : n) {
-      const json v = to_json(e);
-      if (!v.is_number_integer() || v.get<std::int64_t>() < 0) fail(file, e, "seeds", "'" + e.Scalar() + "' is not a seed");
+      const json v = e.IsScalar() ? to_json(e) : json();
+      // Seeds are stored as 32-bit integers: 2^32 was once stored as seed 0.
+      if (!v.is_number_integer() || v.get<std::int64_t>() < 0 || v.get<std::int64_t>() > kMaxSeed)
+        fail(file, e, "seeds", "'" + (e.IsScalar() ? one_line(e.Scalar()) : std::string("a non-scalar")) + "' is not a seed (an integer in [0, " + std::to_string(kMaxSeed) + "])");
+      if (!seen.insert(v.get<std::int64_t>()).second) fail(file, e, "seeds", "seed " + std::to_string(v.get<std::int64_t>()) + " is listed twice");
       s.seeds.push_back(v.get<std::int64_t>());
     }
   }
@@ -270,7 +274,23 @@ static std::vector<Job> expand_checked(const SweepSpec& spec) {
     json reference = json::object();
   };
   std::vector<Row> rows{{spec.overrides, {}, json::object()}};
+  const long double seeds = (long double)std::max<std::size_t>(1, spec.seeds.size());
   for (const auto& ax : spec.axes) {
+    // The size of the next row set, counted before it is built: a grid of 10 keys x 100 values once hung
+    // `sweep plan` instead of being refused.
+    long double factor = 1;
+    if (ax.kind == "variants") factor = (long double)ax.variants.size();
+    else if (ax.kind == "zip") factor = (long double)ax.values[0].size();
+    else
+      for (const auto& v : ax.values) factor *= (long double)v.size();
+    long double projected = 0;
+    for (const auto& r : rows) projected += matches(r.assignment, ax.when) ? factor : 1;
+    if (projected * seeds > (long double)kMaxJobs) {
+      char count[64];
+      std::snprintf(count, sizeof count, "%.4Lg", projected * seeds);
+      throw InputError(spec.file.string() + ": axes: the sweep expands to " + count + " jobs (rows x seeds), more than the " +
+                       std::to_string(kMaxJobs) + " a sweep may hold; split it into several specs");
+    }
     std::vector<Row> next;
     for (const auto& r : rows) {
       if (!matches(r.assignment, ax.when)) {
@@ -357,6 +377,16 @@ static std::vector<Job> expand_checked(const SweepSpec& spec) {
     report::parse_claims(spec.report, labels);
   } catch (const InputError& e) {
     throw InputError(spec.file.string() + ": " + e.what());
+  }
+  // Two jobs of one run (the same config and seed) would train once and be reported twice: a repeated axis
+  // value or a row that a later axis sets back to another row's values.
+  std::map<std::string, const Job*> by_run;
+  for (const auto& j : jobs) {
+    auto [it, fresh] = by_run.emplace(j.experiment.run_id, &j);
+    if (!fresh)
+      throw InputError(spec.file.string() + ": axes: rows '" + it->second->label + "' and '" + j.label + "' (seed " +
+                       std::to_string(j.seed) + ") are the same run " + j.experiment.run_id.substr(0, 12) +
+                       " (a repeated axis value, or axes that set the same keys to the same values)");
   }
   return jobs;
 }

@@ -13,6 +13,12 @@
 
 namespace motionlab::sweep {
 
+// Limits (docs/reliability.md, "Limits"): jobs a spec may expand to (refused with the count before the
+// rows are built), seeds it may list, and the largest seed (seeds are stored as 32-bit integers).
+constexpr std::size_t kMaxJobs = 20000;
+constexpr std::size_t kMaxSeeds = 1000;
+constexpr std::int64_t kMaxSeed = 2147483647;
+
 struct Axis {
   std::string kind;  // grid | zip | variants
   std::vector<std::string> keys;                            // grid / zip

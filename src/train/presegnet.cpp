@@ -173,7 +173,10 @@ void reuse_stage1(const Context& c, const json& identity, const json& rec, model
   // The temp name is write_file_atomic's, whose leftovers a killed run's next attempt removes.
   const fs::path best = run.dir / "checkpoints" / "presegnet_best.pt";
   const fs::path tmp = run.dir / "checkpoints" / (".presegnet_best.pt.tmp" + std::to_string(::getpid()) + "_0");
-  fs::copy_file(dir / "presegnet_best.pt", tmp, fs::copy_options::overwrite_existing);
+  // Removed first, then created exclusively (copy_file without overwrite opens with O_EXCL): a link planted
+  // at the temp name is not followed.
+  fs::remove(tmp);
+  fs::copy_file(dir / "presegnet_best.pt", tmp);
   fs::rename(tmp, best);
   const fs::path log = run.dir / "train.jsonl";
   drop_lines_from(log, "presegnet", 1);

@@ -1,7 +1,9 @@
 #include "train/stage.hpp"
 
+#include <fcntl.h>
 #include <spdlog/spdlog.h>
 #include <torch/torch.h>
+#include <unistd.h>
 
 #include <chrono>
 #include <cerrno>
@@ -14,6 +16,7 @@
 #include <random>
 
 #include "core/error.hpp"
+#include "core/signals.hpp"
 #include "core/fs.hpp"
 #include "core/progress.hpp"
 #include "core/torch_compat.hpp"
@@ -35,10 +38,22 @@ json StageTimes::to_json() const {
 void write_status(const fs::path& dir, const json& status) { write_file_atomic(dir / "status.json", status.dump(2) + "\n"); }
 
 void append_line(const fs::path& p, const json& j) {
-  std::ofstream f(p, std::ios::app);
-  f << j.dump() << "\n";
-  f.flush();
-  if (!f) throw RuntimeFailure(p.string() + ": write failed (" + std::strerror(errno) + ")");
+  // O_NOFOLLOW: a link planted at the log's name is not followed (docs/reliability.md, hostile input).
+  const int fd = ::open(p.c_str(), O_WRONLY | O_APPEND | O_CREAT | O_NOFOLLOW | O_CLOEXEC, 0644);
+  if (fd < 0) throw RuntimeFailure(p.string() + ": cannot open for writing (" + std::strerror(errno) + ")");
+  const std::string line = j.dump() + "\n";
+  std::size_t done = 0;
+  while (done < line.size()) {
+    const ssize_t n = ::write(fd, line.data() + done, line.size() - done);
+    if (n < 0 && errno == EINTR) continue;
+    if (n <= 0) {
+      const std::string why = std::strerror(errno);
+      ::close(fd);
+      throw RuntimeFailure(p.string() + ": write failed (" + why + ")");
+    }
+    done += std::size_t(n);
+  }
+  if (::close(fd) != 0) throw RuntimeFailure(p.string() + ": write failed (" + std::strerror(errno) + ")");
 }
 
 void copy_weights(model::NetworkImpl& from, model::NetworkImpl& to) {
@@ -242,6 +257,13 @@ bool run_stage(const Context& c, model::Network net, const StageSpec& st, const 
     // Prefetch: the next batch is assembled on a worker while this one trains.
     std::future<Batch> next = std::async(std::launch::async, st.make, batches[0], epoch);
     for (std::size_t bi = 0; bi < batches.size(); ++bi) {
+      // SIGTERM / SIGINT: stop between batches; the last epoch's checkpoint stays, and the same command
+      // resumes from it (the run folder's lock goes with the process).
+      if (stop_requested()) {
+        next.wait();
+        throw_if_stopped(dir.string() + ": " + st.name + " epoch " + std::to_string(epoch) + " batch " + std::to_string(bi) +
+                         "; the run resumes from its last finished epoch when trained again");
+      }
       const auto w0 = std::chrono::steady_clock::now();
       Batch batch = next.get();
       times.data += std::chrono::duration<double>(std::chrono::steady_clock::now() - w0).count();

@@ -6,6 +6,8 @@
 //   - leave the sandbox exactly as it was: no file or folder created (no empty results database, no empty
 //     report folder), none changed or removed (earlier results untouched).
 #include <gtest/gtest.h>
+#include <sys/stat.h>
+#include <unistd.h>
 
 #include <cmath>
 #include <fstream>
@@ -31,6 +33,7 @@ std::map<std::string, std::string> snapshot(const fs::path& root) {
   for (auto it = fs::recursive_directory_iterator(root); it != fs::recursive_directory_iterator(); ++it) {
     const auto rel = fs::relative(it->path(), root).string();
     if (it->is_symlink()) out[rel] = "link:" + fs::read_symlink(it->path()).string();
+    else if (!it->is_directory() && !it->is_regular_file()) out[rel] = "special";  // the FIFOs of the hostile cases
     else if (it->is_directory()) out[rel] = "dir";
     else if (it->file_size() > (1 << 16))  // large inputs (checkpoints): size and modification time
       out[rel] = std::to_string(it->file_size()) + "@" + std::to_string(it->last_write_time().time_since_epoch().count());
@@ -174,6 +177,111 @@ class BadInput : public ::testing::Test {
       k[5]["ego_pose_token"] = "no-such-pose-token";
       write_file_atomic(t / "ds_dangling/v1.0-synth/sample_data.json", k.dump());
     }
+    // ---- Hostile input (issue 38): names that would become paths or shell lines, duplicates, limits,
+    // files that are no regular files, crashes of damaged formats.
+    const std::string good_base = "base: " + (t / "good.yaml").string() + "\n";
+    d.write("spec_name_newline.yaml", "name: \"a\\ntouch INJECTED\"\n" + good_base);
+    d.write("spec_name_dotdot.yaml", "name: ../../escaped\n" + good_base);
+    d.write("spec_name_slash.yaml", "name: a/b\n" + good_base);
+    d.write("spec_name_hidden.yaml", "name: .hidden\n" + good_base);
+    d.write("spec_name_map.yaml", "name: {a: 1}\n" + good_base);
+    d.write("bad stem.yaml", good_base);
+    d.write("spec_taken_a.yaml", "name: taken\n" + good_base);
+    d.write("spec_taken_b.yaml", "name: taken\n" + good_base);
+    {
+      store::Store db(t / "results/motionlab.sqlite");
+      db.upsert_sweep("taken", nlohmann::json{{"name", "taken"}, {"file", (t / "spec_taken_a.yaml").string()}});
+    }
+    fs::remove(t / "results/motionlab.sqlite-wal");
+    fs::remove(t / "results/motionlab.sqlite-shm");
+    d.write("spec_seed_2e32.yaml", "name: s\n" + good_base + "seeds: [4294967296, 1]\n");
+    d.write("spec_seed_twice.yaml", "name: s\n" + good_base + "seeds: [0, 1, 0]\n");
+    d.write("spec_key_twice.yaml", "name: s\n" + good_base + "seeds: [0]\nseeds: [1]\n");
+    d.write("spec_axis_twice.yaml", "name: s\n" + good_base +
+                                        "axes:\n  - grid: {train.epochs: [1, 2]}\n  - grid: {train.epochs: [1, 2]}\n");
+    d.write("spec_two_docs.yaml", "name: s\n" + good_base + "---\nname: t\n");
+    d.write("two_docs.yaml", "base: " + tiny + "\n---\ntrain: {epochs: 3}\n");
+    d.write("hex_float.yaml", "base: " + tiny + "\ntrain: {lr: 0x1p-10}\n");
+    d.write("seed_2e32.yaml", "base: " + tiny + "\nseed: 4294967296\n");
+    {
+      for (int i = 0; i < 2000; ++i) d.write("chain/c" + std::to_string(i) + ".yaml", i + 1 < 2000 ? "base: c" + std::to_string(i + 1) + ".yaml\n" : "seed: 1\n");
+    }
+    {  // 9 levels of 10 aliases: 10^9 nodes when expanded
+      std::string bomb = "a0: &a0 [x, x, x, x, x, x, x, x, x, x]\n";
+      for (int i = 1; i < 9; ++i) {
+        bomb += "a" + std::to_string(i) + ": &a" + std::to_string(i) + " [";
+        for (int k = 0; k < 10; ++k) bomb += (k ? ", *a" : "*a") + std::to_string(i - 1);
+        bomb += "]\n";
+      }
+      d.write("alias_bomb.yaml", "base: " + tiny + "\n" + bomb);
+      d.write("spec_alias_bomb.yaml", "name: s\n" + good_base + "report:\n  notes:\n" + [&] {
+        std::string indented;
+        for (const auto& line : split(bomb, '\n'))
+          if (!line.empty()) indented += "    " + line + "\n";
+        return indented;
+      }());
+    }
+    {
+      std::string grid = "name: s\n" + good_base + "axes:\n  - grid:\n";
+      for (int k = 0; k < 10; ++k) {
+        grid += "      k" + std::to_string(k) + ": [";
+        for (int v = 0; v < 100; ++v) grid += (v ? ", " : "") + std::to_string(v);
+        grid += "]\n";
+      }
+      d.write("spec_huge_grid.yaml", grid);
+      std::string many = "name: s\n" + good_base + "seeds: [";
+      for (int v = 0; v < 1001; ++v) many += (v ? ", " : "") + std::to_string(v);
+      d.write("spec_many_seeds.yaml", many + "]\n");
+      std::string million = "name: s\n" + good_base + "seeds: [";
+      for (int v = 0; v < 1000000; ++v) million += (v ? "," : "") + std::to_string(v);
+      d.write("spec_million_seeds.yaml", million + "]\n");
+      std::string deep = "base: " + tiny + "\nnotes: ";
+      for (int k = 0; k < 100; ++k) deep += "[";
+      for (int k = 0; k < 100; ++k) deep += "]";
+      d.write("deep.yaml", deep + "\n");
+    }
+    {
+      std::string nb = std::string("base: ") + tiny + "\ntrain: {epochs: 3}\n";
+      nb.insert(nb.size() - 2, 1, '\0');
+      d.write("nul_byte.yaml", nb);
+    }
+    d.write("nul_key.yaml", "base: " + tiny + "\n\"tra\\0in\": {epochs: 3}\n");
+    if (::mkfifo((t / "fifo.yaml").c_str(), 0644) != 0 || ::mkfifo((t / "fifo.pcd.bin").c_str(), 0644) != 0) std::abort();
+    d.write("fifo_base.yaml", "base: fifo.yaml\n");
+    d.write("devzero_base.yaml", "base: /dev/zero\n");
+    {  // a sparse .npy whose header claims 1 TiB of uint8 (the file is that large, its blocks are not)
+      std::string head = serialize_npy(NpyArray::zeros(DType::kUInt8, {0}));
+      const std::string shape = "(1099511627776,)";
+      const auto at = head.find("(0,)");
+      head.replace(at, 4, shape);
+      head.resize(head.size() - (shape.size() - 4));  // keep the header length: trim padding
+      head.back() = '\n';
+      d.write("sparse.npy", head);
+      if (::truncate((t / "sparse.npy").c_str(), (off_t(1) << 40) + off_t(head.size())) != 0) std::abort();
+    }
+    {  // a stored zip whose one entry's local-header offset (zip64) is 2^64 - 16: "negative"
+      std::string z;
+      auto u16 = [&](std::uint16_t v) { z.append(reinterpret_cast<const char*>(&v), 2); };
+      auto u32 = [&](std::uint32_t v) { z.append(reinterpret_cast<const char*>(&v), 4); };
+      auto u64 = [&](std::uint64_t v) { z.append(reinterpret_cast<const char*>(&v), 8); };
+      const std::string name = "archive/data.pkl";
+      const std::size_t cd = z.size();
+      u32(0x02014b50), u16(45), u16(45), u16(0), u16(0), u16(0), u16(0), u32(0), u32(4), u32(4);
+      u16(std::uint16_t(name.size())), u16(12), u16(0), u16(0), u16(0), u32(0), u32(0xFFFFFFFFu);
+      z += name;
+      u16(0x0001), u16(8), u64(std::uint64_t(0) - 16);
+      const std::size_t cd_size = z.size() - cd;
+      u32(0x06054b50), u16(0), u16(0), u16(1), u16(1), u32(std::uint32_t(cd_size)), u32(std::uint32_t(cd)), u16(0);
+      d.write("negative_offset.pth", z);
+    }
+    {  // a store whose schema version is negative
+      store::create_database_at_schema(t / "negative.sqlite", store::kSchemaVersion);
+      std::fstream f(t / "negative.sqlite", std::ios::in | std::ios::out | std::ios::binary);
+      f.seekp(60);
+      const char v[4] = {char(0xFF), char(0xFF), char(0xFF), char(0xFB)};  // -5
+      f.write(v, 4);
+    }
+    fs::create_directories(t / "out_folder");
   }
   static void TearDownTestSuite() {
     delete dir_;
@@ -282,6 +390,82 @@ std::vector<Case> catalogue() {
       {"synth into a non-empty folder", {"data", "synth", "--out", "{T}/loss_in", "--profile", "tiny"}, 2, {"loss_in"}},
       {"train from a missing cache", {"train", "{T}/good.yaml", "--cache", "{T}/no_cache"}, 2, {"no_cache"}},
       {"train with a bad override", {"train", "{T}/good.yaml", "train.lr=fast"}, 2, {"train.lr", "fast"}},
+      // Hostile input (issue 38). Names that become paths or shell words.
+      {"sweep name with a line break", {"sweep", "plan", "{T}/spec_name_newline.yaml"}, 2, {"spec_name_newline.yaml:1", "name", "\\n"}},
+      {"sweep name with ../ (submit)", {"sweep", "submit", "{T}/spec_name_dotdot.yaml", "--dry-run", "--out", "{T}/slurm"}, 2,
+       {"spec_name_dotdot.yaml", "name", "'/'"}},
+      {"sweep name with a slash (run)", {"sweep", "run", "{T}/spec_name_slash.yaml"}, 2, {"spec_name_slash.yaml", "name"}},
+      {"sweep name of a hidden file", {"sweep", "plan", "{T}/spec_name_hidden.yaml"}, 2, {"spec_name_hidden.yaml", "start with a letter"}},
+      {"sweep name that is a mapping", {"sweep", "plan", "{T}/spec_name_map.yaml"}, 2, {"spec_name_map.yaml", "name"}},
+      {"sweep named by an invalid file stem", {"sweep", "plan", "{T}/bad stem.yaml"}, 2, {"bad stem.yaml", "set name:"}},
+      {"report of a sweep name with ../", {"report", "--sweep", "../x"}, 2, {"--sweep", "../x"}},
+      {"synthetic dataset version with ../", {"data", "synth", "--out", "{T}/new_ds", "--profile", "tiny", "--version", "../v"}, 2,
+       {"--version", "../v"}},
+      {"SLURM partition with a line break",
+       {"sweep", "submit", "{T}/spec_ok.yaml", "--dry-run", "--out", "{T}/slurm", "--partition", "gpu\ntouch INJECTED"}, 2,
+       {"--partition", "control character"}},
+      {"extra #SBATCH line with a line break",
+       {"sweep", "submit", "{T}/spec_ok.yaml", "--dry-run", "--out", "{T}/slurm", "--sbatch-arg", "--qos=x\nrm -rf ~"}, 2,
+       {"--sbatch-arg"}},
+      // Silent data loss or corruption.
+      {"a second spec file under a recorded sweep's name", {"sweep", "plan", "{T}/spec_taken_b.yaml"}, 2,
+       {"spec_taken_b.yaml", "spec_taken_a.yaml", "taken", "--take-over-name"}},
+      {"a seed of 2^32", {"sweep", "plan", "{T}/spec_seed_2e32.yaml"}, 2, {"spec_seed_2e32.yaml:3", "seeds", "4294967296"}},
+      {"a config seed of 2^32", {"config", "show", "{T}/seed_2e32.yaml"}, 2, {"seed_2e32.yaml:2", "seed"}},
+      {"a seed listed twice", {"sweep", "plan", "{T}/spec_seed_twice.yaml"}, 2, {"spec_seed_twice.yaml", "listed twice"}},
+      // Silently accepted mistakes.
+      {"a repeated top-level key in a spec", {"sweep", "plan", "{T}/spec_key_twice.yaml"}, 2, {"spec_key_twice.yaml:4", "seeds", "duplicate key"}},
+      {"a repeated axis", {"sweep", "plan", "{T}/spec_axis_twice.yaml"}, 2, {"spec_axis_twice.yaml", "same run"}},
+      {"a second YAML document in a spec", {"sweep", "plan", "{T}/spec_two_docs.yaml"}, 2, {"spec_two_docs.yaml", "second YAML document"}},
+      {"a second YAML document in a config", {"config", "show", "{T}/two_docs.yaml"}, 2, {"two_docs.yaml", "second YAML document"}},
+      {"a hexadecimal float", {"config", "show", "{T}/hex_float.yaml"}, 2, {"hex_float.yaml:2", "train.lr", "0x1p-10"}},
+      {"a hexadecimal float override", {"config", "show", "{T}/good.yaml", "train.lr=0x1p-10"}, 2, {"train.lr", "0x1p-10"}},
+      {"ground distance NaN", {"data", "ground", "--points", "{T}/good.pcd.bin", "--out", "{T}/m.npy", "--distance", "nan"}, 2,
+       {"--distance", "data.ground.distance"}},
+      {"ground candidate height Inf",
+       {"data", "ground", "--points", "{T}/good.pcd.bin", "--out", "{T}/m.npy", "--candidate-max-z", "inf"}, 2, {"--candidate-max-z"}},
+      {"ground iterations out of the key's range",
+       {"data", "ground", "--points", "{T}/good.pcd.bin", "--out", "{T}/m.npy", "--iterations", "0"}, 2, {"--iterations"}},
+      // Crashes.
+      {"a 2,000-deep base chain", {"config", "show", "{T}/chain/c0.yaml"}, 2, {"base", "deeper than 32"}},
+      {"a checkpoint zip entry at a negative offset",
+       {"model", "import", "--from", "{T}/negative_offset.pth", "--model", "weakmotionnet", "--out", "{T}/x.ckpt"}, 2,
+       {"negative_offset.pth"}},
+      {"a store of a negative schema version", {"report", "--db", "{T}/negative.sqlite"}, 2, {"negative.sqlite", "schema version -5"}},
+      {"ground with 100,000 threads", {"data", "ground", "--points", "{T}/good.pcd.bin", "--out", "{T}/m.npy", "--threads", "100000"}, 2,
+       {"--threads", "100000"}},
+      // Hangs and unbounded memory.
+      {"a YAML alias bomb in a config", {"config", "show", "{T}/alias_bomb.yaml"}, 2, {"alias_bomb.yaml", "alias"}},
+      {"a YAML alias bomb in a spec", {"sweep", "plan", "{T}/spec_alias_bomb.yaml"}, 2, {"spec_alias_bomb.yaml", "alias"}},
+      {"a grid of 10 axes x 100 values", {"sweep", "plan", "{T}/spec_huge_grid.yaml"}, 2, {"spec_huge_grid.yaml", "1e+20 jobs"}},
+      {"1,001 seeds", {"sweep", "plan", "{T}/spec_many_seeds.yaml"}, 2, {"spec_many_seeds.yaml", "1001 seeds"}},
+      {"a million seeds (a spec over the size limit)", {"sweep", "plan", "{T}/spec_million_seeds.yaml"}, 2,
+       {"spec_million_seeds.yaml", "MiB"}},
+      {"YAML nested 100 deep", {"config", "show", "{T}/deep.yaml"}, 2, {"deep.yaml"}},
+      {"a FIFO as a config base", {"config", "show", "{T}/fifo_base.yaml"}, 2, {"fifo.yaml", "FIFO"}},
+      {"a FIFO as a config", {"config", "show", "{T}/fifo.yaml"}, 2, {"fifo.yaml", "FIFO"}},
+      {"a FIFO as a point file", {"data", "ground", "--points", "{T}/fifo.pcd.bin", "--out", "{T}/m.npy"}, 2, {"fifo.pcd.bin", "FIFO"}},
+      {"/dev/zero as a config base", {"config", "show", "{T}/devzero_base.yaml"}, 2, {"/dev/zero", "character device"}},
+      {"/dev/zero as a point file", {"data", "ground", "--points", "/dev/zero", "--out", "{T}/m.npy", "--fields", "5"}, 2,
+       {"/dev/zero", "character device"}},
+      {"a sparse .npy claiming 1 TiB",
+       {"data", "ground", "--points", "{T}/good.pcd.bin", "--out", "{T}/m.npy", "--metrics", "{T}/sparse.npy"}, 2,
+       {"sparse.npy", "larger than"}},
+      // Messages.
+      {"a NUL byte in YAML", {"config", "show", "{T}/nul_byte.yaml"}, 2, {"nul_byte.yaml:2", "NUL byte"}},
+      {"a NUL escape in a key", {"config", "show", "{T}/nul_key.yaml"}, 2, {"nul_key.yaml", "NUL"}},
+      {"a path argument that is no UTF-8", {"config", "show", "{T}/\xff\xfe.yaml"}, 2, {"argument 3", "UTF-8"}},
+      {"100,000 threads per job", {"sweep", "run", "{T}/spec_ok.yaml", "--db", "{T}/fresh/motionlab.sqlite", "--threads-per-job", "100000"},
+       2, {"--threads-per-job"}},
+      {"loss eval with a folder for --out", {"loss", "eval", "--loss", "rccd", "--inputs", "{T}/loss_in", "--out", "{T}/out_folder"}, 2,
+       {"--out", "out_folder", "directory"}},
+      {"eval metrics with a folder for --out", {"eval", "metrics", "--inputs", "{T}/eval_nan", "--out", "{T}/out_folder"}, 2,
+       {"--out", "out_folder"}},
+      {"plan of a missing spec creates no store", {"sweep", "plan", "{T}/none.yaml", "--db", "{T}/fresh/motionlab.sqlite"}, 2, {"none.yaml"}},
+      {"plan of a spec with a missing base creates no store",
+       {"sweep", "plan", "{T}/spec_missing_base.yaml", "--db", "{T}/fresh/motionlab.sqlite"}, 2, {"nowhere.yaml"}},
+      {"status of a hostile spec creates no store", {"sweep", "status", "{T}/spec_name_slash.yaml", "--db", "{T}/fresh/motionlab.sqlite"},
+       2, {"name"}},
   };
 }
 
@@ -296,7 +480,7 @@ std::string substitute(std::string s, const fs::path& t) {
 
 TEST_F(BadInput, EveryCaseIsOneLineNamingTheFileAndFieldAndLeavesNothingBehind) {
   const auto cases = catalogue();
-  EXPECT_GE(cases.size(), 40u);
+  EXPECT_GE(cases.size(), 110u);  // 67 before the hostile-input cases of issue 38
   std::printf("%zu bad-input cases\n", cases.size());
   const fs::path t = dir_->path();
   for (const auto& c : cases) {

@@ -35,17 +35,17 @@ struct GroundConfig {
     v("method", method, Rule().one_of(geometry::ground_segmenters().names()).added_later("ransac").doc("ground segmenter (motionlab list ground)"));
     v("distance", distance, Rule().greater_than(0).at_most(10).added_later(0.4).doc("inlier distance to the plane, m"));
     v("iterations", iterations, Rule().between(1, 1000000).added_later(2000).doc("RANSAC iterations"));
-    v("candidate_max_z", candidate_max_z, Rule().added_later(-1.0).doc("RANSAC candidates lie below this height (sensor frame), m"));
+    v("candidate_max_z", candidate_max_z, Rule().between(-100, 100).added_later(-1.0).doc("RANSAC candidates lie below this height (sensor frame), m"));
     v("max_angle_deg", max_angle_deg, Rule().between(0, 90).added_later(10.0).doc("largest tilt of the RANSAC plane, degrees"));
     v("refit", refit, Rule().between(0, 100).added_later(3).doc("least-squares refits of the RANSAC plane to its inliers (0 = none)"));
-    v("fit_x_range", fit_x_range, Rule().strictly_increasing().added_later(nlohmann::json::array({-32.0, 32.0})).doc("RANSAC candidates: x box, m"));
-    v("fit_y_range", fit_y_range, Rule().strictly_increasing().added_later(nlohmann::json::array({-32.0, 32.0})).doc("RANSAC candidates: y box, m"));
-    v("fit_z_range", fit_z_range, Rule().strictly_increasing().added_later(nlohmann::json::array({-3.0, 2.0})).doc("RANSAC candidates: z box, m"));
+    v("fit_x_range", fit_x_range, Rule().between(-1000, 1000).strictly_increasing().added_later(nlohmann::json::array({-32.0, 32.0})).doc("RANSAC candidates: x box, m"));
+    v("fit_y_range", fit_y_range, Rule().between(-1000, 1000).strictly_increasing().added_later(nlohmann::json::array({-32.0, 32.0})).doc("RANSAC candidates: y box, m"));
+    v("fit_z_range", fit_z_range, Rule().between(-1000, 1000).strictly_increasing().added_later(nlohmann::json::array({-3.0, 2.0})).doc("RANSAC candidates: z box, m"));
     v("crop", crop, Rule().added_later(false).doc("points outside the fit box are never ground (else every point is labelled)"));
     v("zone_distance", zone_distance, Rule().greater_than(0).at_most(10).added_later(0.125).doc("zones: inlier distance to a bin's plane, m"));
     v("zone_seed", zone_seed, Rule().greater_than(0).at_most(10).added_later(0.3).doc("zones: seed band above a bin's lowest points, m"));
     v("zone_max_tilt_deg", zone_max_tilt_deg, Rule().between(0, 90).added_later(30.0).doc("zones: largest tilt of a bin's plane, degrees"));
-    v("zone_max_elevation", zone_max_elevation, Rule().greater_than(0).added_later(0.6).doc("zones: largest height of a bin's plane off the RANSAC prior, m"));
+    v("zone_max_elevation", zone_max_elevation, Rule().greater_than(0).at_most(100).added_later(0.6).doc("zones: largest height of a bin's plane off the RANSAC prior, m"));
     v("zone_min_points", zone_min_points, Rule().between(3, 1000000).added_later(10).doc("zones: fewest points a bin fits a plane to"));
   }
 };
@@ -72,9 +72,9 @@ struct DataConfig {
   void visit(V& v) {
     v("dataset", dataset, Rule().doc("nuScenes-format dataroot (real or synthetic)"));
     v("version", version, Rule().doc("table folder name, e.g. v1.0-trainval, v1.0-mini, v1.0-synth"));
-    v("x_range", x_range, Rule().strictly_increasing().doc("BEV crop along x, metres (strict bounds)"));
-    v("y_range", y_range, Rule().strictly_increasing().doc("BEV crop along y, metres (strict bounds)"));
-    v("z_range", z_range, Rule().strictly_increasing().doc("height crop, metres (strict bounds)"));
+    v("x_range", x_range, Rule().between(-1000, 1000).strictly_increasing().doc("BEV crop along x, metres (strict bounds)"));
+    v("y_range", y_range, Rule().between(-1000, 1000).strictly_increasing().doc("BEV crop along y, metres (strict bounds)"));
+    v("z_range", z_range, Rule().between(-1000, 1000).strictly_increasing().doc("height crop, metres (strict bounds)"));
     v("voxel_size", voxel_size, Rule().greater_than(0).at_most(10).doc("voxel edge lengths x, y, z in metres"));
     v("num_frames", num_frames, Rule().between(1, 20).doc("input sweeps per sample"));
     v("frame_stride", frame_stride, Rule().between(1, 20).doc("sweeps between input frames"));
@@ -89,7 +89,7 @@ struct DataConfig {
     v("legacy_close_removal", legacy_close_removal,
       Rule().doc("remove close points of the +-0.5 s frames in the current frame, as the CVPR code"));
     v("annotation_seed", annotation_seed,
-      Rule().at_least(0).doc("seed of the partial-annotation permutations (fixed across training seeds)"));
+      Rule().between(0, 2147483647).doc("seed of the partial-annotation permutations (fixed across training seeds)"));
     v("ground", ground, Rule().added_later(nlohmann::json::object()).doc("ground segmentation of the keyframes"));
   }
 };
@@ -131,10 +131,10 @@ struct LossConfig {
   void visit(V& v) {
     v("preset", preset, Rule().one_of(loss::loss_presets().names())
                             .doc("named loss configuration (motionlab list loss); defaults of the option keys"));
-    v("phi", phi, Rule().at_least(0).doc("weight of the static loss on background / ground points"));
+    v("phi", phi, Rule().between(0, 1e6).doc("weight of the static loss on background / ground points"));
     v("alpha_bg", alpha_bg, Rule().at_least(0).at_most(1).doc("weight of BG points in the FG/BG cross-entropy"));
     v("conf_warmup_epochs", conf_warmup_epochs,
-      Rule().at_least(0).doc("epochs before confidence reweighting starts"));
+      Rule().between(0, 100000).doc("epochs before confidence reweighting starts"));
     v("penalty_warmup_epochs", penalty_warmup_epochs,
       Rule().between(0, 100000).added_later(0)
           .doc("epochs 1..N train with the L1 penalty (Table 6 (b)) before the configured one (0 = off; "
@@ -163,16 +163,16 @@ struct TrainConfig {
     v("epochs", epochs, Rule().between(1, 10000).doc("training epochs"));
     v("batch_size", batch_size, Rule().between(1, 4096).doc("samples per batch"));
     v("lr", lr, Rule().greater_than(0).at_most(1).doc("Adam learning rate"));
-    v("milestones", milestones, Rule().at_least(1).strictly_increasing().doc("epochs after which the LR decays"));
+    v("milestones", milestones, Rule().between(1, 100000).strictly_increasing().doc("epochs after which the LR decays"));
     v("gamma", gamma, Rule().greater_than(0).at_most(1).doc("LR decay factor at each milestone"));
-    v("beta1", beta1, Rule().at_least(0).doc("weight of the FG/BG classification loss"));
-    v("beta2", beta2, Rule().at_least(0).doc("weight of the motion loss"));
+    v("beta1", beta1, Rule().between(0, 1e6).doc("weight of the FG/BG classification loss"));
+    v("beta2", beta2, Rule().between(0, 1e6).doc("weight of the motion loss"));
     v("stage1_epochs", stage1_epochs, Rule().between(1, 10000).doc("PreSegNet epochs (stage 1 of WeakMotion-FB)"));
     v("stage1_batch_size", stage1_batch_size, Rule().between(1, 4096).doc("PreSegNet batch size"));
     v("samples_per_epoch", samples_per_epoch,
-      Rule().at_least(0).doc("training samples drawn (without replacement) per epoch; 0 = the whole split"));
+      Rule().between(0, 1e9).doc("training samples drawn (without replacement) per epoch; 0 = the whole split"));
     v("stage1_samples_per_epoch", stage1_samples_per_epoch,
-      Rule().at_least(0).doc("labelled keyframes drawn per PreSegNet epoch; 0 = all"));
+      Rule().between(0, 1e9).doc("labelled keyframes drawn per PreSegNet epoch; 0 = all"));
     v("presegnet_bn_train_mode", presegnet_bn_train_mode,
       Rule().doc("predict the stage-2 FG masks with BatchNorm in train mode (the reference quirk)"));
     v("precision", precision,
@@ -223,7 +223,7 @@ struct ExperimentConfig {
           .one_of(method_catalog().names())
           .doc("training method (motionlab list method)"));
     v("profile", profile, Rule().one_of(profiles().names()).doc("size profile the config was written for"));
-    v("seed", seed, Rule().at_least(0).doc("global seed (the run id changes with it, the group id does not)"));
+    v("seed", seed, Rule().between(0, 2147483647).doc("global seed (the run id changes with it, the group id does not)"));
     v("data", data);
     v("model", model);
     v("loss", loss);

@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <map>
 
+#include "core/config/yaml_guard.hpp"
 #include "core/fs.hpp"
 #include "core/strings.hpp"
 
@@ -138,14 +139,8 @@ Node parse_any(const std::string& text, const Origin& origin, bool from_file) {
     if (from_file) o.line = line;
     throw ConfigError(o.where() + ": invalid UTF-8 at byte " + std::to_string(*bad));
   }
-  YAML::Node y;
-  try {
-    y = YAML::Load(text);
-  } catch (const YAML::Exception& e) {
-    Origin o = origin;
-    if (from_file && e.mark.line >= 0) o.line = e.mark.line + 1;
-    throw ConfigError(o.where() + ": YAML syntax error: " + e.msg);
-  }
+  // One document, no NUL, bounded size, depth and alias expansion, no duplicate key (yaml_guard.hpp).
+  const YAML::Node y = load_yaml_guarded(text, origin.where(), from_file);
   return convert(y, origin, "", from_file);
 }
 
@@ -173,9 +168,12 @@ Node load_rec(const fs::path& path, std::vector<fs::path>& stack, const Origin* 
       throw ConfigError(requested_by->where() + ": base: inheritance cycle " + chain);
     }
   }
+  if (stack.size() >= kMaxBaseDepth)  // a 2,000-deep chain once overflowed the stack (signal 11)
+    throw ConfigError((requested_by ? requested_by->where() : path.string()) + ": base: the chain of bases is deeper than " +
+                      std::to_string(kMaxBaseDepth) + " files");
   std::string text;
   try {
-    text = read_file(path);
+    text = read_file(path, kMaxYamlBytes);
   } catch (const InputError& e) {
     throw ConfigError(e.what());
   }

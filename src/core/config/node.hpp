@@ -45,6 +45,9 @@ struct Node {
 // ConfigErrors naming `file`.
 Node parse_yaml(const std::string& text, const std::string& file);
 
+// The deepest `base:` chain a config may have (files from the one given to the last base).
+constexpr std::size_t kMaxBaseDepth = 32;
+
 // Reads a config file and resolves its `base:` chain (paths relative to each file, several bases merged in
 // order, cycles detected). The result has no `base` key.
 Node load_config_tree(const std::filesystem::path& path);

@@ -1,11 +1,14 @@
 #include "core/config/schema.hpp"
 
+#include <cmath>
 #include <sstream>
 
 namespace motionlab::config {
 
 namespace {
+// Integral bounds in full (2147483647, not 2.14748e+09); others as the shortest round text.
 std::string num(double v) {
+  if (v == std::floor(v) && std::abs(v) < 1e15) return std::to_string(static_cast<long long>(v));
   std::ostringstream s;
   s << v;
   return s.str();

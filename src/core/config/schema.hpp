@@ -5,10 +5,13 @@
 #pragma once
 
 #include <array>
+#include <cctype>
 #include <cerrno>
 #include <cmath>
 #include <cstdint>
+#include <cstdio>
 #include <cstdlib>
+#include <algorithm>
 #include <limits>
 #include <nlohmann/json.hpp>
 #include <optional>
@@ -113,9 +116,32 @@ class Reader {
   std::vector<std::string> known_;
 };
 
+// Decimal notation only: [+-]digits[.digits][e[+-]digits] (or .5, 5.): what YAML 1.2 calls a number. strtod
+// alone also took hex floats (0x1p-10), "infinity" spelled out and leading blanks.
+inline bool decimal_syntax(const std::string& s, bool integral) {
+  std::size_t i = 0;
+  if (i < s.size() && (s[i] == '+' || s[i] == '-')) ++i;
+  std::size_t digits = 0;
+  while (i < s.size() && std::isdigit(static_cast<unsigned char>(s[i]))) ++i, ++digits;
+  if (integral) return digits > 0 && i == s.size();
+  if (i < s.size() && s[i] == '.') {
+    ++i;
+    while (i < s.size() && std::isdigit(static_cast<unsigned char>(s[i]))) ++i, ++digits;
+  }
+  if (digits == 0) return false;
+  if (i < s.size() && (s[i] == 'e' || s[i] == 'E')) {
+    ++i;
+    if (i < s.size() && (s[i] == '+' || s[i] == '-')) ++i;
+    std::size_t e = 0;
+    while (i < s.size() && std::isdigit(static_cast<unsigned char>(s[i]))) ++i, ++e;
+    if (e == 0) return false;
+  }
+  return i == s.size();
+}
+
 template <class T>
 bool parse_number(const std::string& s, T& out) {
-  if (s.empty()) return false;
+  if (s.empty() || !decimal_syntax(s, std::is_integral_v<T>)) return false;
   errno = 0;
   char* end = nullptr;
   if constexpr (std::is_integral_v<T>) {
@@ -254,6 +280,52 @@ class KeyLister {
   std::string prefix_;
   bool runtime_parent_;
 };
+
+// Checks values already in a struct against its rules: for options set outside a config file (command-line
+// flags), so that a flag and a config key take the same values. ConfigError "<prefix>.<key>: expected ..., got
+// ..." (NaN and Inf are never in range).
+class RuleChecker {
+ public:
+  explicit RuleChecker(std::string prefix) : prefix_(std::move(prefix)) {}
+  template <class T>
+  RuleChecker& operator()(const char* key, T& value, const Rule& r = Rule()) {
+    const std::string full = prefix_.empty() ? key : prefix_ + "." + key;
+    if constexpr (is_section<T>::value) {
+      RuleChecker sub(full);
+      value.visit(sub);
+    } else if constexpr (is_vector<T>::value || is_array<T>::value) {
+      for (auto& e : value) {
+        RuleChecker sub(prefix_);
+        Rule element = r;
+        element.size.reset();
+        sub(key, e, element);
+      }
+    } else if constexpr (std::is_arithmetic_v<T> && !std::is_same_v<T, bool>) {
+      const double d = static_cast<double>(value);
+      const bool below = r.lo && (r.lo_open ? !(d > *r.lo) : !(d >= *r.lo));
+      const bool above = r.hi && (r.hi_open ? !(d < *r.hi) : !(d <= *r.hi));
+      if (!std::isfinite(d) || below || above) {
+        char got[64];
+        std::snprintf(got, sizeof got, "%.17g", d);
+        throw ConfigError(full + ": expected " + (r.lo || r.hi ? r.range_text(type_name<T>()) : "a finite " + std::string("number")) +
+                          ", got " + got);
+      }
+    } else if constexpr (std::is_same_v<T, std::string>) {
+      if (!r.choices.empty() && std::find(r.choices.begin(), r.choices.end(), value) == r.choices.end())
+        throw ConfigError(full + ": expected one of " + join(r.choices, ", ") + ", got '" + value + "'");
+    }
+    return *this;
+  }
+
+ private:
+  std::string prefix_;
+};
+
+template <class T>
+void check_rules(T& value, const std::string& prefix) {
+  RuleChecker c(prefix);
+  value.visit(c);
+}
 
 // Reads a whole config struct from a tree (the top-level mapping).
 template <class T>

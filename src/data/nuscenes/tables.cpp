@@ -1,5 +1,7 @@
 #include "data/nuscenes/tables.hpp"
 
+#include <unistd.h>
+
 #include <simdjson.h>
 #include <spdlog/spdlog.h>
 
@@ -9,6 +11,7 @@
 #include <unordered_set>
 
 #include "core/error.hpp"
+#include "core/fs.hpp"
 
 namespace fs = std::filesystem;
 namespace od = simdjson::ondemand;
@@ -22,6 +25,9 @@ namespace {
 // kept, whatever the table's size (sample_data.json of trainval is hundreds of MB).
 void for_each_row(const fs::path& file, const std::function<void(od::object&, std::size_t)>& row) {
   if (!fs::exists(file)) throw InputError(file.string() + ": missing table");
+  // A regular file of at most 8 GiB (the largest nuScenes table, sample_data.json of trainval, is about
+  // 0.5 GB); a FIFO or a device is refused before the stream opens it.
+  ::close(open_regular_file(file, std::uint64_t(8) << 30).fd);
   std::ifstream in(file, std::ios::binary);
   if (!in) throw InputError(file.string() + ": cannot read the table");
   // Blocks of 4 MB, or the file's size for a small table (ten small tables no longer zero 40 MB).

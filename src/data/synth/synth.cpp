@@ -3,11 +3,17 @@
 #include <spdlog/spdlog.h>
 #include <unistd.h>
 
+#include <signal.h>
+
+#include <atomic>
+#include <cerrno>
 #include <chrono>
 #include <fstream>
 #include <nlohmann/json.hpp>
 
 #include "core/error.hpp"
+#include "core/signals.hpp"
+#include "core/strings.hpp"
 #include "core/fs.hpp"
 #include "core/progress.hpp"
 #include "core/sha256.hpp"
@@ -279,7 +285,7 @@ SynthSummary generate_dataset(const SynthOptions& opt) {
     throw InputError("--scenes: " + std::to_string(opt.scenes) + " is out of range (1..5000)");
   }
   if (scenes < 3) throw InputError("--scenes: at least 3 scenes are needed (one each for train, val and test)");
-  if (opt.version.empty() || opt.version.find('/') != std::string::npos) throw InputError("--version: invalid name '" + opt.version + "'");
+  check_name("--version", opt.version);  // a folder name inside the dataset
   const fs::path out = fs::absolute(opt.out).lexically_normal();
   if (out.filename().empty()) throw InputError("--out: not a folder name: " + opt.out.string());
   std::error_code ec;
@@ -291,6 +297,17 @@ SynthSummary generate_dataset(const SynthOptions& opt) {
   }
   const fs::path tmp = out.parent_path() / ("." + out.filename().string() + ".tmp-" + std::to_string(::getpid()));
   fs::create_directories(out.parent_path(), ec);
+  // Partial datasets of a killed synth of the same folder (".<name>.tmp-<pid>", the pid gone) go first.
+  for (const auto& e : fs::directory_iterator(out.parent_path(), ec)) {
+    const std::string n = e.path().filename().string(), prefix = "." + out.filename().string() + ".tmp-";
+    if (n.rfind(prefix, 0) != 0 || n.size() == prefix.size() || n.find_first_not_of("0123456789", prefix.size()) != std::string::npos) continue;
+    const long pid = std::atol(n.c_str() + prefix.size());
+    std::error_code e2;
+    if (pid > 0 && ::kill(pid_t(pid), 0) != 0 && errno == ESRCH && e.is_directory(e2) && !e.is_symlink(e2)) {
+      fs::remove_all(e.path(), e2);
+      spdlog::info("{}: removed the partial dataset of a killed synth", e.path().string());
+    }
+  }
   fs::remove_all(tmp, ec);
   if (!fs::create_directories(tmp, ec) || ec) {
     throw InputError(out.parent_path().string() + ": cannot create the output folder here (" + ec.message() + ")");
@@ -317,8 +334,13 @@ SynthSummary generate_dataset(const SynthOptions& opt) {
     progress = std::make_unique<Progress>("synth " + opt.profile, std::int64_t(scenes) * sweeps_per_scene, po);
   }
   std::vector<SceneOutput> outputs(static_cast<std::size_t>(scenes));
+  std::atomic<int> done{0};
   parallel_for(std::size_t(scenes), ThreadBudget::resolve(opt.threads).total, [&](std::size_t s) {
+    // SIGTERM / SIGINT: stop between scenes; the partial dataset is removed on the way out.
+    throw_if_stopped("data synth: " + std::to_string(done.load()) + " of " + std::to_string(scenes) +
+                     " scenes generated, nothing written to " + out.string() + "; run it again");
     outputs[s] = simulate_scene(opt, prof, int(s), tmp, progress.get());
+    ++done;
   });
   if (progress) progress->finish();
 

@@ -1,0 +1,2 @@
+method: selfmotion_ng
+"pro\0file": tiny

@@ -1,0 +1,4 @@
+name: s
+base: base.yaml
+---
+name: t
