@@ -9,6 +9,7 @@
 #include "core/error.hpp"
 #include "core/log.hpp"
 #include "core/process.hpp"
+#include "core/cpu.hpp"
 #include "core/provenance.hpp"
 #include "core/signals.hpp"
 #include "core/strings.hpp"
@@ -67,7 +68,7 @@ int run_cli(const std::vector<std::string>& args) {
       "motionlab"};
   app.require_subcommand(1);
   app.set_version_flag(
-      "--version", [] { return version_line() + "\n" + train::capabilities_line(); },
+      "--version", [] { return version_line() + "\n" + train::capabilities_line() + "\ncpu: " + cpu_info().summary(); },
       "Print the version (git sha, LibTorch) and what this build trains on, and exit");
   bool verbose = false;
   std::string log_level = "info";

@@ -13,7 +13,8 @@ namespace motionlab {
 
 nlohmann::json Provenance::to_json() const {
   return {{"version", version},   {"git_sha", git_sha},   {"git_dirty", git_dirty}, {"git_diff_sha256", git_diff_sha256},
-          {"code_version", code_version}, {"libtorch", libtorch}, {"compiler", compiler}, {"host", host}};
+          {"code_version", code_version}, {"libtorch", libtorch}, {"compiler", compiler}, {"host", host},
+          {"cpu", cpu.to_json()}};
 }
 
 Provenance provenance() {
@@ -42,6 +43,7 @@ Provenance provenance() {
 #endif
   char host[256] = {0};
   if (::gethostname(host, sizeof host - 1) == 0) p.host = host;
+  p.cpu = cpu_info();
   return p;
 }
 

@@ -1,8 +1,10 @@
-// Where a result came from: motionlab version and git state, LibTorch, compiler, host.
+// Where a result came from: motionlab version and git state, LibTorch, compiler, host, CPU.
 #pragma once
 
 #include <nlohmann/json.hpp>
 #include <string>
+
+#include "core/cpu.hpp"
 
 namespace motionlab {
 
@@ -14,6 +16,7 @@ struct Provenance {
   // first 12 for a dirty tree ("unknown" without git). $MOTIONLAB_CODE_VERSION replaces it (a label of
   // the user's, or a test's stand-in for a second commit).
   std::string code_version;
+  CpuInfo cpu;  // the CPU kind: results of two kinds differ by about the seed noise (docs/reference.md)
   nlohmann::json to_json() const;
 };
 

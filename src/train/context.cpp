@@ -7,6 +7,7 @@
 #include <torch/cuda.h>
 #include <torch/version.h>
 
+#include "core/cpu.hpp"
 #include "core/error.hpp"
 #include "core/threads.hpp"
 #include "core/torch_compat.hpp"
@@ -96,6 +97,14 @@ Context make_context(const config::ResolvedExperiment& exp, const std::filesyste
   c.device = resolve_device(c.cfg.runtime.device, g ? g->local_rank() : 0);
   compat::set_current_device(c.device);
   if (g && c.device.is_cuda()) spdlog::info("{}: training on {}", g->who(), c.device.str());
+  // bf16 on a CPU without it in hardware is emulated by oneDNN: slower than fp32, not faster.
+  static bool bf16_warned = false;
+  if (c.cfg.train.precision == "bf16" && c.device.is_cpu() && !cpu_info().native_bf16() && !bf16_warned) {
+    bf16_warned = true;
+    spdlog::warn("train.precision: bf16 on {}, which has no bf16 in hardware (AVX512-BF16 or AMX): oneDNN emulates it, "
+                 "about 2x slower per training step than fp32 (BM_TrainStep, docs/reference.md); train.precision: fp32 is faster here",
+                 cpu_info().summary());
+  }
   return c;
 }
 

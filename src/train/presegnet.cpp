@@ -85,6 +85,7 @@ json stage1_identity(const Context& c) {
   k["stage1"] = {{"data_hash", c.hash},
                  {"build", p.git_sha + (p.git_dirty ? "+" + p.git_diff_sha256 : "")},
                  {"libtorch", p.libtorch},
+                 {"cpu", p.cpu.kind()},  // a stage 1 of another CPU kind differs by about the seed noise
                  {"threads", at::get_num_threads()},
                  {"device", c.device.is_cuda() ? "cuda" : "cpu"},  // the type: each rank has its own GPU
                  {"ranks", g ? g->world() : 1}};

@@ -29,6 +29,9 @@ TEST(Cli, VersionNamesGitAndLibTorch) {
   EXPECT_NE(r.out.find("LibTorch 1.13"), std::string::npos) << r.out;
   // What the build trains on: this CPU build, with Gloo (libgloo-dev, scripts/setup.sh) and no NCCL.
   EXPECT_NE(r.out.find("\ndevices: cpu (no GPU visible); data-parallel: gloo\n"), std::string::npos) << r.out;
+  // The CPU, with the ISA oneDNN dispatches to as oneDNN itself reports it (libdnnl is in the process).
+  EXPECT_NE(r.out.find("\ncpu: "), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("; oneDNN "), std::string::npos) << r.out;
 }
 
 TEST(Cli, ListPrintsRegistries) {
