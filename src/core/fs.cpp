@@ -6,6 +6,7 @@
 #include <signal.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cerrno>
 #include <cstdio>
 #include <cstdlib>
@@ -80,8 +81,17 @@ std::string read_file(const fs::path& path, std::uint64_t max_bytes) {
     ::close(f.fd);
     throw RuntimeFailure(path.string() + ": out of memory reading " + size_text(f.size));
   }
+  // Read to the end, not just the size fstat gave: files of /proc say 0, a file may grow meanwhile; never past
+  // max_bytes.
   std::size_t done = 0;
-  while (done < out.size()) {
+  for (;;) {
+    if (done == out.size()) {
+      if (std::uint64_t(out.size()) > max_bytes) {
+        ::close(f.fd);
+        throw InputError(path.string() + ": larger than the " + size_text(max_bytes) + " this reader accepts");
+      }
+      out.resize(std::size_t(std::min<std::uint64_t>(std::max<std::uint64_t>(out.size() * 2, 4096), max_bytes + 1)));
+    }
     const ssize_t n = ::read(f.fd, out.data() + done, out.size() - done);
     if (n < 0 && errno == EINTR) continue;
     if (n < 0) {
@@ -89,7 +99,7 @@ std::string read_file(const fs::path& path, std::uint64_t max_bytes) {
       ::close(f.fd);
       throw InputError(path.string() + ": read error: " + std::strerror(err));
     }
-    if (n == 0) break;  // the file shrank meanwhile
+    if (n == 0) break;
     done += std::size_t(n);
   }
   ::close(f.fd);

@@ -101,9 +101,13 @@ Context make_context(const config::ResolvedExperiment& exp, const std::filesyste
   static bool bf16_warned = false;
   if (c.cfg.train.precision == "bf16" && c.device.is_cpu() && !cpu_info().native_bf16() && !bf16_warned) {
     bf16_warned = true;
+    // Measured with BM_TrainStep (cpu input, 1 thread): 2.1x on a Xeon with AVX-512F (2026-12-18), 17x on an
+    // AMD EPYC with AVX2 only (864 ms against 14,695 ms, 2026-12-19).
+    const bool avx512 = cpu_info().has("avx512f");
     spdlog::warn("train.precision: bf16 on {}, which has no bf16 in hardware (AVX512-BF16 or AMX): oneDNN emulates it, "
-                 "about 2x slower per training step than fp32 (BM_TrainStep, docs/reference.md); train.precision: fp32 is faster here",
-                 cpu_info().summary());
+                 "{} slower per training step than fp32 on such a CPU (BM_TrainStep, docs/reference.md); "
+                 "train.precision: fp32 is faster here",
+                 cpu_info().summary(), avx512 ? "about 2x" : "about 17x");
   }
   return c;
 }

@@ -314,8 +314,17 @@ TEST(CliTrain, Bf16PrecisionTrainsEveryStageInItsOwnRun) {
   bf16.push_back("train.precision=bf16");
   auto r = run_motionlab(tiny_args(d, "weakmotion_fb", bf16));
   ASSERT_EQ(r.exit_code, 0) << r.err;
+  // On a CPU without bf16 in hardware, one warning line names the CPU and the slowdown; on one with it, none.
+  const std::string flags = read_file("/proc/cpuinfo");
+  const bool native = flags.find(" avx512_bf16") != std::string::npos || flags.find(" amx_bf16") != std::string::npos;
+  const auto warned = r.err.find("train.precision: bf16 on ");
+  EXPECT_EQ(warned != std::string::npos, !native) << r.err;
+  if (warned != std::string::npos) EXPECT_NE(r.err.find("slower per training step than fp32", warned), std::string::npos) << r.err;
   const auto run = only_run(d);
   expect_metrics(run, true);
+  // The run's provenance names the CPU it ran on.
+  const auto status = nlohmann::json::parse(read_file(run / "status.json"));
+  EXPECT_NE(status["provenance"]["cpu"].value("kind", ""), "") << status.dump();
   EXPECT_NE(read_file(run / "config.yaml").find("precision: \"bf16\""), std::string::npos);
   std::istringstream lines(read_file(run / "train.jsonl"));
   int n = 0;

@@ -301,3 +301,10 @@ TEST(ConfigKeys, EveryNumericKeyHasAFiniteRange) {
   }
   EXPECT_GT(numeric, 40);
 }
+
+// Files whose size fstat does not know (/proc) are read to their end, still within the limit.
+TEST(Readers, AProcFileIsReadWholeAndTheLimitHolds) {
+  const std::string c = read_file("/proc/self/status");
+  EXPECT_NE(c.find("Pid:"), std::string::npos) << c.size();
+  EXPECT_NE(test::input_error_of([] { read_file("/proc/self/status", 16); }).find("larger than the 16 bytes"), std::string::npos);
+}
