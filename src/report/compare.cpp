@@ -77,6 +77,7 @@ Comparison compare_versions(const fs::path& db, const std::string& sweep, const 
   c.after = resolve_version(db, sweep, range.substr(dots + 2));
   const Table a = build_table(db, sweep, c.before), b = build_table(db, sweep, c.after);
   c.title = b.title, c.split = b.split, c.columns = b.columns;
+  c.cpu_before = a.cpu_kinds, c.cpu_after = b.cpu_kinds;
   for (const Row& rb : b.rows) {
     const Row* ra = nullptr;
     for (const Row& r : a.rows)
@@ -111,6 +112,24 @@ std::string render_comparison(const Comparison& c) {
   o << "Split: " << c.split << ". Mean ± std over seeds (n runs) at each code version; the relative change and "
     << "Welch's p over the seeds (errors: on their logarithms); **worse** / *better*: moved beyond the seed noise (p < 0.05). Rows with one seed "
     << "per version cannot be tested.\n\n";
+  {
+    auto kinds = [](const std::map<std::string, int>& m) {
+      std::string s;
+      for (const auto& [k, n] : m) s += (s.empty() ? "" : ", ") + (k.empty() ? std::string("not recorded") : k) + " (" + std::to_string(n) + ")";
+      return s;
+    };
+    bool recorded = false;
+    for (const auto* m : {&c.cpu_before, &c.cpu_after})
+      for (const auto& kv : *m) recorded = recorded || !kv.first.empty();
+    auto keys = [](const std::map<std::string, int>& m) {
+      std::vector<std::string> k;
+      for (const auto& kv : m) k.push_back(kv.first);
+      return k;
+    };
+    if (recorded && (keys(c.cpu_before) != keys(c.cpu_after) || c.cpu_before.size() > 1))
+      o << "**Mixed CPUs**: " << c.before << " ran on " << kinds(c.cpu_before) << "; " << c.after << " on " << kinds(c.cpu_after)
+        << ". The machine alone moves a result by about the seed noise: a flagged change may be the CPU's, not the code's.\n\n";
+  }
   o << "| Row |";
   for (const auto& col : c.columns) o << " " << col << " " << c.before << " | " << c.after << " | change |";
   o << "\n|---|";

@@ -6,6 +6,7 @@
 #pragma once
 
 #include <filesystem>
+#include <map>
 #include <string>
 #include <vector>
 
@@ -30,6 +31,9 @@ struct Comparison {
   std::vector<std::string> columns;
   std::vector<CompareRow> rows;
   int worse = 0, better = 0;
+  // The CPU kinds each version's results ran on (build_table's cpu_kinds); differing kinds are named in the
+  // rendering, since the machine alone moves a result by about the seed noise.
+  std::map<std::string, int> cpu_before, cpu_after;
 };
 
 // The recorded version that `name` means for the sweep: an exact version, a unique prefix of one, or a git

@@ -110,9 +110,18 @@ std::string at_zero_note(const Table& t) {
          " % of the zero predictor's on the same cells): " + rows + ".";
 }
 
-namespace {
-
-}  // namespace
+std::string cpu_note(const Table& t) {
+  int recorded = 0, unrecorded = 0;
+  for (const auto& [kind, n] : t.cpu_kinds) (kind.empty() ? unrecorded : recorded) += n;
+  if (recorded == 0) return "";
+  if (t.cpu_kinds.size() == 1) return "CPU: " + t.cpu_kinds.begin()->first + " (every run).";
+  std::string list;
+  for (const auto& [kind, n] : t.cpu_kinds)
+    list += (list.empty() ? "" : ", ") + (kind.empty() ? std::string("not recorded") : kind) + " (" + std::to_string(n) + " run" +
+            (n == 1 ? "" : "s") + ")";
+  return "CPUs mixed: " + list +
+         ". Results of two CPU kinds differ by about the seed noise, so a change between rows of different kinds may be the machine's.";
+}
 
 Table build_table(const fs::path& db_path, const std::string& sweep, const std::string& version,
                   const std::vector<std::string>& columns) {
@@ -172,6 +181,16 @@ Table build_table(const fs::path& db_path, const std::string& sweep, const std::
       obs.back().values[name] = value;
     }
   }
+  sqlite3_finalize(s);
+  // The CPU kind of each result the table shows (the run's newest, or the given version's).
+  sqlite3_prepare_v2(h, "SELECT COALESCE(json_extract(x.provenance_json, '$.cpu.kind'), ''), COUNT(*) FROM sweep_runs w "
+                        "JOIN runs r ON r.run_id = w.run_id JOIN results x ON x.run_id = r.run_id AND "
+                        "x.version = CASE WHEN ?2 = '' THEN r.version ELSE ?2 END "
+                        "WHERE w.sweep = ?1 AND (?2 != '' OR r.state = 'done') GROUP BY 1", -1, &s, nullptr);
+  sqlite3_bind_text(s, 1, sweep.c_str(), -1, SQLITE_TRANSIENT);
+  sqlite3_bind_text(s, 2, version.c_str(), -1, SQLITE_TRANSIENT);
+  while (sqlite3_step(s) == SQLITE_ROW)
+    t.cpu_kinds[reinterpret_cast<const char*>(sqlite3_column_text(s, 0))] += sqlite3_column_int(s, 1);
   sqlite3_finalize(s);
   sqlite3_prepare_v2(h, "SELECT w.row, COUNT(*), SUM(CASE WHEN ?2 = '' THEN r.state = 'done' ELSE EXISTS (SELECT 1 FROM results x "
                         "WHERE x.run_id = r.run_id AND x.version = ?2) END) FROM sweep_runs w JOIN runs r ON r.run_id = w.run_id "
@@ -302,6 +321,7 @@ std::string render_markdown(const Table& t) {
     o << "\n";
   }
   if (const std::string z = at_zero_note(t); !z.empty()) o << "\n" << z << "\n";
+  if (const std::string c = cpu_note(t); !c.empty()) o << "\n" << c << "\n";
   if (t.factorial) o << render_factorial_markdown(*t.factorial, t.columns);
   o << t.claims_markdown;
   for (const auto& n : t.notes) o << "\n> " << n << "\n";
@@ -364,6 +384,7 @@ std::string render_html(const Table& t) {
   }
   o << "</table>\n";
   if (const std::string z = at_zero_note(t); !z.empty()) o << "<p>" << html_escape(z) << "</p>\n";
+  if (const std::string c = cpu_note(t); !c.empty()) o << "<p>" << html_escape(c) << "</p>\n";
   if (t.factorial) o << render_factorial_html(*t.factorial, t.columns);
   // One bar chart per column: ours (blue, with a std error bar) and the paper (grey).
   for (std::size_t k = 0; k < t.columns.size(); ++k) {

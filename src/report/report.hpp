@@ -50,7 +50,14 @@ struct Table {
   std::vector<Figure> figures;  // rendered by render_figures; linked (md) or inlined (html)
   std::optional<FactorialAnalysis> factorial;  // grid sweeps: main effects and two-way interactions
   std::string claims_markdown;                 // the sweep's claims (claims.hpp), rendered by write_reports
+  // CPU kind (provenance cpu.kind, "" for results recorded before it was) -> results of the table's runs.
+  std::map<std::string, int> cpu_kinds;
 };
+
+// One line naming the CPU kind of the table's results, and every kind with its count when they are mixed
+// (results of two CPU kinds differ by about the seed noise); empty when no result records its CPU (the
+// archived runs of before 2026-12-19), so those reports read as before.
+std::string cpu_note(const Table& t);
 
 constexpr double kSignificance = 0.05;  // Welch's p below this: a change beyond the seed noise
 

@@ -2,7 +2,12 @@
 #include <gtest/gtest.h>
 
 #include "core/cpu.hpp"
+#include "core/fs.hpp"
 #include "core/provenance.hpp"
+#include "report/compare.hpp"
+#include "report/report.hpp"
+#include "store/store.hpp"
+#include "support/testing.hpp"
 
 using namespace motionlab;
 
@@ -31,4 +36,60 @@ TEST(Cpu, ModelFeaturesAndTheIsaComeFromCpuinfo) {
   ASSERT_TRUE(j.contains("cpu"));
   EXPECT_EQ(cpu_kind_of(j), cpu_info().kind());
   EXPECT_EQ(cpu_kind_of(nlohmann::json{{"git_sha", "abc"}}), "");
+}
+
+// A report names the CPU kind of its results, and every kind with its count when they are mixed; results of
+// before the CPU was recorded leave the report as it was.
+TEST(Cpu, AReportNamesItsResultsCpuKindsAndFlagsAMix) {
+  test::TempDir d;
+  const std::filesystem::path db = d / "r.sqlite";
+  auto table_with = [&](const std::vector<nlohmann::json>& provenances) {
+    std::filesystem::remove_all(d / "runs");
+    std::filesystem::remove(db);
+    store::Store s(db);
+    s.upsert_sweep("s", nlohmann::json{{"name", "s"}, {"title", "T"}});
+    for (std::size_t i = 0; i < provenances.size(); ++i) {
+      const std::string id = "run" + std::to_string(i);
+      s.add_sweep_run("s", id, "g", 0, "row", int(i), nlohmann::json::object());
+      const auto dir = d / "runs" / id;
+      std::filesystem::create_directories(dir);
+      write_file_atomic(dir / "metrics.json", nlohmann::json{{"static", {{"count", 5}, {"mean", 0.1}, {"median", 0.1}}}}.dump());
+      write_file_atomic(dir / "status.json", nlohmann::json{{"state", "done"}, {"provenance", provenances[i]}}.dump());
+      s.import_run(id, dir);
+    }
+    return report::build_table(db, "s");
+  };
+  const nlohmann::json old{{"code_version", "A"}};
+  const nlohmann::json amd{{"code_version", "A"}, {"cpu", {{"kind", "AMD EPYC / avx2"}}}};
+  const nlohmann::json xeon{{"code_version", "A"}, {"cpu", {{"kind", "Intel Xeon / avx512_core"}}}};
+  EXPECT_EQ(report::cpu_note(table_with({old, old})), "");
+  const auto one = table_with({amd, amd});
+  EXPECT_EQ(report::cpu_note(one), "CPU: AMD EPYC / avx2 (every run).");
+  EXPECT_NE(report::render_markdown(one).find("\nCPU: AMD EPYC / avx2 (every run).\n"), std::string::npos);
+  const std::string mixed = report::cpu_note(table_with({amd, xeon, xeon, old}));
+  EXPECT_EQ(mixed.rfind("CPUs mixed: not recorded (1 run), AMD EPYC / avx2 (1 run), Intel Xeon / avx512_core (2 runs).", 0), 0u) << mixed;
+}
+
+TEST(Cpu, ACompareOfTwoVersionsOnTwoCpusSaysSo) {
+  test::TempDir d;
+  const std::filesystem::path db = d / "r.sqlite";
+  {
+    store::Store s(db);
+    s.upsert_sweep("s", nlohmann::json{{"name", "s"}, {"title", "T"}});
+    for (int i = 0; i < 2; ++i) s.add_sweep_run("s", "run" + std::to_string(i), "g", 0, "row", i, nlohmann::json::object());
+    auto finish = [&](int i, const std::string& version, const std::string& kind) {
+      const auto dir = d / (version + std::to_string(i));
+      std::filesystem::create_directories(dir);
+      write_file_atomic(dir / "metrics.json", nlohmann::json{{"static", {{"count", 5}, {"mean", 0.1 + 0.01 * i}, {"median", 0.1}}}}.dump());
+      write_file_atomic(dir / "status.json",
+                        nlohmann::json{{"state", "done"}, {"provenance", {{"code_version", version}, {"cpu", {{"kind", kind}}}}}}.dump());
+      s.import_run("run" + std::to_string(i), dir);
+    };
+    for (int i = 0; i < 2; ++i) finish(i, "A", "AMD EPYC / avx2");
+    for (int i = 0; i < 2; ++i) finish(i, "B", "Intel Xeon / avx512_core");
+    for (int i = 0; i < 2; ++i) finish(i, "C", "Intel Xeon / avx512_core");
+  }
+  const std::string mixed = report::render_comparison(report::compare_versions(db, "s", "A..B"));
+  EXPECT_NE(mixed.find("**Mixed CPUs**: A ran on AMD EPYC / avx2 (2); B on Intel Xeon / avx512_core (2)."), std::string::npos) << mixed;
+  EXPECT_EQ(report::render_comparison(report::compare_versions(db, "s", "B..C")).find("Mixed CPUs"), std::string::npos);
 }
