@@ -186,7 +186,7 @@ TEST(AtomicWrite, TempFilesOfDeadWritersGoThoseOfLiveOnesStay) {
 TEST(YamlGuard, OneDocumentNoDuplicatesBoundedExpansionAndDepth) {
   using config::parse_yaml;
   auto err = [](const std::string& text) { return test::input_error_of([&] { parse_yaml(text, "f.yaml"); }); };
-  EXPECT_NE(err("a: 1\n---\nb: 2\n").find("f.yaml:3: a second YAML document"), std::string::npos) << err("a: 1\n---\nb: 2\n");
+  EXPECT_NE(err("a: 1\n---\nb: 2\n").find("f.yaml:2: a second YAML document"), std::string::npos) << err("a: 1\n---\nb: 2\n");
   EXPECT_NE(err("a: 1\nb: 2\na: 3\n").find("f.yaml:3: a: duplicate key"), std::string::npos);
   EXPECT_NE(err(std::string("a: 1\nb: 2\0\n", 11)).find("f.yaml:2: a NUL byte"), std::string::npos);
   EXPECT_NE(err("\"a\\0b\": 1\n").find("NUL"), std::string::npos);

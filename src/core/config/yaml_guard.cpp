@@ -1,7 +1,11 @@
 #include "core/config/yaml_guard.hpp"
 
+#include <yaml-cpp/eventhandler.h>
+
 #include <algorithm>
 #include <map>
+#include <sstream>
+#include <vector>
 
 #include "core/config/node.hpp"
 #include "core/strings.hpp"
@@ -56,6 +60,20 @@ struct Walk {
   }
 };
 
+// Counts the documents of a YAML stream (where each starts), ignoring their content.
+struct DocumentCounter : YAML::EventHandler {
+  std::vector<YAML::Mark> starts;
+  void OnDocumentStart(const YAML::Mark& mark) override { starts.push_back(mark); }
+  void OnDocumentEnd() override {}
+  void OnNull(const YAML::Mark&, YAML::anchor_t) override {}
+  void OnAlias(const YAML::Mark&, YAML::anchor_t) override {}
+  void OnScalar(const YAML::Mark&, const std::string&, YAML::anchor_t, const std::string&) override {}
+  void OnSequenceStart(const YAML::Mark&, const std::string&, YAML::anchor_t, YAML::EmitterStyle::value) override {}
+  void OnSequenceEnd() override {}
+  void OnMapStart(const YAML::Mark&, const std::string&, YAML::anchor_t, YAML::EmitterStyle::value) override {}
+  void OnMapEnd() override {}
+};
+
 }  // namespace
 
 YAML::Node load_yaml_guarded(const std::string& text, const std::string& where, bool with_lines) {
@@ -67,22 +85,27 @@ YAML::Node load_yaml_guarded(const std::string& text, const std::string& where, 
   if (const auto nul = text.find('\0'); nul != std::string::npos)
     throw ConfigError(prefix + (with_lines ? ":" + std::to_string(line_of(nul)) : std::string()) + ": a NUL byte at byte " +
                       std::to_string(nul) + " (not a text file?)");
-  std::vector<YAML::Node> docs;
+  YAML::Node doc;
   try {
-    docs = YAML::LoadAll(text);
+    doc = YAML::Load(text);
+    // A second document: the parser's events, at most two documents' worth (YAML::LoadAll loops forever on
+    // some malformed texts, found by fuzz_config_yaml: e.g. one that starts with ',').
+    std::istringstream in(text);
+    YAML::Parser parser(in);
+    DocumentCounter counter;
+    for (int n = 0; n < 2 && parser.HandleNextDocument(counter);) ++n;
+    if (counter.starts.size() > 1) {
+      const int line = counter.starts[1].line;
+      const std::string at = with_lines && line >= 0 ? ":" + std::to_string(line + 1) : "";
+      throw ConfigError(prefix + at + ": a second YAML document ('---'): one document per file");
+    }
   } catch (const YAML::Exception& e) {
     const std::string at = with_lines && e.mark.line >= 0 ? ":" + std::to_string(e.mark.line + 1) : "";
     throw ConfigError(prefix + at + ": YAML syntax error: " + one_line(e.msg));
   }
-  if (docs.size() > 1) {
-    const auto& second = docs[1];
-    const std::string at = with_lines && second.Mark().line >= 0 ? ":" + std::to_string(second.Mark().line + 1) : "";
-    throw ConfigError(prefix + at + ": a second YAML document ('---'): one document per file");
-  }
-  if (docs.empty()) return YAML::Node();
   Walk w{prefix, with_lines};
-  w.visit(docs[0], "", 0);
-  return docs[0];
+  w.visit(doc, "", 0);
+  return doc;
 }
 
 }  // namespace motionlab::config
