@@ -11,7 +11,6 @@
 #include "core/process.hpp"
 #include "core/cpu.hpp"
 #include "core/provenance.hpp"
-#include "core/signals.hpp"
 #include "core/strings.hpp"
 #include "core/threads.hpp"
 #include "train/capabilities.hpp"
@@ -114,7 +113,6 @@ int run_cli(const std::vector<std::string>& args) {
     }
 
   try {
-    install_stop_handlers();
     init_logging(verbose ? "debug" : log_level);
     forward_torch_warnings();
     // LibTorch defaults to one thread here; every command starts from the explicit budget.

@@ -7,6 +7,7 @@
 #include <iostream>
 
 #include "cli/cli.hpp"
+#include "core/signals.hpp"
 #include "cli/validators.hpp"
 #include "core/fs.hpp"
 #include "core/npy.hpp"
@@ -101,6 +102,7 @@ int run_data_ground(DataGroundOptions opt) {
 }
 
 int run_data_synth(const data::synth::SynthOptions& opt) {
+  install_stop_handlers();  // SIGTERM / SIGINT: stop at the next safe point (docs/reliability.md, Signals)
   const auto s = data::synth::generate_dataset(opt);
   std::printf("%s: %d scenes, %d sweeps (%d keyframes), %d boxes, %.0f points per sweep, %.1f MB, %.1f s (%.1f sweeps/s)\n",
               opt.out.string().c_str(), s.scenes, s.sweeps, s.keyframes, s.annotations,
@@ -141,6 +143,7 @@ struct DataPrepareOptions {
 };
 
 int run_data_prepare(const DataPrepareOptions& o) {
+  install_stop_handlers();  // SIGTERM / SIGINT: stop at the next safe point (docs/reliability.md, Signals)
   namespace fs = std::filesystem;
   const fs::path cfg = o.config.empty()
                            ? resource_dir() / "experiments/profiles" / (o.profile + ".yaml")

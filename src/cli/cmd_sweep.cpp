@@ -5,6 +5,7 @@
 #include <iostream>
 
 #include "cli/cli.hpp"
+#include "core/signals.hpp"
 #include "cli/validators.hpp"
 #include "core/config/experiment.hpp"
 #include "core/error.hpp"
@@ -23,6 +24,7 @@ namespace motionlab::cli {
 namespace {
 
 int run_sweep_run(const sweep::RunnerOptions& o) {
+  install_stop_handlers();  // SIGTERM / SIGINT: stop at the next safe point (docs/reliability.md, Signals)
   const auto s = sweep::run(o);
   if (s.held_by != 0) {
     std::printf("sweep %s is already running (pid %s holds %s): nothing to do; --join adds a worker\n",
@@ -72,6 +74,7 @@ struct DemoCmd {
 };
 
 int run_demo(const DemoCmd& o) {
+  install_stop_handlers();  // SIGTERM / SIGINT: stop at the next safe point (docs/reliability.md, Signals)
   const fs::path spec_file = o.spec.empty() ? resource_path("sweeps/demo.yaml") : fs::path(o.spec);
   const auto spec = sweep::read_sweep(spec_file);
   const auto base = config::resolve_experiment(spec.base, {});

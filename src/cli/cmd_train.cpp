@@ -8,6 +8,7 @@
 #include <iostream>
 
 #include "cli/cli.hpp"
+#include "core/signals.hpp"
 #include "cli/validators.hpp"
 #include "core/config/experiment.hpp"
 #include "core/error.hpp"
@@ -85,6 +86,7 @@ void print_metrics(const nlohmann::json& m) {
 }
 
 int run_train(const TrainCmdOptions& o) {
+  install_stop_handlers();  // SIGTERM / SIGINT: stop at the next safe point (docs/reliability.md, Signals)
   const auto exp = config::resolve_experiment(o.config, o.overrides);
   try {
     train::check_experiment(exp);

@@ -12,6 +12,7 @@
 #include <thread>
 
 #include "core/error.hpp"
+#include "core/signals.hpp"
 #include "train/distributed.hpp"
 
 namespace motionlab::cli {
@@ -48,13 +49,27 @@ int launch_ranks(int nproc, const std::vector<std::string>& args, int grace_s) {
   // Wait for all; after the first failure the rest get grace_s seconds.
   int alive = nproc, first_code = 0;
   std::chrono::steady_clock::time_point deadline{};
-  bool failing = false;
+  bool failing = false, forwarded = false;
   while (alive > 0) {
     int st = 0;
-    const pid_t pid = ::waitpid(-1, &st, failing ? WNOHANG : 0);
+    // Polled: a stop request (SIGTERM / SIGINT to this launcher) is passed on to the ranks, which stop at
+    // their next batch; those that do not end within grace_s are killed like after a failure.
+    const pid_t pid = ::waitpid(-1, &st, WNOHANG);
     if (pid < 0) {
       if (errno == EINTR) continue;
       break;
+    }
+    if (pid == 0 && !failing) {
+      if (stop_requested() && !forwarded) {
+        forwarded = true;
+        for (int r = 0; r < nproc; ++r)
+          if (pids[std::size_t(r)] > 0) ::kill(pids[std::size_t(r)], stop_signal());
+        failing = true;
+        first_code = 128 + stop_signal();
+        deadline = std::chrono::steady_clock::now() + std::chrono::seconds(grace_s);
+      }
+      std::this_thread::sleep_for(std::chrono::milliseconds(50));
+      continue;
     }
     if (pid == 0) {  // failing: nothing ended yet
       if (std::chrono::steady_clock::now() > deadline) {

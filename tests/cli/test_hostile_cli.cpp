@@ -261,3 +261,32 @@ TEST(CliHostile, SigtermStopsASweepAndItsTrainingAndTheNextRunFinishes) {
   ASSERT_EQ(r.exit_code, 0) << r.err << read_file(d / "run.log");
   EXPECT_NE(r.out.find("2 of 2 runs done"), std::string::npos) << r.out;
 }
+
+// train --nproc 2: SIGTERM to the launcher is passed on to its ranks, which stop at their next batch; the
+// launcher exits 143, the run is resumable, and the same command finishes it.
+TEST(CliHostile, SigtermToATwoRankTrainingStopsItsRanksAndTheRunResumes) {
+  TempDir d;
+  ASSERT_EQ(prepare_tiny_cache(d / "cache").exit_code, 0);
+  const std::vector<std::string> args{"train", (source_dir() / "experiments/tiny/selfmotion_ng.yaml").string(),
+                                      "data.dataset=" + synth_fixture().string(), "runtime.cache_dir=" + (d / "cache").string(),
+                                      "runtime.runs_dir=" + (d / "runs").string(), "runtime.threads=2", "--nproc", "2",
+                                      "train.epochs=4", "train.milestones=[2]"};
+  const int pid = spawn_motionlab(args, d / "ddp.log");
+  ASSERT_TRUE(wait_for([&] {
+    if (!fs::exists(d / "runs")) return false;
+    for (const auto& e : fs::directory_iterator(d / "runs"))
+      if (fs::exists(e.path() / "train.jsonl") && fs::file_size(e.path() / "train.jsonl") > 0) return true;
+    return false;
+  }, 120)) << read_file(d / "ddp.log");
+  ::kill(pid, SIGTERM);
+  const auto t0 = std::chrono::steady_clock::now();
+  const int rc = wait_process(pid);
+  const std::string log = read_file(d / "ddp.log");
+  if (rc == 0) GTEST_SKIP() << "the training finished before the signal landed";
+  EXPECT_EQ(rc, 143) << log;
+  EXPECT_LT(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(), 60.0) << log;
+  EXPECT_NE(log.find("stopped by SIGTERM"), std::string::npos) << log;
+  const auto r = run_motionlab({args.begin(), args.end()});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.err.find("resuming motion from epoch"), std::string::npos) << r.err;
+}
