@@ -271,6 +271,9 @@ int main(int argc, char** argv) {
     train_step(s);
     at::set_num_threads(2);
   })->Unit(benchmark::kMillisecond)->Iterations(4);
+  // bf16 autocast at the paper's input: native on AVX512-BF16 / AMX CPUs, emulated by oneDNN elsewhere.
+  benchmark::RegisterBenchmark("BM_TrainStep/paper_bf16", [](benchmark::State& s) { train_step(s, {}, false, true); })
+      ->Unit(benchmark::kMillisecond)->Iterations(4);
   benchmark::RegisterBenchmark("BM_TrainStep/paper_ddp2", train_step_ddp2)->Unit(benchmark::kMillisecond)->Iterations(4);
   benchmark::RegisterBenchmark("BM_TrainStep/paper_cuda", [](benchmark::State& s) { train_step_cuda(s, false); })
       ->Unit(benchmark::kMillisecond)->Iterations(10)->UseRealTime();
