@@ -126,16 +126,26 @@ std::string one_line(std::string_view text) {
   return out;
 }
 
+std::string ascii_escaped(std::string_view text) {
+  std::string out;
+  for (const char ch : text) {
+    const auto c = static_cast<unsigned char>(ch);
+    if (c < 0x20 || c >= 0x7f) {
+      char buf[8];
+      std::snprintf(buf, sizeof buf, "\\x%02x", c);
+      out += buf;
+    } else out += ch;
+  }
+  return out;
+}
+
 std::string name_problem(std::string_view name) {
   if (name.empty()) return "is empty";
   if (name.size() > kMaxNameLength) return "is longer than " + std::to_string(kMaxNameLength) + " characters";
-  for (const char ch : name) {
-    const auto c = static_cast<unsigned char>(ch);
+  for (std::size_t i = 0; i < name.size(); ++i) {
+    const auto c = static_cast<unsigned char>(name[i]);
     if (c < 0x80 && (std::isalnum(c) || c == '.' || c == '_' || c == '-')) continue;
-    char shown[8];
-    if (c < 0x20 || c >= 0x7f) std::snprintf(shown, sizeof shown, "\\x%02x", c);
-    else std::snprintf(shown, sizeof shown, "%c", ch);
-    return std::string("holds '") + shown + "'; a name is letters, digits, '.', '_' and '-'";
+    return "holds '" + ascii_escaped(name.substr(i, 1)) + "'; a name is letters, digits, '.', '_' and '-'";
   }
   if (!std::isalnum(static_cast<unsigned char>(name[0]))) return "must start with a letter or a digit";
   return "";
@@ -143,19 +153,9 @@ std::string name_problem(std::string_view name) {
 
 void check_name(std::string_view what, std::string_view name) {
   const std::string p = name_problem(name);
-  if (!p.empty()) {
-    std::string shown;
-    for (const char ch : name.substr(0, 120)) {
-      const auto c = static_cast<unsigned char>(ch);
-      if (c < 0x20 || c >= 0x7f) {
-        char buf[8];
-        std::snprintf(buf, sizeof buf, "\\x%02x", c);
-        shown += buf;
-      } else shown += ch;
-    }
-    if (name.size() > 120) shown += "...";
-    throw InputError(std::string(what) + ": '" + shown + "' is not a valid name: it " + p);
-  }
+  if (!p.empty())
+    throw InputError(std::string(what) + ": '" + ascii_escaped(name.substr(0, 120)) + (name.size() > 120 ? "..." : "") +
+                     "' is not a valid name: it " + p);
 }
 
 }  // namespace motionlab

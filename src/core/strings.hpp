@@ -34,6 +34,10 @@ std::string name_problem(std::string_view name);
 // `what: 'name' ...: <problem>` as an InputError when the name breaks the rule.
 void check_name(std::string_view what, std::string_view name);
 
+// The text with every byte outside printable ASCII written as \xNN (a name in a message: one line, valid
+// UTF-8 whatever the name holds).
+std::string ascii_escaped(std::string_view text);
+
 // The text with control characters (newline, carriage return, NUL, ...) written as escapes (\n, \r, \x00),
 // so that a message always stays one line.
 std::string one_line(std::string_view text);

@@ -52,13 +52,13 @@ bool wait_for(const std::function<bool()>& pred, double seconds) {
   return pred();
 }
 
-// A pid that names no process.
-pid_t dead_pid() {
-  const pid_t pid = ::fork();
-  if (pid == 0) _exit(0);
-  int st = 0;
-  ::waitpid(pid, &st, 0);
-  return pid;
+
+// Some run folder below `runs` has logged an epoch (train.jsonl is not empty).
+bool an_epoch_logged(const fs::path& runs) {
+  if (!fs::exists(runs)) return false;
+  for (const auto& e : fs::directory_iterator(runs))
+    if (fs::exists(e.path() / "train.jsonl") && fs::file_size(e.path() / "train.jsonl") > 0) return true;
+  return false;
 }
 
 std::vector<std::string> lines_of(const std::string& text) {
@@ -240,12 +240,7 @@ TEST(CliHostile, SigtermStopsASweepAndItsTrainingAndTheNextRunFinishes) {
   const std::vector<std::string> args{"sweep", "run", (d / "s.yaml").string(), "--db", db.string(), "--max-attempts", "1"};
   const int pid = spawn_motionlab(args, d / "run.log");
   // Wait until the first run has finished an epoch (its log has a line).
-  ASSERT_TRUE(wait_for([&] {
-    if (!fs::exists(d / "runs")) return false;
-    for (const auto& e : fs::directory_iterator(d / "runs"))
-      if (fs::exists(e.path() / "train.jsonl") && fs::file_size(e.path() / "train.jsonl") > 0) return true;
-    return false;
-  }, 120)) << read_file(d / "run.log");
+  ASSERT_TRUE(wait_for([&] { return an_epoch_logged(d / "runs"); }, 120)) << read_file(d / "run.log");
   ::kill(pid, SIGTERM);
   const int rc = wait_process(pid);
   const std::string log = read_file(d / "run.log");
@@ -272,12 +267,7 @@ TEST(CliHostile, SigtermToATwoRankTrainingStopsItsRanksAndTheRunResumes) {
                                       "runtime.runs_dir=" + (d / "runs").string(), "runtime.threads=2", "--nproc", "2",
                                       "train.epochs=4", "train.milestones=[2]"};
   const int pid = spawn_motionlab(args, d / "ddp.log");
-  ASSERT_TRUE(wait_for([&] {
-    if (!fs::exists(d / "runs")) return false;
-    for (const auto& e : fs::directory_iterator(d / "runs"))
-      if (fs::exists(e.path() / "train.jsonl") && fs::file_size(e.path() / "train.jsonl") > 0) return true;
-    return false;
-  }, 120)) << read_file(d / "ddp.log");
+  ASSERT_TRUE(wait_for([&] { return an_epoch_logged(d / "runs"); }, 120)) << read_file(d / "ddp.log");
   ::kill(pid, SIGTERM);
   const auto t0 = std::chrono::steady_clock::now();
   const int rc = wait_process(pid);

@@ -319,7 +319,9 @@ TEST(CliTrain, Bf16PrecisionTrainsEveryStageInItsOwnRun) {
   const bool native = flags.find(" avx512_bf16") != std::string::npos || flags.find(" amx_bf16") != std::string::npos;
   const auto warned = r.err.find("train.precision: bf16 on ");
   EXPECT_EQ(warned != std::string::npos, !native) << r.err;
-  if (warned != std::string::npos) EXPECT_NE(r.err.find("slower per training step than fp32", warned), std::string::npos) << r.err;
+  if (warned != std::string::npos) {
+    EXPECT_NE(r.err.find("slower per training step than fp32", warned), std::string::npos) << r.err;
+  }
   const auto run = only_run(d);
   expect_metrics(run, true);
   // The run's provenance names the CPU it ran on.

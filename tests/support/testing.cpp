@@ -193,4 +193,12 @@ fs::path data_path(const std::string& rel) {
                            unpacked_test_data_dir().string() + " (rerun cmake to unpack the archives)");
 }
 
+int dead_pid() {
+  const pid_t pid = ::fork();
+  if (pid == 0) _exit(0);
+  int st = 0;
+  ::waitpid(pid, &st, 0);
+  return int(pid);
+}
+
 }  // namespace motionlab::test

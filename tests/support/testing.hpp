@@ -25,6 +25,9 @@ int spawn_motionlab(const std::vector<std::string>& args, const std::filesystem:
 // Waits for a spawned process; returns its exit code, or -signal.
 int wait_process(int pid);
 
+// A pid that names no process: a child that has exited and been reaped (a "killed writer" for the clean-up tests).
+int dead_pid();
+
 // A fresh directory removed at scope exit.
 class TempDir {
  public:

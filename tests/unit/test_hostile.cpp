@@ -33,14 +33,6 @@ namespace fs = std::filesystem;
 
 namespace {
 
-// A pid that certainly names no process: a child that has exited and been reaped.
-pid_t dead_pid() {
-  const pid_t pid = ::fork();
-  if (pid == 0) _exit(0);
-  int st = 0;
-  ::waitpid(pid, &st, 0);
-  return pid;
-}
 
 // `inner` lies inside `outer` (both made absolute and normal, no symlinks involved).
 bool inside(const fs::path& outer, const fs::path& inner) {
@@ -172,7 +164,7 @@ TEST(AtomicWrite, ACacheWriterFollowsNoLinkPlantedAtATempName) {
 
 TEST(AtomicWrite, TempFilesOfDeadWritersGoThoseOfLiveOnesStay) {
   TempDir d;
-  const std::string dead = std::to_string(dead_pid()), live = std::to_string(::getpid());
+  const std::string dead = std::to_string(test::dead_pid()), live = std::to_string(::getpid());
   d.write(".s1.mlc.tmp" + dead + "_77", "half");  // write_file_atomic's name, writer gone
   d.write("s2.mlc.tmp-" + dead, "half");          // the old cache writer's name, writer gone
   d.write(".s3.mlc.tmp" + live + "_1", "being written");
