@@ -28,6 +28,7 @@ report:
   baseline: "(a) Chamfer-L2 (baseline)"
   split: test
   calibration: [zero_motion]
+  claim_kind: demo   # report/paper.md: the paper's own claims, this project's diagnostics, or the demo
   claims:
     - {claim: "RCCD + smooth beats L2", from: "(a) Chamfer-L2 (baseline)", to: "(h) RCCD + smooth", metrics: [static.mean, slow.mean, fast.mean]}
   notes:

@@ -39,7 +39,7 @@ int run_sweep_run(const sweep::RunnerOptions& o) {
 
 struct ReportCmd {
   std::string db = "results/motionlab.sqlite", sweep, formats = "md,tex,html", out = "report", compare;
-  bool no_figures = false, fail_on_regression = false;
+  bool no_figures = false, fail_on_regression = false, allow_mixed = false;
 };
 
 // gnuplot for the figures, or empty (with a warning) when it is not installed.
@@ -63,7 +63,7 @@ int run_report(const ReportCmd& o) {
     return 0;
   }
   if (o.fail_on_regression) throw InputError("--fail-on-regression: needs --compare OLD..NEW");
-  for (const auto& p : report::write_reports(o.db, o.sweep, split(o.formats, ','), o.out, figure_tool(!o.no_figures)))
+  for (const auto& p : report::write_reports(o.db, o.sweep, split(o.formats, ','), o.out, figure_tool(!o.no_figures), o.allow_mixed))
     std::cout << p.string() << "\n";
   return 0;
 }
@@ -216,6 +216,8 @@ void add_sweep_commands(CLI::App& app, Action& action) {
     r->add_flag("--fail-on-regression", o->fail_on_regression, "With --compare: exit 1 when a change is worse beyond the seed noise");
     r->add_option("--db", o->db, "Results database")->capture_default_str();
     r->add_flag("--no-figures", o->no_figures, "Tables only (no gnuplot figures)");
+    r->add_flag("--allow-mixed", o->allow_mixed,
+                "Decide claims whose rows mix code versions, thread counts or CPU kinds (default: undecided (mixed runs))");
     r->callback([&action, o] { action = [o] { return run_report(*o); }; });
   }
   {

@@ -1,14 +1,14 @@
 #include "report/claims.hpp"
 
+#include <sqlite3.h>
+
 #include <algorithm>
-#include <cctype>
 #include <cmath>
 #include <map>
-#include <sstream>
+#include <optional>
 
 #include "core/error.hpp"
 #include "report/report.hpp"
-#include "report/stats.hpp"
 #include "store/store.hpp"
 
 namespace fs = std::filesystem;
@@ -17,7 +17,9 @@ using nlohmann::json;
 namespace motionlab::report {
 
 int SweepClaims::count(const std::string& verdict) const {
-  return int(std::count_if(claims.begin(), claims.end(), [&](const ClaimResult& c) { return c.verdict == verdict; }));
+  return int(std::count_if(claims.begin(), claims.end(), [&](const ClaimResult& c) {
+    return c.verdict() == verdict || (verdict == "undecided" && c.verdict().rfind("undecided", 0) == 0);
+  }));
 }
 
 namespace {
@@ -45,52 +47,49 @@ double number_of(const json& v, const std::string& where) {
   return v.get<double>();
 }
 
-// "0.0231" / "93.1%", with a sign when asked.
-std::string change_text(double delta, bool relative, const std::string& metric) {
-  char b[40];
-  if (relative) std::snprintf(b, sizeof b, "%+.0f%%", 100 * delta);
-  else if (higher_is_better(metric)) std::snprintf(b, sizeof b, "%+.1f pt", 100 * delta);
-  else std::snprintf(b, sizeof b, "%+.4f", delta);
-  std::string s = b;
-  if (s[0] == '-') s.replace(0, 1, "\u2212");
-  return s;
-}
-
-// The relative change for errors (as the paper's tables quote them), the absolute one in points for
-// accuracies and wherever the `from` value is 0.
-bool relative_change(const std::string& metric, double from) { return !higher_is_better(metric) && from != 0; }
-
-std::string p_of(double p) {
-  char b[24];
-  if (p < 0.001) std::snprintf(b, sizeof b, "%.1e", p);
-  else std::snprintf(b, sizeof b, "%.3f", p);
-  return b;
-}
-
-// "0.012 (raw 0.065)" for a test on the log scale, "0.012" otherwise.
-std::string p_text(const ClaimResult& c) {
-  if (!c.has_p) return "-";
-  return c.log_scale ? p_of(c.p) + " (raw " + p_of(c.p_raw) + ")" : p_of(c.p);
-}
-
-// Natural order: "table2" before "table10".
-bool natural_less(const std::string& a, const std::string& b) {
-  std::size_t i = 0, j = 0;
-  while (i < a.size() && j < b.size()) {
-    if (std::isdigit(static_cast<unsigned char>(a[i])) && std::isdigit(static_cast<unsigned char>(b[j]))) {
-      std::size_t ie = i, je = j;
-      while (ie < a.size() && std::isdigit(static_cast<unsigned char>(a[ie]))) ++ie;
-      while (je < b.size() && std::isdigit(static_cast<unsigned char>(b[je]))) ++je;
-      const std::string na = a.substr(i, ie - i), nb = b.substr(j, je - j);
-      if (na.size() != nb.size()) return na.size() < nb.size();
-      if (na != nb) return na < nb;
-      i = ie, j = je;
-    } else {
-      if (a[i] != b[j]) return a[i] < b[j];
-      ++i, ++j;
-    }
+// One finished run of the sweep as the claims see it: its row, seed, metrics (the report's split, its
+// newest result) and where the result comes from.
+struct StoredRun {
+  std::string label, run_id, version, cpu;
+  std::int64_t seed = 0;
+  int threads = 0;
+  std::map<std::string, double> metrics;
+  bool collapsed() const {
+    const auto get = [&](const char* k) {
+      auto it = metrics.find(k);
+      return it == metrics.end() ? std::nan("") : it->second;
+    };
+    const double slow = get("slow.mean"), fast = get("fast.mean"), zs = get("zero_motion.slow"), zf = get("zero_motion.fast");
+    return zs > 0 && zf > 0 && slow >= kAtZeroMotion * zs && fast >= kAtZeroMotion * zf;
   }
-  return a.size() - i < b.size() - j;
+};
+
+std::vector<StoredRun> stored_runs(store::Store& db, const std::string& sweep, const std::string& split) {
+  sqlite3* h = db.handle();
+  sqlite3_stmt* s = nullptr;
+  sqlite3_prepare_v2(h,
+                     "SELECT w.label, w.run_id, w.seed, x.version, COALESCE(json_extract(x.provenance_json, '$.cpu.kind'), ''), "
+                     "x.threads, m.name, m.value FROM sweep_runs w JOIN runs r ON r.run_id = w.run_id AND r.state = 'done' "
+                     "JOIN results x ON x.run_id = r.run_id AND x.version = r.version "
+                     "JOIN metrics m ON m.run_id = r.run_id AND m.version = r.version AND m.split = ?2 "
+                     "WHERE w.sweep = ?1 ORDER BY w.row, w.seed, w.run_id",
+                     -1, &s, nullptr);
+  sqlite3_bind_text(s, 1, sweep.c_str(), -1, SQLITE_TRANSIENT);
+  sqlite3_bind_text(s, 2, split.c_str(), -1, SQLITE_TRANSIENT);
+  std::vector<StoredRun> out;
+  const auto text = [&](int i) { return std::string(reinterpret_cast<const char*>(sqlite3_column_text(s, i))); };
+  while (sqlite3_step(s) == SQLITE_ROW) {
+    const std::string label = text(0), id = text(1);
+    if (out.empty() || out.back().run_id != id || out.back().label != label) {
+      StoredRun r;
+      r.label = label, r.run_id = id, r.seed = sqlite3_column_int64(s, 2), r.version = text(3), r.cpu = text(4);
+      r.threads = sqlite3_column_int(s, 5);
+      out.push_back(r);
+    }
+    if (sqlite3_column_type(s, 7) != SQLITE_NULL) out.back().metrics[text(6)] = sqlite3_column_double(s, 7);
+  }
+  sqlite3_finalize(s);
+  return out;
 }
 
 }  // namespace
@@ -100,14 +99,25 @@ std::vector<ClaimResult> parse_claims(const json& report, const std::vector<std:
   if (!report.is_object() || !report.contains("claims")) return out;
   const json& cs = report["claims"];
   if (!cs.is_array()) bad("report.claims", "expected a list of claims");
+  const auto kind_of = [](const json& v, const std::string& where) {
+    if (!v.is_string() || (v != "paper" && v != "diagnostic" && v != "demo")) bad(where, "expected paper, diagnostic or demo");
+    return v.get<std::string>();
+  };
+  const std::string sweep_kind = report.contains("claim_kind") ? kind_of(report["claim_kind"], "report.claim_kind") : "diagnostic";
   for (std::size_t i = 0; i < cs.size(); ++i) {
     const std::string where = "report.claims[" + std::to_string(i) + "]";
     const json& c = cs[i];
     if (!c.is_object()) bad(where, "expected a mapping with claim, from, to and metric");
     for (const auto& [k, v] : c.items())
-      if (k != "claim" && k != "from" && k != "to" && k != "metric" && k != "metrics" && k != "paper" && k != "expect")
-        bad(where + "." + k, "unknown key (expected one of: claim, expect, from, metric, metrics, paper, to)");
+      if (k != "claim" && k != "from" && k != "to" && k != "metric" && k != "metrics" && k != "paper" && k != "expect" &&
+          k != "kind" && k != "margin")
+        bad(where + "." + k, "unknown key (expected one of: claim, expect, from, kind, margin, metric, metrics, paper, to)");
     ClaimResult base;
+    base.kind = c.contains("kind") ? kind_of(c["kind"], where + ".kind") : sweep_kind;
+    if (c.contains("margin")) {
+      base.margin = number_of(c["margin"], where + ".margin");
+      if (!(base.margin > 0 && base.margin < 1)) bad(where + ".margin", "expected a fraction in (0, 1), e.g. 0.1 for +-10 %");
+    }
     base.text = text_of(c, "claim", where);
     base.from = label_of(c, "from", where, labels);
     base.to = label_of(c, "to", where, labels);
@@ -149,20 +159,19 @@ std::vector<ClaimResult> parse_claims(const json& report, const std::vector<std:
   return out;
 }
 
-SweepClaims evaluate_claims(const fs::path& db_path, const std::string& sweep) {
+SweepClaims evaluate_claims(const fs::path& db_path, const std::string& sweep, const ClaimOptions& options) {
   if (!fs::exists(db_path)) throw InputError(db_path.string() + ": no results database");
   json spec;
-  {
-    store::Store db(db_path);
-    spec = db.sweep_spec(sweep);
-  }
+  std::vector<StoredRun> runs;
+  store::Store db(db_path);
+  spec = db.sweep_spec(sweep);
   SweepClaims out;
   out.sweep = sweep;
   out.title = spec.value("title", sweep);
   const json rep = spec.value("report", json::object());
   if (!rep.contains("claims")) return out;
   // One table with the claims' metrics as its columns (every registered row is a row, pending ones too);
-  // its row labels then check the stored claims.
+  // its row labels then check the stored claims. Its cells show mean +- std beside the verdicts.
   std::vector<std::string> columns;
   for (const auto& c : rep["claims"].is_array() ? rep["claims"] : json::array()) {
     if (!c.is_object()) continue;
@@ -175,6 +184,7 @@ SweepClaims evaluate_claims(const fs::path& db_path, const std::string& sweep) {
   }
   if (columns.empty()) columns.push_back("static.mean");  // malformed claims: parse_claims below names the problem
   const Table t = build_table(db_path, sweep, "", columns);
+  runs = stored_runs(db, sweep, t.split);
   std::vector<std::string> all_labels;
   for (const auto& r : t.rows) all_labels.push_back(r.label);
   try {
@@ -182,11 +192,19 @@ SweepClaims evaluate_claims(const fs::path& db_path, const std::string& sweep) {
   } catch (const InputError& e) {
     throw InputError("sweep " + sweep + " (as stored): " + e.what() + " (run `motionlab sweep collect SPEC` after editing it)");
   }
+  // A sweep run with --until-decided carries its plan of looks (sweep/runner.cpp).
+  std::optional<SequentialPlan> plan;
+  if (spec.contains("sequential") && spec["sequential"].contains("stages")) {
+    out.sequential = true;
+    out.stages = spec["sequential"]["stages"].get<std::vector<int>>();
+    plan = obrien_fleming_plan(out.stages, kAlpha);
+  }
   auto row_of = [&](const std::string& label) -> const Row* {
     for (const auto& r : t.rows)
       if (r.label == label) return &r;
     return nullptr;
   };
+  std::vector<Inference*> family;
   for (auto& c : out.claims) {
     const auto k = std::size_t(std::find(columns.begin(), columns.end(), c.metric) - columns.begin());
     if (const Row* r = row_of(c.from)) c.a = r->cells[k], c.a_at_zero = r->at_zero_seeds;
@@ -200,102 +218,22 @@ SweepClaims evaluate_claims(const fs::path& db_path, const std::string& sweep) {
     if (c.expect == 0)
       throw InputError("sweep " + sweep + ": claim '" + c.text + "' (" + c.metric +
                        "): the paper's direction is unknown (give `paper: {from, to}` or `expect: lower|higher`, or reference numbers in both rows)");
-    if (c.a.n > 0 && c.b.n > 0) {
-      c.has_delta = true;
-      c.delta = relative_change(c.metric, c.a.mean) ? (c.b.mean - c.a.mean) / c.a.mean : c.b.mean - c.a.mean;
+    ClaimData d;
+    d.error_metric = !higher_is_better(c.metric);
+    d.expect = c.expect, d.has_paper = c.has_paper, d.paper_from = c.paper_from, d.paper_to = c.paper_to, d.margin = c.margin;
+    for (const auto& r : runs) {
+      const auto m = r.metrics.find(c.metric);
+      if (m == r.metrics.end() || (r.label != c.from && r.label != c.to)) continue;
+      (r.label == c.from ? d.from : d.to).push_back({r.seed, m->second, r.collapsed(), r.version, r.threads, r.cpu});
+      (r.label == c.from ? c.a_runs : c.b_runs).push_back(r.run_id);
     }
-    if (c.a.n >= 2 && c.b.n >= 2) {
-      c.has_p = true;
-      c.p_raw = welch_t_test(c.b.mean, c.b.std, c.b.n, c.a.mean, c.a.std, c.a.n).p;
-      c.p = change_p(c.a, c.b, c.metric, &c.log_scale);
-    }
-    if (!c.has_p) c.verdict = "pending";
-    else if (!(c.p < kSignificance)) c.verdict = "not significant";
-    else c.verdict = (c.b.mean - c.a.mean) * c.expect > 0 ? "reproduced" : "reversed";
+    std::sort(c.a_runs.begin(), c.a_runs.end());
+    std::sort(c.b_runs.begin(), c.b_runs.end());
+    c.inf = infer(d, plan ? &*plan : nullptr);
+    family.push_back(&c.inf);
   }
+  decide(family, options.allow_mixed);
   return out;
-}
-
-std::string render_claims_markdown(const SweepClaims& s, bool heading) {
-  std::ostringstream o;
-  if (s.claims.empty()) return "";
-  if (heading) o << "## " << s.title << "\n\n";
-  else o << "\n## Claims\n\n";
-  o << "Sweep `" << s.sweep << "`: " << s.claims.size() << " claims, " << s.count("reproduced") << " reproduced, "
-    << s.count("not significant") << " not significant, " << s.count("reversed") << " reversed, " << s.count("pending")
-    << " pending.";
-  std::vector<std::string> shown;
-  for (const auto& c : s.claims)
-    if (c.verdict == "reproduced") {
-      const std::string t = c.text + " (" + c.metric + ")";
-      shown.push_back(t);
-    }
-  if (!shown.empty()) {
-    o << " Shown with p < 0.05:";
-    for (std::size_t i = 0; i < shown.size(); ++i) o << (i ? "; " : " ") << shown[i];
-    o << ".";
-  } else if (s.count("pending") < int(s.claims.size())) {
-    o << " None of them shows with p < 0.05.";
-  }
-  o << "\n\n| Claim | Metric | From | To | Paper | This benchmark | Change | p | Verdict |\n|---|---|---|---|---|---|---|---|---|\n";
-  for (const auto& c : s.claims) {
-    std::string paper;
-    if (c.has_paper)
-      paper = num(c.paper_from, c.metric) + " \u2192 " + num(c.paper_to, c.metric) + " (" +
-              change_text(relative_change(c.metric, c.paper_from) ? (c.paper_to - c.paper_from) / c.paper_from : c.paper_to - c.paper_from,
-                          relative_change(c.metric, c.paper_from), c.metric) + ")";
-    else paper = c.expect < 0 ? "lower" : "higher";
-    const auto n_text = [](const Cell& x, const std::vector<std::int64_t>& zero) {
-      std::string t = "(n " + std::to_string(x.n);
-      if (!zero.empty()) {
-        t += zero.size() > 1 ? "; seeds " : "; seed ";
-        for (std::size_t i = 0; i < zero.size(); ++i) t += (i ? ", " : "") + std::to_string(zero[i]);
-        t += " no better than zero motion";
-      }
-      return t + ")";
-    };
-    const std::string ours = pm(c.a, c.metric) + " " + n_text(c.a, c.a_at_zero) + " \u2192 " + pm(c.b, c.metric) + " " +
-                             n_text(c.b, c.b_at_zero);
-    const std::string change = c.has_delta ? change_text(c.delta, relative_change(c.metric, c.a.mean), c.metric) : "-";
-    const std::string verdict = c.verdict == "reproduced" || c.verdict == "reversed" ? "**" + c.verdict + "**" : c.verdict;
-    o << "| " << c.text << " | " << c.metric << " | " << c.from << " | " << c.to << " | " << paper << " | " << ours << " | "
-      << change << " | " << p_text(c) << " | " << verdict << " |\n";
-  }
-  return o.str();
-}
-
-std::string render_scoreboard(const std::vector<SweepClaims>& all) {
-  std::vector<const SweepClaims*> order;
-  for (const auto& s : all)
-    if (!s.claims.empty()) order.push_back(&s);
-  std::sort(order.begin(), order.end(), [](const SweepClaims* a, const SweepClaims* b) { return natural_less(a->sweep, b->sweep); });
-  int n = 0, rep = 0, ns = 0, rev = 0, pen = 0;
-  for (const auto* s : order) {
-    n += int(s->claims.size());
-    rep += s->count("reproduced");
-    ns += s->count("not significant");
-    rev += s->count("reversed");
-    pen += s->count("pending");
-  }
-  std::ostringstream o;
-  o << "# The paper's claims on this benchmark\n\n"
-    << "Every row-to-row comparison that a sweep spec lists under `report.claims`, tested on the results store "
-       "(`motionlab report` renders this file; each sweep's own report has the full table). The paper's change comes "
-       "from its tables; this benchmark's is mean \u00b1 std over seeds (n runs) of the two rows. Verdict: "
-       "**reproduced** = the paper's direction with Welch's p < 0.05 over the seeds; **reversed** = the opposite "
-       "direction with p < 0.05; not significant = p >= 0.05; pending = a row with fewer than two seeds done. "
-       "Errors are relative changes, tested by Welch's t-test on the logarithms of the per-seed values (the ratio "
-       "of the two rows; an error's seed noise grows with its mean), with the raw-scale p beside it; accuracies "
-       "are absolute changes in points, tested on the values. A seed \"no better than zero motion\" has slow and fast errors "
-       "both at least 90 % of a prediction of no motion on the same cells: it learned nothing of the moving objects (it "
-       "may still move the static world), which makes its row bimodal and its mean a poor summary.\n\n";
-  o << "**" << n << " claims: " << rep << " reproduced, " << ns << " not significant, " << rev << " reversed, " << pen
-    << " pending.**\n\n| Sweep | Claims | Reproduced | Not significant | Reversed | Pending |\n|---|---|---|---|---|---|\n";
-  for (const auto* s : order)
-    o << "| " << s->title << " (`" << s->sweep << "`) | " << s->claims.size() << " | " << s->count("reproduced") << " | "
-      << s->count("not significant") << " | " << s->count("reversed") << " | " << s->count("pending") << " |\n";
-  for (const auto* s : order) o << "\n" << render_claims_markdown(*s, true);
-  return o.str();
 }
 
 }  // namespace motionlab::report

@@ -434,7 +434,7 @@ std::string render_html(const Table& t) {
 }
 
 std::vector<fs::path> write_reports(const fs::path& db_path, const std::string& sweep, const std::vector<std::string>& formats,
-                                    const fs::path& out, const std::string& gnuplot) {
+                                    const fs::path& out, const std::string& gnuplot, bool allow_mixed) {
   for (const auto& f : formats)
     if (f != "md" && f != "tex" && f != "html") throw InputError("--format: unknown format '" + f + "' (md, tex, html)");
   std::vector<std::string> names;
@@ -454,7 +454,7 @@ std::vector<fs::path> write_reports(const fs::path& db_path, const std::string& 
   std::vector<SweepClaims> claims;
   for (const auto& n : names) {
     tables.push_back(build_table(db_path, n));
-    claims.push_back(evaluate_claims(db_path, n));
+    claims.push_back(evaluate_claims(db_path, n, ClaimOptions{allow_mixed}));
     tables.back().claims_markdown = render_claims_markdown(claims.back(), false);
   }
   std::vector<fs::path> written;
@@ -462,7 +462,7 @@ std::vector<fs::path> write_reports(const fs::path& db_path, const std::string& 
   // Every sweep rendered: the scoreboard of the claims of all of them.
   const bool any_claims = std::any_of(claims.begin(), claims.end(), [](const SweepClaims& c) { return !c.claims.empty(); });
   if (sweep.empty() && any_claims && std::find(formats.begin(), formats.end(), "md") != formats.end()) {
-    write_file_atomic(out / "paper.md", render_scoreboard(claims));
+    write_file_atomic(out / "paper.md", render_scoreboard(claims, ClaimOptions{allow_mixed}));
     written.push_back(out / "paper.md");
   }
   for (Table& t : tables) {

@@ -83,9 +83,10 @@ std::string render_html(const Table& t);
 
 // Writes <out>/<sweep>.{md,tex,html} for the given formats (every sweep when `sweep` is empty); returns
 // the files written. With a gnuplot executable, the figures are rendered first (figures.hpp) and the
-// markdown links their PNGs, the HTML inlines their SVGs; with none, the tables come alone.
+// markdown links their PNGs, the HTML inlines their SVGs; with none, the tables come alone. allow_mixed:
+// claims over runs of several code versions, thread counts or CPU kinds are decided anyway (claims.hpp).
 std::vector<std::filesystem::path> write_reports(const std::filesystem::path& db, const std::string& sweep,
                                                  const std::vector<std::string>& formats, const std::filesystem::path& out,
-                                                 const std::string& gnuplot = "");
+                                                 const std::string& gnuplot = "", bool allow_mixed = false);
 
 }  // namespace motionlab::report

@@ -142,6 +142,11 @@ CREATE VIEW group_metrics AS
               ELSE 0 END AS std
   FROM metrics m JOIN runs r ON r.run_id = m.run_id AND m.version = r.version WHERE r.state = 'done'
   GROUP BY r.group_id, m.split, m.name;
+)",
+    // 5: the thread count of each result (config.json runtime.threads; 0 where not recorded): claims over
+    // runs of several thread counts are "mixed" (docs/statistics.md). Filled when a folder is imported.
+    R"(
+ALTER TABLE results ADD COLUMN threads INTEGER NOT NULL DEFAULT 0;
 )"};
 
 }  // namespace
@@ -432,9 +437,13 @@ void Store::import_run(const std::string& run_id, const fs::path& dir) {
   const json prov = status.value("provenance", json::object());
   const std::string version = result_version(prov);
   std::string precision;
+  int threads = 0;
   if (fs::exists(dir / "config.json")) {
     const json cfg = json::parse(read_file(dir / "config.json"));
-    precision = cfg.value("full", json::object()).value("train", json::object()).value("precision", "");
+    const json full = cfg.value("full", json::object());
+    precision = full.value("train", json::object()).value("precision", "");
+    const json rt = full.value("runtime", json::object());
+    if (rt.contains("threads") && rt["threads"].is_number_integer()) threads = rt["threads"].get<int>();
   }
   transaction([&] {
     Stmt(db_, "DELETE FROM metrics WHERE run_id = ?1 AND version = ?2").bind(1, run_id).bind(2, version).step();
@@ -497,11 +506,11 @@ void Store::import_run(const std::string& run_id, const fs::path& dir) {
         .bind(6, prov.value("libtorch", "")).bind(7, prov.value("host", "")).bind(8, prov.dump())
         .bind(9, metrics.value("data_hash", "")).bind(10, version).step();
     Stmt(db_, "INSERT OR REPLACE INTO results(run_id, version, finished, train_seconds, git_sha, git_dirty, diff_sha256, "
-              "libtorch, precision, host, dataset_hash, provenance_json) VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10, ?11, ?12)")
+              "libtorch, precision, host, dataset_hash, provenance_json, threads) VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10, ?11, ?12, ?13)")
         .bind(1, run_id).bind(2, version).bind(3, now_seconds()).bind(4, metrics.value("train_seconds", 0.0))
         .bind(5, prov.value("git_sha", "")).bind(6, prov.value("git_dirty", false) ? 1 : 0)
         .bind(7, prov.value("git_diff_sha256", "")).bind(8, prov.value("libtorch", "")).bind(9, precision)
-        .bind(10, prov.value("host", "")).bind(11, metrics.value("data_hash", "")).bind(12, prov.dump()).step();
+        .bind(10, prov.value("host", "")).bind(11, metrics.value("data_hash", "")).bind(12, prov.dump()).bind(13, threads).step();
   });
 }
 

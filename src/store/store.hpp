@@ -15,7 +15,7 @@ struct sqlite3;
 
 namespace motionlab::store {
 
-constexpr int kSchemaVersion = 4;
+constexpr int kSchemaVersion = 5;
 
 struct RunRow {
   std::string run_id, group_id, state, reason, lease_owner, config_json;

@@ -241,7 +241,7 @@ static SweepSpec read_sweep_checked(const fs::path& file) {
     }
   }
   if (root["report"]) {
-    check_keys(file, root["report"], "report", {"columns", "baseline", "split", "notes", "higher_is_better", "claims", "calibration"});
+    check_keys(file, root["report"], "report", {"columns", "baseline", "split", "notes", "higher_is_better", "claims", "calibration", "claim_kind"});
     const auto& cal = root["report"]["calibration"];
     if (cal) {
       if (!cal.IsSequence()) fail(file, cal, "report.calibration", "expected a list (zero_motion)");

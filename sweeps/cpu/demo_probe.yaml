@@ -22,6 +22,7 @@ report:
   columns: [static.mean, slow.mean, fast.mean]
   baseline: "(a) Chamfer-L2 (baseline)"
   calibration: [zero_motion]
+  claim_kind: demo   # report/paper.md: the paper's own claims, this project's diagnostics, or the demo
   claims:
     - {claim: "GM beats L2", from: "(a) Chamfer-L2 (baseline)", to: "(d) Chamfer-GM", metrics: [static.mean, slow.mean, fast.mean]}
     - {claim: "RCCD + smooth beats L2", from: "(a) Chamfer-L2 (baseline)", to: "(h) RCCD + smooth", metrics: [static.mean, slow.mean, fast.mean]}

@@ -21,6 +21,7 @@ report:
   calibration: [zero_motion]
   baseline: "raw points (0.01 %)"
   columns: [static.mean, static_bg_near_moving, no_zeroing.static, slow.mean, fast.mean, bg_acc, fg_acc]
+  claim_kind: diagnostic   # report/paper.md: the paper's own claims, this project's diagnostics, or the demo
   claims:
     - {claim: "an L1 start keeps FB (0.01 %) off zero motion", from: "predicted FG points, WeakMotion-FB (0.01 %)", to: "WeakMotion-FB (0.01 %), 2 L1 epochs first", metrics: [slow.mean, fast.mean], expect: lower}
     - {claim: "FB started with L1 beats raw points at 0.01 %", from: "raw points (0.01 %)", to: "WeakMotion-FB (0.01 %), 2 L1 epochs first", metrics: [static.mean, slow.mean, fast.mean], expect: lower}

@@ -23,6 +23,7 @@ report:
   columns: [static.mean, slow.mean, fast.mean]
   baseline: "(a) Chamfer-L2"
   calibration: [zero_motion]
+  claim_kind: diagnostic   # report/paper.md: the paper's own claims, this project's diagnostics, or the demo
   claims:
     - {claim: "an L1 start lowers GM's moving errors", from: "(d) Chamfer-GM", to: "(d) Chamfer-GM, 2 L1 epochs first", metrics: [slow.mean, fast.mean], expect: lower}
     - {claim: "GM beats L2", from: "(a) Chamfer-L2", to: "(d) Chamfer-GM", metrics: [static.mean, slow.mean, fast.mean]}

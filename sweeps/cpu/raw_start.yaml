@@ -21,6 +21,7 @@ report:
   calibration: [zero_motion]
   baseline: "raw points (1 %)"
   columns: [static.mean, static_bg_near_moving, oracle_fgbg.static, no_zeroing.static, slow.mean, fast.mean, bg_acc, fg_acc]
+  claim_kind: diagnostic   # report/paper.md: the paper's own claims, this project's diagnostics, or the demo
   claims:
     - {claim: "an L1 start makes raw points move", from: "raw points (1 %)", to: "raw points (1 %), 2 L1 epochs first", metrics: [slow.mean, fast.mean], expect: lower}
     - {claim: "FB beats raw points started with L1", from: "raw points (1 %), 2 L1 epochs first", to: "predicted FG points, WeakMotion-FB (1 %)", metrics: [static.mean, slow.mean, fast.mean], expect: lower}

@@ -22,6 +22,7 @@ report:
   columns: [static.mean, slow.mean, fast.mean]
   baseline: "(g) RCCD"
   calibration: [zero_motion]
+  claim_kind: diagnostic   # report/paper.md: the paper's own claims, this project's diagnostics, or the demo
   claims:
     - {claim: "smoothness lowers every group (as Table 6)", from: "(g) RCCD", to: "(h) RCCD + smooth", metrics: [static.mean, slow.mean, fast.mean]}
     - {claim: "an L1 start lowers (h)'s moving errors", from: "(h) RCCD + smooth", to: "(h) RCCD + smooth, 2 L1 epochs first", metrics: [slow.mean, fast.mean], expect: lower}

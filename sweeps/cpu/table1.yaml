@@ -22,6 +22,7 @@ report:
   columns: [static.mean, static.median, slow.mean, slow.median, fast.mean, fast.median]
   baseline: "SelfMotion-NG (0 %)"
   calibration: [zero_motion]   # the floor: the same cells scored for a prediction of no motion
+  claim_kind: paper   # report/paper.md: the paper's own claims, this project's diagnostics, or the demo
   claims:
     - {claim: "FB beats the CVPR loss at 0.1 %", from: "WeakMotion [CVPR] (0.1 %)", to: "WeakMotion-FB (0.1 %)", metrics: [static.mean, slow.mean, fast.mean]}
     - {claim: "FB beats the CVPR loss at 1 %", from: "WeakMotion [CVPR] (1 %)", to: "WeakMotion-FB (1 %)", metrics: [static.mean, slow.mean, fast.mean]}

@@ -20,6 +20,7 @@ report:
   calibration: [zero_motion]
   baseline: "WeakMotion [CVPR] (1 %)"
   columns: [static.mean, static_bg_near_moving, no_zeroing.static, slow.mean, fast.mean, bg_acc, fg_acc]
+  claim_kind: diagnostic   # report/paper.md: the paper's own claims, this project's diagnostics, or the demo
   claims:
     - {claim: "FB beats the CVPR loss at 1 % (5 seeds)", from: "WeakMotion [CVPR] (1 %)", to: "WeakMotion-FB (1 %)", metrics: [static.mean, slow.mean, fast.mean]}
     - {claim: "FB's loss beats the CVPR loss at the same loss weights", from: "WeakMotion [CVPR] (1 %)", to: "WeakMotion-FB (1 %), beta2 1", metrics: [static.mean, slow.mean, fast.mean], expect: lower}

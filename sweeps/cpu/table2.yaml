@@ -14,6 +14,7 @@ axes:
 seeds: [0, 1, 2]
 report:
   columns: [bg_acc, fg_acc, overall_acc]
+  claim_kind: paper   # report/paper.md: the paper's own claims, this project's diagnostics, or the demo
   claims:
     - {claim: "FB's head finds more FG than NG's", from: "WeakMotion-NG (0.01 %)", to: "WeakMotion-FB (0.1 %)", metric: fg_acc}
     - {claim: "FG accuracy grows from 0.1 % to 1 %", from: "WeakMotion-FB (0.1 %)", to: "WeakMotion-FB (1.0 %)", metric: fg_acc}

@@ -24,6 +24,7 @@ report:
   baseline: "(a) Chamfer-L2 (baseline)"
   # The comparisons the paper draws from Table 6 (report/paper.md): the paper's change comes from the rows'
   # references, this benchmark's from the store.
+  claim_kind: paper   # report/paper.md: the paper's own claims, this project's diagnostics, or the demo
   claims:
     - {claim: "L1 beats L2", from: "(a) Chamfer-L2 (baseline)", to: "(b) Chamfer-L1", metrics: [static.mean, slow.mean, fast.mean]}
     - {claim: "WL beats L2", from: "(a) Chamfer-L2 (baseline)", to: "(c) Chamfer-WL", metrics: [static.mean, slow.mean, fast.mean]}
@@ -34,4 +35,6 @@ report:
     - {claim: "consistency reweighting lowers static", from: "(e) Multi-frame Chamfer-GM", to: "(g) RCCD", metric: static.mean}
     - {claim: "RCCD beats the CVPR loss on static", from: "(f) CCD-L1 (the CVPR loss)", to: "(g) RCCD", metric: static.mean}
     - {claim: "smoothness lowers every group", from: "(g) RCCD", to: "(h) RCCD + smooth", metrics: [static.mean, slow.mean, fast.mean]}
+    # As the paper states it: "(h) ... decreases the prediction errors of the three groups by 62 %, 39 % and 27 % compared to (f)".
+    - {claim: "RCCD + smooth beats the CVPR loss", from: "(f) CCD-L1 (the CVPR loss)", to: "(h) RCCD + smooth", metrics: [static.mean, slow.mean, fast.mean]}
     - {claim: "the FG/BG head lowers static", from: "(h) RCCD + smooth", to: "(i) RCCD + smooth + seg", metric: static.mean}

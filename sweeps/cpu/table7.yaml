@@ -19,6 +19,7 @@ seeds: [0, 1, 2]
 report:
   calibration: [zero_motion]   # the floor: the same cells scored for a prediction of no motion
   columns: [static.mean, slow.mean, fast.mean, bg_acc, fg_acc, overall_acc, presegnet.bg_acc, presegnet.fg_acc, presegnet.overall_acc]
+  claim_kind: paper   # report/paper.md: the paper's own claims, this project's diagnostics, or the demo
   claims:
     - {claim: "NG beats raw points at 1 %", from: "raw points (1 %)", to: "non-ground points, WeakMotion-NG (1 %)", metrics: [static.mean, slow.mean, fast.mean]}
     - {claim: "FB beats raw points at 1 %", from: "raw points (1 %)", to: "predicted FG points, WeakMotion-FB (1 %)", metrics: [static.mean, slow.mean, fast.mean]}
@@ -26,4 +27,6 @@ report:
     - {claim: "NG beats raw points at 0.01 %", from: "raw points (0.01 %)", to: "non-ground points, WeakMotion-NG (0.01 %)", metrics: [static.mean, slow.mean, fast.mean]}
     - {claim: "FB beats raw points at 0.01 %", from: "raw points (0.01 %)", to: "predicted FG points, WeakMotion-FB (0.01 %)", metrics: [static.mean, slow.mean, fast.mean]}
     - {claim: "FB's head is more accurate on BG than raw points' at 0.01 %", from: "raw points (0.01 %)", to: "predicted FG points, WeakMotion-FB (0.01 %)", metric: bg_acc}
+    - {claim: "FB against NG at 1 %", from: "non-ground points, WeakMotion-NG (1 %)", to: "predicted FG points, WeakMotion-FB (1 %)", metrics: [static.mean, slow.mean, fast.mean]}
+    - {claim: "FB against NG at 0.01 %", from: "non-ground points, WeakMotion-NG (0.01 %)", to: "predicted FG points, WeakMotion-FB (0.01 %)", metrics: [static.mean, slow.mean, fast.mean]}
     - {claim: "Table 8: PreSegNet is more accurate with 1 % than with 0.01 %", from: "predicted FG points, WeakMotion-FB (0.01 %)", to: "predicted FG points, WeakMotion-FB (1 %)", metrics: [presegnet.bg_acc, presegnet.fg_acc, presegnet.overall_acc]}

@@ -22,6 +22,7 @@ report:
   calibration: [zero_motion]
   baseline: "raw points (1 %)"
   columns: [static.mean, static_bg_near_moving, oracle_fgbg.static, no_zeroing.static, slow.mean, fast.mean, bg_acc, fg_acc]
+  claim_kind: diagnostic   # report/paper.md: the paper's own claims, this project's diagnostics, or the demo
   claims:
     - {claim: "FB beats raw points at 1 %, the paper's weights", from: "raw points (1 %)", to: "predicted FG points, WeakMotion-FB (1 %)", metrics: [static.mean, slow.mean, fast.mean]}
     - {claim: "FB's head is more accurate on BG than raw points', the paper's weights", from: "raw points (1 %)", to: "predicted FG points, WeakMotion-FB (1 %)", metric: bg_acc}

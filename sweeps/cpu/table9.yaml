@@ -11,5 +11,6 @@ report:
   calibration: [zero_motion]   # the floor: the same cells scored for a prediction of no motion
   columns: [static.mean, oracle_fgbg.static, slow.mean, fast.mean]
   baseline: "raw points"
+  claim_kind: paper   # report/paper.md: the paper's own claims, this project's diagnostics, or the demo
   claims:
     - {claim: "non-ground points beat raw points", from: "raw points", to: "SelfMotion-NG (non-ground points)", metrics: [static.mean, slow.mean, fast.mean]}

@@ -102,6 +102,12 @@ TEST(SweepSpec, MalformedSpecsNameTheFileLineAndKey) {
        "report.claims[0].expect: disagrees with the paper's numbers"},
       {"axes:\n  - variants: [{label: a}, {label: b}]\nreport:\n  claims:\n    - {claim: x, from: a, to: b, metric: slow.mean, when: now}\n",
        "report.claims[0].when: unknown key"},
+      {"axes:\n  - variants: [{label: a}, {label: b}]\nreport:\n  claims:\n    - {claim: x, from: a, to: b, metric: slow.mean, expect: lower, margin: 10}\n",
+       "report.claims[0].margin: expected a fraction in (0, 1)"},
+      {"axes:\n  - variants: [{label: a}, {label: b}]\nreport:\n  claims:\n    - {claim: x, from: a, to: b, metric: slow.mean, expect: lower, kind: mine}\n",
+       "report.claims[0].kind: expected paper, diagnostic or demo"},
+      {"axes:\n  - variants: [{label: a}, {label: b}]\nreport:\n  claim_kind: table\n  claims:\n    - {claim: x, from: a, to: b, metric: slow.mean, expect: lower}\n",
+       "report.claim_kind: expected paper, diagnostic or demo"},
       {"axes:\n  - variants: [{label: a}, {label: b}]\nreport:\n  claims:\n    - {claim: x, from: a, to: a, metric: slow.mean}\n",
        "report.claims[0].to: the same row as from"},
       {"axes:\n  - variants: [{label: a}, {label: b}]\nreport:\n  claims:\n    - {claim: x, from: a, to: b}\n",
@@ -420,9 +426,10 @@ TEST(Report, LatexCompilesWhenPdflatexIsInstalled) {
   EXPECT_EQ(r.exit_code, 0) << r.out;
 }
 
-// Claims against a hand computation: the paper's direction from the rows' references, from `expect`, the
-// verdicts (reproduced, reversed, not significant, pending) by Welch's p over the seeds; the scoreboard
-// counts them, and `motionlab report` over every sweep writes it as paper.md.
+// Claims against a hand computation (scipy.stats.ttest_rel on the logarithms): the paper's direction from
+// the rows' references, from `expect`, paired tests (same seeds, one code version), Benjamini-Hochberg
+// q-values over the sweep's claims and the verdicts; the scoreboard counts them, and `motionlab report`
+// over every sweep writes it as paper.md.
 TEST(Report, ClaimsAreTestedAgainstThePapersDirection) {
   test::TempDir d;
   const auto db = fixed_db(d, nlohmann::json::parse(R"J([
@@ -434,50 +441,52 @@ TEST(Report, ClaimsAreTestedAgainstThePapersDirection) {
     ])J"));
   const auto c = report::evaluate_claims(db, "fixed");
   ASSERT_EQ(c.claims.size(), 5u);
-  // (a) -> (d) static: paper 0.524 -> 0.077 (the rows' references); ours 0.5, 0.6 -> 0.08, 0.10. On the raw
-  // values two seeds give p = 0.06 (L2's spread is 5x GM's); on their logarithms (the ratio of the rows, as the
-  // paper quotes it) the spreads are alike and p < 0.01.
+  // (a) -> (d) static: paper 0.524 -> 0.077 (the rows' references); ours 0.5, 0.6 -> 0.08, 0.10, seeds 0 and 1
+  // in both rows: paired on the logarithms, the ratio of geometric means sqrt(0.08 * 0.10 / (0.5 * 0.6)).
   const auto& gm = c.claims[0];
   EXPECT_TRUE(gm.has_paper);
   EXPECT_DOUBLE_EQ(gm.paper_from, 0.524);
   EXPECT_DOUBLE_EQ(gm.paper_to, 0.077);
   EXPECT_EQ(gm.expect, -1);
-  EXPECT_NEAR(gm.delta, (0.09 - 0.55) / 0.55, 1e-12);
-  EXPECT_NEAR(gm.p_raw, report::welch_t_test(0.09, std::sqrt(0.0002), 2, 0.55, std::sqrt(0.005), 2).p, 1e-12);
-  EXPECT_GT(gm.p_raw, 0.05);
-  ASSERT_TRUE(gm.log_scale);
-  const double la = (std::log(0.5) + std::log(0.6)) / 2, lb = (std::log(0.08) + std::log(0.10)) / 2;
-  const double sa = std::abs(std::log(0.6) - std::log(0.5)) / std::sqrt(2.0), sb = std::abs(std::log(0.10) - std::log(0.08)) / std::sqrt(2.0);
-  EXPECT_NEAR(gm.p, report::welch_t_test(lb, sb, 2, la, sa, 2).p, 1e-12);
-  EXPECT_LT(gm.p, 0.01);
-  EXPECT_EQ(gm.verdict, "reproduced");
-  // (d) -> (h) slow: 0.40, 0.42 -> 0.24, 0.26 in the expected direction.
+  EXPECT_TRUE(gm.inf.diff.paired);
+  EXPECT_NEAR(gm.inf.effect, std::sqrt(0.08 * 0.10 / (0.5 * 0.6)), 1e-12);
+  EXPECT_NEAR(gm.inf.paper_effect, 0.077 / 0.524, 1e-12);
+  EXPECT_NEAR(gm.inf.effect_share, -1.8121704664881824 / std::log(0.077 / 0.524), 1e-9);
+  EXPECT_NEAR(gm.inf.p, 0.007170128434203718, 1e-9);
+  EXPECT_NEAR(gm.inf.q, 0.02868051, 1e-7);  // BH over the four claims with runs
+  EXPECT_EQ(gm.verdict(), "reproduced");
+  // (d) -> (h) slow: 0.40, 0.42 -> 0.24, 0.26 in the expected direction, p 0.020, q 0.040.
   EXPECT_FALSE(c.claims[1].has_paper);
-  EXPECT_LT(c.claims[1].p, 0.05);
-  EXPECT_EQ(c.claims[1].verdict, "reproduced");
-  // (d) -> (h) fast 1.65 -> 1.15 against a paper that says it rises: reversed.
-  EXPECT_LT(c.claims[2].p, 0.05);
-  EXPECT_EQ(c.claims[2].verdict, "reversed");
+  EXPECT_NEAR(c.claims[1].inf.q, 0.0401644, 1e-6);
+  EXPECT_EQ(c.claims[1].verdict(), "reproduced");
+  // (d) -> (h) fast 1.65 -> 1.15 against a paper that says it rises: p 0.128, q 0.171: undecided.
+  EXPECT_NEAR(c.claims[2].inf.p, 0.1282342590463365, 1e-9);
+  EXPECT_EQ(c.claims[2].verdict(), "undecided");
   // No such metric recorded: pending.
   EXPECT_EQ(c.claims[3].a.n, 0);
-  EXPECT_EQ(c.claims[3].verdict, "pending");
-  // An accuracy is tested on its values: 0.90, 0.92 -> 0.96, 0.94, t = 2.83 on 2 degrees of freedom.
-  EXPECT_FALSE(c.claims[4].log_scale);
-  EXPECT_NEAR(c.claims[4].p, report::welch_t_test(0.95, std::sqrt(0.0002), 2, 0.91, std::sqrt(0.0002), 2).p, 1e-12);
-  EXPECT_EQ(c.claims[4].verdict, "not significant");
+  EXPECT_EQ(c.claims[3].verdict(), "pending");
+  // An accuracy is tested on its values: 0.90, 0.92 -> 0.96, 0.94, +4 points, t = 2 on 1 degree of freedom.
+  EXPECT_FALSE(c.claims[4].inf.log_scale);
+  EXPECT_NEAR(c.claims[4].inf.effect, 0.04, 1e-12);
+  EXPECT_NEAR(c.claims[4].inf.p, 0.2951672353008672, 1e-9);
+  EXPECT_EQ(c.claims[4].verdict(), "undecided");
   EXPECT_EQ(c.count("reproduced"), 2);
+  EXPECT_EQ(c.count("undecided"), 2);
   const std::string board = report::render_scoreboard({c});
-  EXPECT_NE(board.find("**5 claims: 2 reproduced, 1 not significant, 1 reversed, 1 pending.**"), std::string::npos) << board;
+  EXPECT_NE(board.find("**Diagnostics: this project's hypotheses about its own benchmark: 5 comparisons: 2 reproduced, 0 reversed, "
+                       "0 equivalent, 2 undecided (0 of them mixed runs), 1 pending.**"),
+            std::string::npos) << board;
   EXPECT_NE(board.find("| GM beats L2 | static.mean | (a) Chamfer-L2 (baseline) | (d) Chamfer-GM | 0.5240 \u2192 0.0770 (\u221285%) |"),
             std::string::npos) << board;
-  EXPECT_NE(board.find("| \u221284% | "), std::string::npos) << board;
-  EXPECT_NE(board.find(" (raw 0.06"), std::string::npos) << board;
+  EXPECT_NE(board.find("| \u221284% ["), std::string::npos) << board;
+  EXPECT_NE(board.find("| paired, log | 0.007 | 0.029 | **reproduced** |"), std::string::npos) << board;
   // The sweep's own report names the claims it shows; the report over every sweep writes the scoreboard.
   const auto files = report::write_reports(db, "", {"md"}, d / "out");
   ASSERT_TRUE(fs::exists(d / "out" / "paper.md"));
   EXPECT_EQ(read_file(d / "out" / "paper.md"), board);
   const std::string own = read_file(d / "out" / "fixed.md");
-  EXPECT_NE(own.find("Shown with p < 0.05: GM beats L2 (static.mean); smoothness lowers slow and fast (slow.mean)."), std::string::npos) << own;
+  EXPECT_NE(own.find("Sweep `fixed`: 5 claims: 2 reproduced, 0 reversed, 0 equivalent, 2 undecided (0 of them mixed runs), 1 pending."),
+            std::string::npos) << own;
   // One sweep alone: no scoreboard.
   fs::remove(d / "out" / "paper.md");
   report::write_reports(db, "fixed", {"md"}, d / "out");
@@ -564,11 +573,59 @@ TEST(Report, RunsNoBetterThanZeroMotionAreNamedInTheTableAndTheClaims) {
                     "same cells): A: seed 2; B: seeds 1, 2."),
             std::string::npos)
       << md;
+  // The claim counts the collapsed runs of each row (1 of 3, 2 of 3), compares them by Fisher's exact test
+  // and tests slow on the runs that moved: B keeps one, so the claim is undecided (collapsed).
   const auto c = report::evaluate_claims(db, "z");
   ASSERT_EQ(c.claims.size(), 1u);
+  EXPECT_EQ(c.claims[0].inf.collapsed_from, 1);
+  EXPECT_EQ(c.claims[0].inf.collapsed_to, 2);
+  EXPECT_EQ(c.claims[0].inf.used_to, 1);
+  EXPECT_EQ(c.claims[0].verdict(), "undecided (collapsed)");
   const std::string cm = report::render_claims_markdown(c, false);
-  EXPECT_NE(cm.find("(n 3; seed 2 no better than zero motion) \u2192 "), std::string::npos) << cm;
-  EXPECT_NE(cm.find("(n 3; seeds 1, 2 no better than zero motion) |"), std::string::npos) << cm;
+  EXPECT_NE(cm.find("| 1/3 \u2192 2/3 (Fisher p 1.00) |"), std::string::npos) << cm;
+  EXPECT_NE(cm.find("undecided (collapsed: fewer than two runs moved in a row; 1/3 \u2192 2/3)"), std::string::npos) << cm;
+}
+
+// Claims whose rows mix code versions are undecided (mixed runs) unless mixing is allowed; the scoreboard
+// keeps the paper's own claims apart, counts a comparison of the same runs once, and takes its q-values
+// over each kind of claim across sweeps.
+TEST(Report, MixedRunsKindsAndRepeatedComparisons) {
+  test::TempDir d;
+  const fs::path db = d / "m.sqlite";
+  store::Store s(db);
+  const auto spec = [](const std::string& name, const std::string& kind) {
+    return nlohmann::json::parse(R"({"name": ")" + name + R"(", "axes": [{"kind": "variants", "variants": [{"label": "A"}, {"label": "B"}]}],
+      "report": {"columns": ["static.mean"], "claim_kind": ")" + kind + R"(",
+                 "claims": [{"claim": "B is lower", "from": "A", "to": "B", "metric": "static.mean", "expect": "lower"}]}})");
+  };
+  s.upsert_sweep("one", spec("one", "paper"));
+  s.upsert_sweep("two", spec("two", "paper"));
+  const double v[2][3] = {{0.50, 0.55, 0.60}, {0.20, 0.22, 0.25}};
+  for (int r = 0; r < 2; ++r)
+    for (int k = 0; k < 3; ++k) {
+      const std::string id = std::string(r ? "B" : "A") + std::to_string(k);
+      for (const char* sw : {"one", "two"}) s.add_sweep_run(sw, id, id, r, r ? "B" : "A", k, nlohmann::json::object());
+      d.write(id + "/metrics.json", nlohmann::json{{"split", "test"}, {"static", {{"count", 10}, {"mean", v[r][k]}, {"median", 0.0}}}}.dump());
+      // Row B's seed 2 comes from another code version.
+      const std::string version = r == 1 && k == 2 ? "bbbbbbbbbbbb" : "aaaaaaaaaaaa";
+      d.write(id + "/status.json", R"({"state": "done", "provenance": {"code_version": ")" + version + R"("}})");
+      s.import_run(id, d / id);
+    }
+  const auto c = report::evaluate_claims(db, "one");
+  ASSERT_EQ(c.claims.size(), 1u);
+  EXPECT_EQ(c.claims[0].kind, "paper");
+  EXPECT_EQ(c.claims[0].inf.mixed, (std::vector<std::string>{"code versions"}));
+  EXPECT_FALSE(c.claims[0].inf.diff.paired);
+  EXPECT_EQ(c.claims[0].verdict(), "undecided (mixed runs)");
+  EXPECT_EQ(c.claims[0].inf.verdict_if_allowed, "reproduced");
+  EXPECT_EQ(report::evaluate_claims(db, "one", {true}).claims[0].verdict(), "reproduced");
+  const std::string board = report::render_scoreboard({c, report::evaluate_claims(db, "two")});
+  EXPECT_NE(board.find("**The paper's own claims (its Tables 1, 2, 6, 7, 8 and 9): 1 comparisons: 0 reproduced, 0 reversed, 0 equivalent, "
+                       "1 undecided (1 of them mixed runs), 0 pending.**"),
+            std::string::npos) << board;
+  EXPECT_NE(board.find("same comparison as `one`: B is lower (static.mean)"), std::string::npos) << board;
+  EXPECT_NE(board.find("| paper | 0 (+1 repeated) |"), std::string::npos) << board;
+  EXPECT_EQ(board.find("Diagnostics:"), std::string::npos) << board;
 }
 
 TEST(Report, UnknownSweepOrFormatIsAnError) {
