@@ -25,7 +25,7 @@ namespace {
 
 int run_sweep_run(const sweep::RunnerOptions& o) {
   install_stop_handlers();  // SIGTERM / SIGINT: stop at the next safe point (docs/reliability.md, Signals)
-  const auto s = sweep::run(o);
+  const auto s = o.until_decided ? sweep::run_until_decided(o, std::cout) : sweep::run(o);
   if (s.held_by != 0) {
     std::printf("sweep %s is already running (pid %s holds %s): nothing to do; --join adds a worker\n",
                 sweep::read_sweep(o.spec).name.c_str(), s.held_by > 0 ? std::to_string(s.held_by).c_str() : "?",
@@ -134,7 +134,16 @@ void add_sweep_commands(CLI::App& app, Action& action) {
     auto o = std::make_shared<sweep::RunnerOptions>();
     auto* p = s->add_subcommand("plan", "The expanded jobs with run ids and states; no work done");
     add_runner_options(p, *o);
-    p->callback([&action, o] { action = [o] { sweep::plan(*o, std::cout); return 0; }; });
+    p->add_flag("--until-decided", o->until_decided,
+                "Also estimate the runs and CPU hours `sweep run --until-decided` would add, from the runs done so far");
+    p->add_option("--max-seeds", o->max_seeds, "With --until-decided: seeds per row at most")->check(integer_in(2, 1000))->capture_default_str();
+    p->callback([&action, o] {
+      action = [o] {
+        if (o->until_decided) sweep::plan_until_decided(*o, std::cout);
+        else sweep::plan(*o, std::cout);
+        return 0;
+      };
+    });
   }
   {
     auto o = std::make_shared<sweep::RunnerOptions>();
@@ -155,7 +164,21 @@ void add_sweep_commands(CLI::App& app, Action& action) {
                 "Work beside a running `sweep run` of this spec (default: exit 0 when one holds the spec's lock)");
     r->add_option("--max-attempts", o->max_attempts, "Attempts per run before it is marked failed")->check(integer_in(1, 1000000))->capture_default_str();
     r->add_option("--stale-after", o->stale_s, "Seconds without heartbeat before a lease is taken over")->check(number_in(1, 1e7))->capture_default_str();
-    r->callback([&action, o] { action = [o] { return run_sweep_run(*o); }; });
+    r->add_flag("--until-decided", o->until_decided,
+                "Add seeds in stages (3, 5, 8, 12, ...) to the rows of undecided claims until each is decided (docs/statistics.md)");
+    r->add_option("--max-seeds", o->max_seeds, "With --until-decided: seeds per row at most (the last look)")
+        ->check(integer_in(2, 1000))
+        ->capture_default_str();
+    r->add_option("--budget-hours", o->budget_hours, "With --until-decided: no stage that would end past this many wall-clock hours (0: none)")
+        ->check(number_in(0, 1e6))
+        ->capture_default_str();
+    r->callback([&action, o] {
+      action = [o] {
+        if ((o->max_seeds != 12 || o->budget_hours != 0) && !o->until_decided)
+          throw InputError("--max-seeds / --budget-hours: only with --until-decided");
+        return run_sweep_run(*o);
+      };
+    });
   }
   {
     struct SubmitCmd {

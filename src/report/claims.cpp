@@ -89,6 +89,11 @@ std::vector<StoredRun> stored_runs(store::Store& db, const std::string& sweep, c
     if (sqlite3_column_type(s, 7) != SQLITE_NULL) out.back().metrics[text(6)] = sqlite3_column_double(s, 7);
   }
   sqlite3_finalize(s);
+  // A speed group without cells has no error (its mean is stored as 0): left out, not a perfect score.
+  for (auto& r : out)
+    for (const char* g : {"static", "slow", "fast"})
+      if (auto it = r.metrics.find(std::string(g) + ".count"); it != r.metrics.end() && it->second == 0)
+        r.metrics.erase(std::string(g) + ".mean"), r.metrics.erase(std::string(g) + ".median");
   return out;
 }
 

@@ -221,16 +221,36 @@ double minimum_detectable_effect(double sd, int n_a, int n_b, double alpha, doub
   return (student_t_quantile(1 - alpha / 2, df) + student_t_quantile(power, df)) * sd * std::sqrt(1.0 / n_a + 1.0 / n_b);
 }
 
-int seeds_for_power(double effect, double sd, double alpha, double power, int cap) {
-  if (!(std::fabs(effect) > 0)) return cap + 1;
-  const auto enough = [&](int n) { return minimum_detectable_effect(sd, n, n, alpha, power) <= std::fabs(effect); };
+namespace {
+
+// The first n in [2, cap] for which enough(n) holds (enough is monotone in n), or cap + 1.
+template <class F>
+int first_enough(F enough, int cap) {
   if (!enough(cap)) return cap + 1;
-  int lo = 1, hi = cap;  // the detectable effect shrinks with n: bisection for the first n that is enough
+  int lo = 1, hi = cap;
   while (hi - lo > 1) {
     const int mid = lo + (hi - lo) / 2;
     (enough(mid) ? hi : lo) = mid;
   }
   return std::max(hi, 2);
+}
+
+}  // namespace
+
+int seeds_for_power(double effect, double sd, double alpha, double power, int cap) {
+  if (!(std::fabs(effect) > 0)) return cap + 1;
+  return first_enough([&](int n) { return minimum_detectable_effect(sd, n, n, alpha, power) <= std::fabs(effect); }, cap);
+}
+
+double paired_minimum_detectable_effect(double sd_diff, int n, double alpha, double power) {
+  if (n < 2) return std::numeric_limits<double>::infinity();
+  const double df = n - 1;
+  return (student_t_quantile(1 - alpha / 2, df) + student_t_quantile(power, df)) * sd_diff / std::sqrt(double(n));
+}
+
+int paired_seeds_for_power(double effect, double sd_diff, double alpha, double power, int cap) {
+  if (!(std::fabs(effect) > 0)) return cap + 1;
+  return first_enough([&](int n) { return paired_minimum_detectable_effect(sd_diff, n, alpha, power) <= std::fabs(effect); }, cap);
 }
 
 SequentialPlan obrien_fleming_plan(const std::vector<int>& stages, double alpha) {

@@ -60,6 +60,9 @@ double t_test_power(double effect, double sd, int n_a, int n_b, double alpha = 0
 double minimum_detectable_effect(double sd, int n_a, int n_b, double alpha = 0.05, double power = 0.8);
 // Seeds per row for that power at |effect|; `cap` + 1 when even `cap` seeds fall short.
 int seeds_for_power(double effect, double sd, double alpha = 0.05, double power = 0.8, int cap = 1000);
+// The same for the paired t-test on n per-seed differences of spread sd_diff (df = n - 1).
+double paired_minimum_detectable_effect(double sd_diff, int n, double alpha = 0.05, double power = 0.8);
+int paired_seeds_for_power(double effect, double sd_diff, double alpha = 0.05, double power = 0.8, int cap = 1000);
 
 // Group-sequential plan: seeds per row at each look (increasing), alpha spent by the O'Brien-Fleming-type
 // function alpha(t) = 2 - 2 Phi(z_{1 - alpha/2} / sqrt(t)) at information t = n_k / n_K, and each look's

@@ -127,12 +127,22 @@ Inference infer(const ClaimData& c, const SequentialPlan* plan) {
     }
   }
   if (!c.power) return x;
-  const double sd = pooled_sd(a.x, b.x);
-  const double mde = minimum_detectable_effect(sd, x.used_from, x.used_to, kAlpha, kPower);
-  x.mde = c.error_metric ? std::expm1(mde) : mde;
+  // Power at the design of the test: paired on the spread of the per-seed differences, Welch on the
+  // pooled spread of the two rows.
   const double target = x.has_paper_effect && paper_on_test_scale != 0 ? std::fabs(paper_on_test_scale) : margin_of_test;
-  x.seeds_needed = seeds_for_power(target, sd, kAlpha, kPower);
-  x.seeds_needed_seen = seeds_for_power(x.diff.estimate, sd, kAlpha, kPower);
+  double mde = 0;
+  if (x.diff.paired) {
+    const double sd_diff = x.diff.se * std::sqrt(double(x.used_from));
+    mde = paired_minimum_detectable_effect(sd_diff, x.used_from, kAlpha, kPower);
+    x.seeds_needed = paired_seeds_for_power(target, sd_diff, kAlpha, kPower);
+    x.seeds_needed_seen = paired_seeds_for_power(x.diff.estimate, sd_diff, kAlpha, kPower);
+  } else {
+    const double sd = pooled_sd(a.x, b.x);
+    mde = minimum_detectable_effect(sd, x.used_from, x.used_to, kAlpha, kPower);
+    x.seeds_needed = seeds_for_power(target, sd, kAlpha, kPower);
+    x.seeds_needed_seen = seeds_for_power(x.diff.estimate, sd, kAlpha, kPower);
+  }
+  x.mde = c.error_metric ? std::expm1(mde) : mde;
   return x;
 }
 

@@ -561,6 +561,19 @@ json Store::sweep_spec(const std::string& name) {
   return json::parse(s.text(0));
 }
 
+std::optional<json> Store::find_sweep_spec(const std::string& name) {
+  Stmt s(db_, "SELECT spec_json FROM sweeps WHERE name = ?1");
+  s.bind(1, name);
+  if (!s.step()) return std::nullopt;
+  return json::parse(s.text(0));
+}
+
+void Store::set_sweep_spec(const std::string& name, const json& spec) {
+  transaction([&] {
+    Stmt(db_, "UPDATE sweeps SET spec_json = ?2, updated = ?3 WHERE name = ?1").bind(1, name).bind(2, spec.dump()).bind(3, now_seconds()).step();
+  });
+}
+
 std::vector<std::string> Store::sweeps() {
   Stmt s(db_, "SELECT name FROM sweeps ORDER BY name");
   std::vector<std::string> out;

@@ -86,6 +86,10 @@ class Store {
   // The code versions with results for runs of a sweep, oldest newest result first.
   std::vector<VersionRow> versions(const std::string& sweep);
   nlohmann::json sweep_spec(const std::string& name);
+  std::optional<nlohmann::json> find_sweep_spec(const std::string& name);  // nullopt: no such sweep
+  // Replaces the stored spec of a registered sweep and nothing else (its runs stay): the plan of
+  // `sweep run --until-decided`.
+  void set_sweep_spec(const std::string& name, const nlohmann::json& spec);
   std::vector<std::string> sweeps();
   sqlite3* handle() { return db_; }
 

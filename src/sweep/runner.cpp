@@ -153,8 +153,12 @@ std::vector<Job> load_jobs(const RunnerOptions& o, SweepSpec& spec) {
   return expand(spec);
 }
 
-void register_jobs(const RunnerOptions& o, store::Store& db, const SweepSpec& spec, const std::vector<Job>& jobs,
-                   bool reimport = false) {
+// A sweep run with --until-decided keeps its plan and added seeds in the store: they are adopted here (the
+// spec file does not carry them) and their jobs join the spec's.
+void register_jobs(const RunnerOptions& o, store::Store& db, SweepSpec& spec, std::vector<Job>& jobs, bool reimport = false) {
+  if (spec.sequential.is_null() && !o.take_over_name)
+    if (const auto old = db.find_sweep_spec(spec.name); old && old->contains("sequential")) spec.sequential = (*old)["sequential"];
+  for (auto& j : expand_extra_seeds(spec)) jobs.push_back(std::move(j));
   db.upsert_sweep(spec.name, spec.to_json(), o.take_over_name);
   for (const auto& j : jobs) {
     db.add_sweep_run(spec.name, j.experiment.run_id, j.experiment.group_id, j.row, j.label, int(j.seed),
@@ -285,7 +289,7 @@ void reevaluate(const RunnerOptions& o, std::ostream& out, CollectSummary& sum) 
 
 void plan(const RunnerOptions& o, std::ostream& out) {
   SweepSpec spec;
-  const auto jobs = load_jobs(o, spec);
+  auto jobs = load_jobs(o, spec);
   store::Store db(o.db);
   register_jobs(o, db, spec, jobs);
   out << spec.name << ": " << jobs.size() << " jobs (" << spec.seeds.size() << " seed(s) per row), base "
@@ -305,7 +309,7 @@ void plan(const RunnerOptions& o, std::ostream& out) {
 
 void status(const RunnerOptions& o, std::ostream& out) {
   SweepSpec spec;
-  const auto jobs = load_jobs(o, spec);
+  auto jobs = load_jobs(o, spec);
   store::Store db(o.db);
   register_jobs(o, db, spec, jobs);
   std::map<std::string, int> count;
@@ -331,7 +335,7 @@ RunnerSummary run(const RunnerOptions& opt) {
   std::optional<FolderLock> lock;
   fs::path new_lock_file, new_folder;  // what this call created, removed again when the store cannot be opened
   SweepSpec spec;
-  const auto jobs = load_jobs(o, spec);
+  auto jobs = load_jobs(o, spec);
   {
     const SweepSpec& peek = spec;
     const fs::path folder = o.db.has_parent_path() ? o.db.parent_path() : fs::path(".");
@@ -538,7 +542,7 @@ SubmitResult submit(const RunnerOptions& o, const SubmitOptions& so, std::ostrea
   check_directive("the working folder", fs::current_path().string());
   check_directive("--out", fs::absolute(so.out_dir).string());
   SweepSpec spec;
-  const auto jobs = load_jobs(o, spec);
+  auto jobs = load_jobs(o, spec);
   store::Store db(o.db);
   register_jobs(o, db, spec, jobs);
   SubmitResult res;
@@ -605,7 +609,7 @@ CollectSummary collect(const RunnerOptions& opt, std::ostream& out, const std::s
   CollectSummary sum;
   if (o.reevaluate) reevaluate(o, out, sum);
   SweepSpec spec;
-  const auto jobs = load_jobs(o, spec);
+  auto jobs = load_jobs(o, spec);
   store::Store db(o.db);
   register_jobs(o, db, spec, jobs, true);  // imports finished folders, again if already done
   const auto subs = db.submissions(spec.name);

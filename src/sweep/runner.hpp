@@ -33,6 +33,11 @@ struct RunnerOptions {
   // A spec whose name another spec file registered in the store is refused (its rows would silently be
   // replaced); true lets this file take the name over.
   bool take_over_name = false;
+  // `--until-decided` (run_until_decided): seeds per row at most, and the wall-clock hours the added stages
+  // may take (0: no limit).
+  bool until_decided = false;
+  int max_seeds = 12;
+  double budget_hours = 0;
 };
 
 struct RunnerSummary {
@@ -77,5 +82,16 @@ CollectSummary collect(const RunnerOptions& runner, std::ostream& out, const std
 void plan(const RunnerOptions& options, std::ostream& out);
 RunnerSummary run(const RunnerOptions& options);
 void status(const RunnerOptions& options, std::ostream& out);
+
+// `sweep run SPEC --until-decided`: runs the sweep, then adds seeds in stages (the spec's own seed count,
+// then 5, 8, 12, ... up to max_seeds; report/stats.hpp default_stages) only to the rows of the claims not
+// yet decided (their sequential p or TOST p below 0.05, report/verdict.hpp), and runs again, until every
+// claim is decided, the rows reach max_seeds, or the next stage would pass budget_hours. The plan and the
+// added seeds are kept with the sweep in the store (SweepSpec::sequential); the reports judge its claims at
+// the planned looks with alpha spending (docs/statistics.md). Prints one line per stage.
+RunnerSummary run_until_decided(const RunnerOptions& options, std::ostream& out);
+// `sweep plan SPEC --until-decided`: the plan, then per undecided claim the seeds 80 % power needs at the
+// effect seen so far, and the runs and CPU hours the stages up to them would add.
+void plan_until_decided(const RunnerOptions& options, std::ostream& out);
 
 }  // namespace motionlab::sweep

@@ -105,8 +105,28 @@ json SweepSpec::to_json() const {
     }
     axes_j.push_back(x);
   }
-  return {{"name", name}, {"title", title}, {"file", file.string()}, {"base", base.string()}, {"overrides", overrides},
-          {"axes", axes_j}, {"seeds", seeds}, {"exclude", exclude}, {"report", report}};
+  json j{{"name", name}, {"title", title}, {"file", file.string()}, {"base", base.string()}, {"overrides", overrides},
+         {"axes", axes_j}, {"seeds", seeds}, {"exclude", exclude}, {"report", report}};
+  if (!sequential.is_null()) j["sequential"] = sequential;
+  return j;
+}
+
+std::vector<Job> expand_extra_seeds(const SweepSpec& spec) {
+  if (!spec.sequential.is_object() || !spec.sequential.contains("extra_seeds")) return {};
+  const json& extra = spec.sequential["extra_seeds"];
+  std::set<std::int64_t> all;
+  for (const auto& [label, seeds] : extra.items())
+    for (const auto& sd : seeds) all.insert(sd.get<std::int64_t>());
+  if (all.empty()) return {};
+  SweepSpec more = spec;
+  more.seeds.assign(all.begin(), all.end());
+  std::vector<Job> out;
+  for (auto& j : expand(more)) {
+    if (!extra.contains(j.label)) continue;
+    const auto& mine = extra[j.label];
+    if (std::find(mine.begin(), mine.end(), json(j.seed)) != mine.end()) out.push_back(std::move(j));
+  }
+  return out;
 }
 
 static SweepSpec read_sweep_checked(const fs::path& file);

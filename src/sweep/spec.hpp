@@ -40,6 +40,10 @@ struct SweepSpec {
   std::vector<std::int64_t> seeds{0};
   std::vector<nlohmann::json> exclude;
   nlohmann::json report = nlohmann::json::object();  // columns, baseline, split, notes
+  // `sweep run --until-decided` (sweep/sequential.cpp): null, or {"stages": [seeds per row at each look],
+  // "extra_seeds": {row label: [seeds added to that row]}}. Kept in the store with the sweep, so every
+  // later plan, run or collect of the spec keeps the added runs and the report judges the planned looks.
+  nlohmann::json sequential;
   nlohmann::json to_json() const;                     // stored with the sweep in the database
 };
 
@@ -57,5 +61,7 @@ struct Job {
 SweepSpec read_sweep(const std::filesystem::path& file);
 // Every job, rows in spec order, seeds innermost. InputError for an invalid override (naming the row).
 std::vector<Job> expand(const SweepSpec& spec);
+// The jobs of `sequential.extra_seeds` (the rows' added seeds); none when the spec has no plan.
+std::vector<Job> expand_extra_seeds(const SweepSpec& spec);
 
 }  // namespace motionlab::sweep

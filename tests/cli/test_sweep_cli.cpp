@@ -503,3 +503,77 @@ TEST(CliSweep, OnARealSlurmClusterWorkersDrainTheSweepAndCancelledRunsComeBack) 
   // the log lines of the epoch it redid), and every checkpoint loads.
   expect_each_run_trained_once(d);
 }
+
+// `sweep run --until-decided` on a tiny sweep with one planted effect and one null claim: a row with a
+// shorter GT horizon (16 future sweeps instead of 20: every fast object's error at about 0.8x) is decided
+// at the first look, and its rows get no seeds; two learning rates a tenth apart, with a margin too narrow
+// for equivalence, get seeds up to the last look and the run stops there. `sweep plan --until-decided`
+// estimates what it would add; the report judges the claims at the planned looks; a later plain run keeps
+// the added runs.
+TEST(CliSweep, UntilDecidedAddsSeedsOnlyWhereNeededAndStops) {
+  TempDir d;
+  d.write("tiny.yaml", "name: ud\nbase: " + (fs::path(MOTIONLAB_SOURCE_DIR) / "experiments/tiny/selfmotion_ng.yaml").string() +
+                           "\noverrides:\n  data.dataset: " + synth_fixture().string() + "\n  runtime.cache_dir: " +
+                           (d / "cache").string() + "\n  runtime.runs_dir: " + (d / "runs").string() + R"(
+axes:
+  - variants:
+      - {label: "A", set: {loss.preset: chamfer_l2}}
+      - {label: "B", set: {loss.preset: chamfer_l2, data.future_sweeps: 16}}
+      - {label: "C", set: {loss.preset: chamfer_l1}}
+      - {label: "D", set: {loss.preset: chamfer_l1, train.lr: 0.0009}}
+seeds: [0, 1, 2]
+report:
+  columns: [static.mean, fast.mean]
+  claims:
+    - {claim: "a shorter horizon lowers the fast error", from: A, to: B, metric: fast.mean, expect: lower}
+    - {claim: "a tenth less learning rate", from: C, to: D, metric: static.mean, expect: lower, margin: 0.001}
+)");
+  const auto p = run_motionlab({"data", "prepare", "--profile", "tiny", "--dataset", synth_fixture().string(),
+                                "runtime.cache_dir=" + (d / "cache").string()});
+  ASSERT_EQ(p.exit_code, 0) << p.err;
+  // Without claims or with a bad --max-seeds: one line, nothing run.
+  auto bad = run_motionlab(sweep_args(d, "run", {"--until-decided", "--max-seeds", "2"}));
+  EXPECT_EQ(bad.exit_code, 2);
+  EXPECT_NE(bad.err.find("--max-seeds: 2 is below the spec's own 3 seeds per row"), std::string::npos) << bad.err;
+  bad = run_motionlab(sweep_args(d, "run", {"--max-seeds", "5"}));
+  EXPECT_NE(bad.err.find("only with --until-decided"), std::string::npos) << bad.err;
+  EXPECT_FALSE(fs::exists(d / "runs"));
+
+  auto r = run_motionlab(sweep_args(d, "run", {"--jobs", "2", "--until-decided", "--max-seeds", "5"}));
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.out.find("until-decided: 1 of 2 claims undecided; adding 4 runs (C: 3 -> 5; D: 3 -> 5)"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("until-decided: 1 of 2 claims decided, 1 undecided at the last look (5 seeds per row); looks at 3, 5"),
+            std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("16 of 16 runs done"), std::string::npos) << r.out;
+  const fs::path db = d / "r.sqlite";
+  const auto runs_of = [&](const std::string& label) {
+    return query_int(db, "SELECT COUNT(*) FROM sweep_runs w JOIN runs r ON r.run_id = w.run_id WHERE r.state = 'done' AND w.label = '" +
+                             label + "'");
+  };
+  EXPECT_EQ(runs_of("A"), 3);
+  EXPECT_EQ(runs_of("B"), 3);
+  EXPECT_EQ(runs_of("C"), 5);
+  EXPECT_EQ(runs_of("D"), 5);
+  // Again: nothing to add, nothing trained; a plain run keeps the added runs; another plan is refused.
+  r = run_motionlab(sweep_args(d, "run", {"--until-decided", "--max-seeds", "5"}));
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.out.find("16 of 16 runs done (0 ran now"), std::string::npos) << r.out;
+  r = run_motionlab(sweep_args(d, "run"));
+  EXPECT_NE(r.out.find("16 of 16 runs done (0 ran now"), std::string::npos) << r.out;
+  bad = run_motionlab(sweep_args(d, "run", {"--until-decided", "--max-seeds", "8"}));
+  EXPECT_NE(bad.err.find("runs with the plan of looks at 3, 5 seeds per row"), std::string::npos) << bad.err;
+  // The estimate: the null claim's rows are at the last look already.
+  const auto pl = run_motionlab(sweep_args(d, "plan", {"--until-decided", "--max-seeds", "5"}));
+  ASSERT_EQ(pl.exit_code, 0) << pl.err;
+  EXPECT_NE(pl.out.find("until-decided: looks at 3, 5 seeds per row"), std::string::npos) << pl.out;
+  EXPECT_NE(pl.out.find("undecided: a tenth less learning rate (static.mean)"), std::string::npos) << pl.out;
+  EXPECT_NE(pl.out.find("until-decided: 1 of 2 claims undecided; about 0 more runs"), std::string::npos) << pl.out;
+  // The report: the planted effect reproduced at the first look, the other undecided after two.
+  const auto rep = run_motionlab({"report", "--sweep", "ud", "--db", db.string(), "--out", (d / "report").string(), "--no-figures"});
+  ASSERT_EQ(rep.exit_code, 0) << rep.err;
+  const std::string md = read_file(d / "report/ud.md");
+  EXPECT_NE(md.find("Run with `--until-decided`: looks at 3, 5 seeds per row"), std::string::npos) << md;
+  EXPECT_NE(md.find("| paired, log, 1 look | "), std::string::npos) << md;
+  EXPECT_NE(md.find("**reproduced** |"), std::string::npos) << md;
+  EXPECT_NE(md.find("| paired, log, 2 looks | "), std::string::npos) << md;
+}

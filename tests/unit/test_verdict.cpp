@@ -175,6 +175,11 @@ TEST(Verdict, PowerAndTheSeedsItNeeds) {
   EXPECT_GT(minimum_detectable_effect(0.15, n - 1, n - 1), 0.2);
   EXPECT_GE(t_test_power(0.2, 0.15, n, n), 0.8);
   EXPECT_EQ(seeds_for_power(0, 0.15), 1001);
+  // Paired: (t_{0.975,4} + t_{0.8,4}) * 0.1 / sqrt(5).
+  EXPECT_NEAR(paired_minimum_detectable_effect(0.1, 5), 0.16624761500103716, 1e-9);
+  const int m = paired_seeds_for_power(0.1, 0.1);
+  EXPECT_LE(paired_minimum_detectable_effect(0.1, m), 0.1);
+  EXPECT_GT(paired_minimum_detectable_effect(0.1, m - 1), 0.1);
 }
 
 TEST(Verdict, OBrienFlemingSpendingPlan) {
