@@ -3,9 +3,13 @@
 #include <dlfcn.h>
 
 #include <algorithm>
+#include <cctype>
+#include <cstdlib>
 #include <cstdio>
 #include <fstream>
 #include <sstream>
+
+#include "core/error.hpp"
 
 namespace motionlab {
 
@@ -99,6 +103,36 @@ const CpuInfo& cpu_info() {
     return parse_cpuinfo(s.str(), onednn_effective_isa());
   }();
   return info;
+}
+
+const std::vector<std::string>& cpu_isa_levels() {
+  static const std::vector<std::string> levels{"sse41", "avx", "avx2", "avx512_core", "avx512_core_vnni", "avx512_core_bf16",
+                                               "avx512_core_amx"};
+  return levels;
+}
+
+void pin_cpu_isa(const std::string& isa) {
+  if (isa.empty() || isa == "auto") return;
+  const auto& levels = cpu_isa_levels();
+  const auto rank = [&](const std::string& x) { return int(std::find(levels.begin(), levels.end(), x) - levels.begin()); };
+  if (rank(isa) >= int(levels.size())) throw InputError("runtime.cpu_isa: unknown level '" + isa + "'");
+  // What the CPU offers, from its flags (vnni is not among the flags read: counted as avx512_core's).
+  std::ifstream f("/proc/cpuinfo");
+  std::ostringstream text;
+  text << f.rdbuf();
+  const CpuInfo flags = parse_cpuinfo(text.str());
+  const int top = std::max(rank(flags.onednn_isa), flags.has("avx512f") ? rank("avx512_core_vnni") : 0);
+  if (rank(isa) > top)
+    throw InputError("runtime.cpu_isa: " + isa + " is above what this CPU offers (" + flags.onednn_isa + ", " + flags.model + ")");
+  std::string upper = isa;
+  for (auto& ch : upper) ch = char(std::toupper(static_cast<unsigned char>(ch)));
+  ::setenv("ONEDNN_MAX_CPU_ISA", upper.c_str(), 1);
+  ::setenv("DNNL_MAX_CPU_ISA", upper.c_str(), 1);
+  ::setenv("ATEN_CPU_CAPABILITY", rank(isa) >= rank("avx512_core") ? "avx512" : isa == "avx2" ? "avx2" : "default", 1);
+  const std::string effective = onednn_effective_isa();
+  if (!effective.empty() && effective != isa)
+    throw InputError("runtime.cpu_isa: asked for " + isa + ", but oneDNN uses " + effective +
+                     " (its ISA was fixed before the pin; set ONEDNN_MAX_CPU_ISA in the environment instead)");
 }
 
 std::string cpu_kind_of(const nlohmann::json& provenance) {

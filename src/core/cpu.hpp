@@ -30,6 +30,14 @@ const CpuInfo& cpu_info();
 // derived from the flags. For tests.
 CpuInfo parse_cpuinfo(const std::string& text, const std::string& onednn_isa = "");
 
+// `runtime.cpu_isa`: caps the ISA oneDNN and ATen dispatch to (ONEDNN_MAX_CPU_ISA, ATEN_CPU_CAPABILITY), so
+// that runs on two CPU kinds compute alike (docs/reference.md, "CPUs"). "auto" does nothing. Must run before
+// the first torch operation and before cpu_info(): both libraries fix their ISA on first use. InputError when
+// this CPU lacks the level, or when oneDNN then reports another ISA (it was fixed before the pin).
+void pin_cpu_isa(const std::string& isa);
+// The levels runtime.cpu_isa takes, lowest first (after "auto").
+const std::vector<std::string>& cpu_isa_levels();
+
 // The kind recorded in a run's provenance ("" for runs recorded before the CPU was).
 std::string cpu_kind_of(const nlohmann::json& provenance);
 

@@ -233,7 +233,9 @@ std::string render_scoreboard(std::vector<SweepClaims> all, const ClaimOptions& 
         << " | " << n.reproduced << " | " << n.reversed << " | " << n.equivalent << " | " << n.undecided << " (" << n.mixed << ") | "
         << n.pending << " |\n";
     }
-  for (const auto& [kind, title] : kinds) {
+  for (const auto& kt : kinds) {
+    const std::string& kind = kt.first;
+    const std::string& title = kt.second;
     if (counts[kind].n == 0 && std::none_of(all.begin(), all.end(), [&](const SweepClaims& s) {
           return std::any_of(s.claims.begin(), s.claims.end(), [&](const ClaimResult& c) { return c.kind == kind; });
         }))

@@ -80,6 +80,7 @@ model::ModelOptions model_options(const Context& c, bool single_frame) {
 
 Context make_context(const config::ResolvedExperiment& exp, const std::filesystem::path& cache_override) {
   check_experiment(exp);
+  pin_cpu_isa(exp.config.runtime.cpu_isa);  // before any torch operation (core/cpu.hpp)
   Context c;
   c.cfg = exp.config;
   c.canonical = exp.canonical;

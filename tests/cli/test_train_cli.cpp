@@ -306,6 +306,26 @@ TEST(CliTrain, ALossVariantThatIsNoPresetTrains) {
   EXPECT_EQ(read_file(run / "train.jsonl").find("chamfer_past"), std::string::npos);
 }
 
+// runtime.cpu_isa caps the ISA oneDNN and ATen use: a run pinned to AVX records "/ avx" as its CPU kind
+// (so the claims tell it from runs at the CPU's best); a level the CPU lacks is one error line and no run.
+TEST(CliTrain, CpuIsaPinIsAppliedAndRecorded) {
+  TempDir d;
+  prepare(d);
+  auto r = run_motionlab(tiny_args(d, "selfmotion_ng", {"runtime.cpu_isa=avx"}));
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const auto run = only_run(d);
+  const auto st = nlohmann::json::parse(read_file(run / "status.json"));
+  EXPECT_EQ(st["provenance"]["cpu"]["onednn_isa"], "avx") << st.dump();
+  const std::string kind = st["provenance"]["cpu"]["kind"];
+  EXPECT_EQ(kind.substr(kind.size() - 6), " / avx") << kind;
+  const std::string flags = read_file("/proc/cpuinfo");
+  if (flags.find(" amx_bf16") != std::string::npos) GTEST_SKIP() << "this CPU has AMX: no level above it to refuse";
+  r = run_motionlab(tiny_args(d, "selfmotion_ng", {"runtime.cpu_isa=avx512_core_amx", "runtime.runs_dir=" + (d / "refused").string()}));
+  EXPECT_EQ(r.exit_code, 2) << r.err;
+  EXPECT_NE(r.err.find("runtime.cpu_isa: avx512_core_amx is above what this CPU offers"), std::string::npos) << r.err;
+  EXPECT_FALSE(fs::exists(d / "refused")) << "a refused run leaves no folder";
+}
+
 TEST(CliTrain, Bf16PrecisionTrainsEveryStageInItsOwnRun) {
   TempDir d;
   prepare(d);

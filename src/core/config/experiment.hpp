@@ -189,6 +189,7 @@ struct RuntimeConfig {
   std::string log_level = "info";
   std::string cache_dir = "results/cache";
   std::string device = "auto";
+  std::string cpu_isa = "auto";
   bool reuse_presegnet = true;
 
   template <class V>
@@ -200,6 +201,11 @@ struct RuntimeConfig {
                  "training it again"));
     v("device", device, Rule().doc("where training and evaluation run: auto (a GPU when LibTorch has one, else the "
                                    "CPU), cpu, cuda or cuda:N"));
+    v("cpu_isa", cpu_isa,
+      Rule()
+          .one_of({"auto", "sse41", "avx", "avx2", "avx512_core", "avx512_core_vnni", "avx512_core_bf16", "avx512_core_amx"})
+          .doc("the highest instruction set oneDNN and ATen may use (auto: the CPU's best): the same level on two CPU "
+               "kinds makes their runs compute alike; recorded in the provenance's cpu.kind"));
     v("runs_dir", runs_dir, Rule().doc("where run folders are created"));
     v("log_level", log_level, Rule().one_of({"trace", "debug", "info", "warn", "error"}).doc("log verbosity"));
     v("cache_dir", cache_dir, Rule().doc("where sample caches live (one folder per dataset and data config)"));
