@@ -60,7 +60,7 @@ struct StoredRun {
       return it == metrics.end() ? std::nan("") : it->second;
     };
     const double slow = get("slow.mean"), fast = get("fast.mean"), zs = get("zero_motion.slow"), zf = get("zero_motion.fast");
-    return zs > 0 && zf > 0 && slow >= kAtZeroMotion * zs && fast >= kAtZeroMotion * zf;
+    return no_better_than_zero_motion(slow, fast, zs, zf);
   }
 };
 

@@ -237,7 +237,7 @@ Table build_table(const fs::path& db_path, const std::string& sweep, const std::
       return it == o.values.end() ? std::numeric_limits<double>::quiet_NaN() : it->second;
     };
     const double slow = get("slow.mean"), fast = get("fast.mean"), zs = get("zero_motion.slow"), zf = get("zero_motion.fast");
-    if (!(zs > 0) || !(zf > 0) || !(slow >= kAtZeroMotion * zs) || !(fast >= kAtZeroMotion * zf)) continue;
+    if (!no_better_than_zero_motion(slow, fast, zs, zf)) continue;
     for (auto& r : t.rows)
       if (r.label == o.label) r.at_zero_seeds.push_back(o.seed);
   }

@@ -41,6 +41,10 @@ struct Row {
 // A run is "no better than zero motion" when its slow and fast mean errors are both at least this share of the same
 // cells' zero-motion errors (metrics.json `zero_motion`).
 inline constexpr double kAtZeroMotion = 0.9;
+// That rule on a run's slow and fast means and its zero-motion scores (false when a score is missing: NaN).
+inline bool no_better_than_zero_motion(double slow, double fast, double zero_slow, double zero_fast) {
+  return zero_slow > 0 && zero_fast > 0 && slow >= kAtZeroMotion * zero_slow && fast >= kAtZeroMotion * zero_fast;
+}
 
 struct Table {
   std::string sweep, title, split, baseline;
