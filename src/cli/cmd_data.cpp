@@ -165,6 +165,11 @@ int run_data_prepare(const DataPrepareOptions& o) {
   std::printf("%s: %zu samples (%s): %zu built, %zu kept; %.1f s (%.1f samples/s built)\ndata config hash: %s\n",
               p.out.string().c_str(), s.samples, per.c_str(), s.built, s.reused, s.seconds,
               double(s.built) / std::max(1e-9, s.seconds), s.hash.c_str());
+  if (s.overlap_kept > 0) {
+    std::printf("ground truth: %zu (cell, step) pairs valid because an earlier overlapping box moves points whose "
+                "own box is missing there\n",
+                s.overlap_kept);
+  }
   return 0;
 }
 

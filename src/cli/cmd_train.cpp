@@ -52,10 +52,17 @@ std::vector<std::string> rank_command(int threads_per_rank) {
 }
 
 void print_metrics(const nlohmann::json& m) {
-  for (const char* g : {"static", "slow", "fast"}) {
+  for (const char* g : {"static", "slow", "fast", "static_far"}) {
     if (!m.contains(g)) continue;
-    std::printf("  %-6s n=%-7lld mean %.4f  median %.4f\n", g, (long long)m[g]["count"].get<std::int64_t>(),
+    std::printf("  %-10s n=%-7lld mean %.4f  median %.4f\n", g, (long long)m[g]["count"].get<std::int64_t>(),
                 m[g]["mean"].get<double>(), m[g]["median"].get<double>());
+  }
+  if (m.contains("eval_noise")) {
+    const auto& n = m["eval_noise"];
+    std::printf("  evaluation noise (bootstrap over %lld scenes, relative sd): static %.1f%%, slow %.1f%%, fast %.1f%%, "
+                "static_far %.1f%%\n",
+                (long long)n.value("scenes", 0), 100 * n.value("static", 0.0), 100 * n.value("slow", 0.0),
+                100 * n.value("fast", 0.0), 100 * n.value("static_far", 0.0));
   }
   if (m.contains("static_sources")) {
     const auto& src = m["static_sources"];

@@ -45,6 +45,9 @@ GtResult compute_gt(const GtInput& in, const BevGrid& grid) {
   // Points -> boxes at r: inclusive test, later annotations overwrite earlier ones.
   r.point_category.assign(N, 0);
   r.point_instance.assign(N, -1);
+  // Every (point, annotation) containment, in annotation order: the displacement at a future sweep comes
+  // from the point's last containing annotation whose box exists there (spec section 3 step 5).
+  std::vector<std::pair<std::uint32_t, std::int16_t>> inside;
   for (std::size_t a = 0; a < A; ++a) {
     const GtBox& b = in.boxes[a];
     const Eigen::Matrix3d Rt = b.rotation.toRotationMatrix().transpose();
@@ -56,8 +59,18 @@ GtResult compute_gt(const GtInput& in, const BevGrid& grid) {
       if (std::abs(q.x()) <= b.size[1] / 2 && std::abs(q.y()) <= b.size[0] / 2 && std::abs(q.z()) <= b.size[2] / 2) {
         r.point_category[i] = std::uint8_t(in.categories[a]);
         r.point_instance[i] = std::int16_t(a);
+        inside.emplace_back(std::uint32_t(i), std::int16_t(a));
       }
     }
+  }
+  // Per point, its containing annotations in increasing order (CSR; a counting sort keeps the order).
+  std::vector<std::uint32_t> first(N + 1, 0);
+  for (const auto& pa : inside) ++first[pa.first + 1];
+  for (std::size_t i = 0; i < N; ++i) first[i + 1] += first[i];
+  std::vector<std::int16_t> containing(inside.size());
+  {
+    std::vector<std::uint32_t> fill(first.begin(), first.end() - 1);
+    for (const auto& pa : inside) containing[fill[pa.first]++] = pa.second;
   }
   // Stable sort of the points by cell (i, j).
   std::vector<std::int64_t> key(N);
@@ -85,14 +98,22 @@ GtResult compute_gt(const GtInput& in, const BevGrid& grid) {
       dT[s * A + a] = bn->center - dR[s * A + a] * in.boxes[a].center;
     }
   }
+  // The annotation that moves point i at step s: the last containing one with a box there; -1 when none has.
+  auto mover = [&](std::size_t i, std::size_t s) -> int {
+    for (std::uint32_t q = first[i + 1]; q > first[i]; --q) {
+      const int a = containing[q - 1];
+      if (!missing[s * A + std::size_t(a)]) return a;
+    }
+    return -1;
+  };
   if (in.keep_point_disp) {
     r.point_disp.assign(S * N * 2, 0.0);
     for (std::size_t s = 0; s < S; ++s)
       for (std::size_t i = 0; i < N; ++i) {
-        const int a = r.point_instance[i];
-        if (a < 0) continue;
+        if (r.point_instance[i] < 0) continue;
+        const int a = mover(i, s);
         double* out = &r.point_disp[(s * N + i) * 2];
-        if (missing[s * A + std::size_t(a)]) {
+        if (a < 0) {
           out[0] = out[1] = std::numeric_limits<double>::quiet_NaN();
           continue;
         }
@@ -120,16 +141,18 @@ GtResult compute_gt(const GtInput& in, const BevGrid& grid) {
     for (std::size_t s = 0; s < S; ++s) {
       double sx = 0, sy = 0;
       bool nan = false;
+      bool rescued = false;
       if (fm >= 0.5 && m != 0) {
         int used = 0;
         for (std::size_t q = lo; q < hi; ++q) {
           const std::size_t i = order[q];
           if (r.point_category[i] != m) continue;
-          const int a = r.point_instance[i];
-          if (missing[s * A + std::size_t(a)]) {
+          const int a = mover(i, s);
+          if (a < 0) {
             nan = true;
             break;
           }
+          rescued = rescued || a != r.point_instance[i];
           const Eigen::Vector3d p(in.points[3 * i], in.points[3 * i + 1], in.points[3 * i + 2]);
           const Eigen::Vector3d d = dR[s * A + std::size_t(a)] * p + dT[s * A + std::size_t(a)] - p;
           sx += d.x(), sy += d.y();
@@ -138,6 +161,7 @@ GtResult compute_gt(const GtInput& in, const BevGrid& grid) {
         if (!nan) sx /= used, sy /= used;
       }
       const bool valid = fm >= 0.5 && !nan;
+      if (valid && rescued) ++r.overlap_kept;
       r.disp.push_back(valid ? float(sx) : 0.0f);
       r.disp.push_back(valid ? float(sy) : 0.0f);
       r.valid.push_back(valid ? 1 : 0);

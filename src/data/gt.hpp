@@ -1,7 +1,8 @@
 // Ground-truth motion from boxes, MotionNet's protocol reproduced literally (spec section 3): boxes at each
 // future sweep (keyframe boxes, or interpolation between the keyframes around the sweep), the inclusive
-// inside test with later boxes overwriting, the literal rigid transport p' = dR p + (c_n - dR c_0), and
-// the per-cell majority rules, validity and 5-class category map.
+// inside test with later boxes overwriting the category, the literal rigid transport p' = dR p + (c_n - dR c_0)
+// by the point's last containing box that exists at the future sweep (an earlier overlapping box moves the
+// point where a later one vanishes), and the per-cell majority rules, validity and 5-class category map.
 #pragma once
 
 #include <Eigen/Dense>
@@ -48,7 +49,10 @@ struct GtResult {
   std::vector<float> category;                      // (P, 5) one-hot or soft histogram
   std::vector<std::uint8_t> point_category;         // (N) per point, 0 = outside every box
   std::vector<std::int16_t> point_instance;         // (N) annotation index, -1 outside
-  std::vector<double> point_disp;                   // (S, N, 2) when keep_point_disp; NaN where the box is missing
+  std::vector<double> point_disp;                   // (S, N, 2) when keep_point_disp; NaN where no containing box exists
+  // (cell, step) pairs valid only because an earlier overlapping box moved a point whose own (category)
+  // box is missing at that step: where the reference's rule differs from "the last box or NaN".
+  std::size_t overlap_kept = 0;
   std::size_t steps() const { return cells.empty() ? 0 : valid.size() / cells.size(); }
   // static <=> |disp_s| <= threshold for every step (empty cells are static)
   bool is_static(std::size_t cell, double threshold = 0.01) const;

@@ -36,8 +36,8 @@ BevGrid grid_of(const config::DataConfig& d) {
 }
 
 SplitRule SplitRule::of(const std::string& split) {
-  if (split == "train") return {30, 20, 1};
-  return {25, 20, 2};
+  if (split == "train") return {30, 20, 1, true};
+  return {25, 20, 2, false};
 }
 
 std::vector<SampleSpec> select_samples(const nuscenes::Tables& t, const Splits& splits, const std::string& split) {
@@ -77,10 +77,16 @@ std::vector<SampleSpec> select_samples(const nuscenes::Tables& t, const Splits& 
         if (cur < 0) ok = false;
         else spec.forward.push_back(cur);
       }
+      int after = -1;  // the sweep after the last future one, which the pair's second sequence needs
+      if (ok && rule.pair_with_next) {
+        after = t.lidar[std::size_t(cur)].next_index;
+        ok = after >= 0;
+      }
       if (ok) {  // all sweeps distinct in time (MotionNet counts distinct timestamps)
         std::vector<std::int64_t> ts;
         for (int x : spec.back) ts.push_back(t.lidar[std::size_t(x)].timestamp);
         for (int x : spec.forward) ts.push_back(t.lidar[std::size_t(x)].timestamp);
+        if (after >= 0) ts.push_back(t.lidar[std::size_t(after)].timestamp);
         std::sort(ts.begin(), ts.end());
         ok = std::unique(ts.begin(), ts.end()) == ts.end();
       }
@@ -281,6 +287,7 @@ CacheWriter build_sample(const nuscenes::Tables& t, const SampleSpec& spec, cons
   const GtInput gin = gt_input_for(t, spec, current, d.future_sweeps);
   const int steps = int(gin.future.size());
   GtResult gt = compute_gt(gin, grid);
+  const std::size_t overlap_kept = gt.overlap_kept;
   rec.gt.steps = steps;
   for (const auto& c : gt.cells) rec.gt.cells.insert(rec.gt.cells.end(), {c[0], c[1]});
   rec.gt.disp = std::move(gt.disp);
@@ -338,7 +345,8 @@ CacheWriter build_sample(const nuscenes::Tables& t, const SampleSpec& spec, cons
   if (meta) {
     *meta = json{{"name", spec.name},   {"split", spec.split},     {"scene", spec.scene},
                  {"k", spec.k},         {"sample_token", sample.token}, {"lidar_token", ref.token},
-                 {"timestamp", ref.timestamp}, {"frames", frames_meta}, {"gt_steps", steps}};
+                 {"timestamp", ref.timestamp}, {"frames", frames_meta}, {"gt_steps", steps},
+                 {"gt_overlap_kept", overlap_kept}};
   }
   return w;
 }
@@ -408,7 +416,7 @@ PrepareSummary prepare_cache(const PrepareOptions& opt) {
     po.unit = "samples";
     progress = std::make_unique<Progress>("prepare", std::int64_t(all.size()), po);
   }
-  std::atomic<std::size_t> built{0}, reused{0};
+  std::atomic<std::size_t> built{0}, reused{0}, overlap_kept{0};
   parallel_for(all.size(), ThreadBudget::resolve(opt.threads).total, [&](std::size_t i) {
     // SIGTERM / SIGINT: stop between samples; every entry written is whole, the manifest says "building",
     // and the next prepare builds the rest.
@@ -431,6 +439,7 @@ PrepareSummary prepare_cache(const PrepareOptions& opt) {
       json meta;
       const CacheWriter w = build_sample(tables, s, opt.data, &meta);
       w.write(file, hash, meta);
+      overlap_kept += meta.value("gt_overlap_kept", std::size_t(0));
       ++built;
     }
     if (progress) progress->advance();
@@ -438,7 +447,7 @@ PrepareSummary prepare_cache(const PrepareOptions& opt) {
   if (progress) progress->finish();
   write_file_atomic(manifest, manifest_json(hash, opt.data, o, "complete", specs).dump(1));
   sum.samples = all.size();
-  sum.built = built, sum.reused = reused;
+  sum.built = built, sum.reused = reused, sum.overlap_kept = overlap_kept;
   sum.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   return sum;
 }

@@ -23,7 +23,10 @@ BevGrid grid_of(const config::DataConfig& d);
 // MotionNet's per-split sweep selection (spec section 1).
 struct SplitRule {
   int back = 30, forward = 20, keyframe_step = 1;
-  static SplitRule of(const std::string& split);  // train: 30/20/1, val and test: 25/20/2
+  // Train: MotionNet builds a pair per keyframe (r and the next sweep) before it saves either, so a keyframe
+  // is kept only when the next sweep also has its `forward` future sweeps (forward + 1 after r).
+  bool pair_with_next = false;
+  static SplitRule of(const std::string& split);  // train: 30/20/1 paired, val and test: 25/20/2
 };
 
 struct SampleSpec {
@@ -66,6 +69,7 @@ struct PrepareOptions {
 
 struct PrepareSummary {
   std::size_t samples = 0, built = 0, reused = 0;
+  std::size_t overlap_kept = 0;  // GtResult::overlap_kept summed over the samples built
   std::map<std::string, std::size_t> per_split;
   double seconds = 0;
   std::string hash;

@@ -1,6 +1,7 @@
 #include "eval/metrics.hpp"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <numeric>
 
@@ -47,7 +48,8 @@ void Evaluator::add(const EvalSample& s) {
   if (!s.category) oracle_all_ = false;
   const std::size_t HW = std::size_t(s.H) * std::size_t(s.W);
   const int last = s.steps - 1;  // the +1 s slot
-  if (s.category) {  // the cells whose GT moves at some sweep (any cell: a neighbour may lie outside the ROI)
+  SceneSums& scene = scenes_[s.scene >= 0 ? std::int64_t(s.scene) : -1 - std::int64_t(samples_)];
+  {  // the cells whose GT moves at some sweep (any cell: a neighbour may lie outside the ROI)
     moving_.assign(HW, 0);
     const float t2 = float(opt_.static_threshold * opt_.static_threshold);
     std::uint8_t* mv = moving_.data();
@@ -98,6 +100,11 @@ void Evaluator::add(const EvalSample& s) {
       zero_sum_[group] += L;
       const double err = bg ? L : err_unzeroed;
       errors_[group].push_back(err);
+      scene.sum[group] += err, ++scene.count[group];
+      if (group == 0 && !near_[c]) {
+        errors_far_.push_back(err);
+        scene.sum[3] += err, ++scene.count[3];
+      }
       if (group == 0 && s.category) {
         const float* cat = &s.category[c * 5];
         const bool bg_cell = std::max_element(cat, cat + 5) - cat == 0;
@@ -115,8 +122,57 @@ void Evaluator::add(const EvalSample& s) {
   }
 }
 
-Metrics Evaluator::result() const {
+namespace {
+
+// scenes[i] = the error sums of static, slow, fast, static_far, then their cell counts.
+EvalNoise bootstrap_noise(const std::vector<std::array<double, 8>>& scenes, std::size_t replicates) {
+  EvalNoise n;
+  n.scenes = scenes.size();
+  if (scenes.size() < 2 || replicates < 2) return n;
+  n.replicates = replicates;
+  std::uint64_t rng = 0x9e3779b97f4a7c15ull;  // fixed: the same metrics give the same noise
+  auto next = [&] {  // splitmix64
+    std::uint64_t z = (rng += 0x9e3779b97f4a7c15ull);
+    z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ull;
+    z = (z ^ (z >> 27)) * 0x94d049bb133111ebull;
+    return z ^ (z >> 31);
+  };
+  std::vector<double> means[4];  // two passes for the variance: no cancellation when the scenes agree
+  for (std::size_t r = 0; r < replicates; ++r) {
+    double sum[4] = {0, 0, 0, 0}, count[4] = {0, 0, 0, 0};
+    for (std::size_t i = 0; i < scenes.size(); ++i) {
+      const auto& sc = scenes[std::size_t(next() % scenes.size())];
+      for (int g = 0; g < 4; ++g) sum[g] += sc[std::size_t(g)], count[g] += sc[std::size_t(4 + g)];
+    }
+    for (int g = 0; g < 4; ++g)
+      if (count[g] > 0) means[g].push_back(sum[g] / count[g]);
+  }
+  for (int g = 0; g < 4; ++g) {
+    const auto& v = means[g];
+    if (v.size() < 2) continue;
+    const double mean = std::accumulate(v.begin(), v.end(), 0.0) / double(v.size());
+    double ss = 0;
+    for (double x : v) ss += (x - mean) * (x - mean);
+    n.relative_sd[g] = mean > 0 ? std::sqrt(ss / double(v.size() - 1)) / mean : 0.0;
+  }
+  return n;
+}
+
+}  // namespace
+
+Metrics Evaluator::result(std::size_t bootstrap_replicates) const {
   Metrics m;
+  m.static_far.count = errors_far_.size();
+  m.static_far.mean =
+      errors_far_.empty() ? 0.0 : std::accumulate(errors_far_.begin(), errors_far_.end(), 0.0) / double(errors_far_.size());
+  m.static_far.median = median_of(errors_far_);
+  std::vector<std::array<double, 8>> per_scene;
+  for (const auto& [key, sc] : scenes_) {
+    std::array<double, 8> a{};
+    for (int g = 0; g < 4; ++g) a[std::size_t(g)] = sc.sum[g], a[std::size_t(4 + g)] = double(sc.count[g]);
+    per_scene.push_back(a);
+  }
+  m.noise = bootstrap_noise(per_scene, bootstrap_replicates);
   for (int k = 0; k < 3; ++k) {
     const auto& e = errors_[k];
     m.groups[k].count = e.size();
@@ -148,6 +204,13 @@ nlohmann::json Metrics::to_json() const {
   const char* names[3] = {"static", "slow", "fast"};
   for (int k = 0; k < 3; ++k) {
     j[names[k]] = {{"count", groups[k].count}, {"mean", groups[k].mean}, {"median", groups[k].median}};
+  }
+  j["static_far"] = {{"count", static_far.count}, {"mean", static_far.mean}, {"median", static_far.median},
+                     {"beyond_cells", near_moving_cells}};
+  if (noise.replicates > 0) {
+    j["eval_noise"] = {{"scenes", noise.scenes}, {"replicates", noise.replicates}};
+    const char* noise_names[4] = {"static", "slow", "fast", "static_far"};
+    for (int k = 0; k < 4; ++k) j["eval_noise"][noise_names[k]] = noise.relative_sd[k];
   }
   j["zero_motion"] = {{"static", zero_motion_mean[0]}, {"slow", zero_motion_mean[1]}, {"fast", zero_motion_mean[2]}};
   auto diagnostic = [&](const char* name, const Diagnostic& d) {

@@ -5,6 +5,7 @@
 #pragma once
 
 #include <cstdint>
+#include <map>
 #include <nlohmann/json.hpp>
 #include <vector>
 
@@ -28,6 +29,7 @@ struct EvalSample {
   const float* fgbg = nullptr;       // (2, H, W) logits, channel 0 = BG
   const float* category = nullptr;   // (H, W, 5)
   const float* non_empty = nullptr;  // (H, W)
+  int scene = -1;                    // the sample's scene, for the bootstrap over scenes (-1: each sample alone)
 };
 
 struct GroupStats {
@@ -51,8 +53,19 @@ struct Diagnostic {
   double mean[3] = {0, 0, 0};  // static, slow, fast
 };
 
+// The evaluation's own noise: the relative standard deviation of each pooled mean over bootstrap
+// replicates of the test split's scenes (drawn with replacement; each scene keeps all its cells).
+struct EvalNoise {
+  std::size_t scenes = 0, replicates = 0;
+  double relative_sd[4] = {0, 0, 0, 0};  // static, slow, fast, static_far
+};
+
 struct Metrics {
   GroupStats groups[3];  // static, slow, fast
+  // Static cells farther than EvalOptions::near_moving_cells (Chebyshev, 1 m at 0.25 m) from every cell
+  // that moves: the background away from the objects' edges, which the static mean mostly is not.
+  GroupStats static_far;
+  EvalNoise noise;
   Diagnostic oracle_fgbg, no_zeroing;
   bool has_static_sources = false;
   // [0] BG-category cells, [1] FG-category cells (parked objects); [2] the BG cells of [0] within
@@ -70,12 +83,17 @@ class Evaluator {
  public:
   explicit Evaluator(EvalOptions options = {}) : opt_(options) {}
   void add(const EvalSample& s);
-  Metrics result() const;
+  Metrics result(std::size_t bootstrap_replicates = 1000) const;
   std::size_t samples() const { return samples_; }
 
  private:
   EvalOptions opt_;
-  std::vector<double> errors_[3];
+  std::vector<double> errors_[3], errors_far_;
+  struct SceneSums {
+    double sum[4] = {0, 0, 0, 0};
+    std::size_t count[4] = {0, 0, 0, 0};
+  };
+  std::map<std::int64_t, SceneSums> scenes_;  // key: the scene, or -1 - sample index where it is unknown
   double zero_sum_[3] = {0, 0, 0};  // errors of the zero-motion predictor, for reference
   double oracle_sum_[3] = {0, 0, 0}, unzeroed_sum_[3] = {0, 0, 0};  // the diagnostics' error sums
   bool oracle_all_ = true;  // every sample had a category map

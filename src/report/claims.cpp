@@ -91,7 +91,7 @@ std::vector<StoredRun> stored_runs(store::Store& db, const std::string& sweep, c
   sqlite3_finalize(s);
   // A speed group without cells has no error (its mean is stored as 0): left out, not a perfect score.
   for (auto& r : out)
-    for (const char* g : {"static", "slow", "fast"})
+    for (const char* g : {"static", "slow", "fast", "static_far"})
       if (auto it = r.metrics.find(std::string(g) + ".count"); it != r.metrics.end() && it->second == 0)
         r.metrics.erase(std::string(g) + ".mean"), r.metrics.erase(std::string(g) + ".median");
   return out;
@@ -188,6 +188,8 @@ SweepClaims evaluate_claims(const fs::path& db_path, const std::string& sweep, c
         columns.push_back(m.get<std::string>());
   }
   if (columns.empty()) columns.push_back("static.mean");  // malformed claims: parse_claims below names the problem
+  const bool static_claims = std::find(columns.begin(), columns.end(), "static.mean") != columns.end();
+  if (static_claims) columns.push_back("static_far.mean");
   const Table t = build_table(db_path, sweep, "", columns);
   runs = stored_runs(db, sweep, t.split);
   std::vector<std::string> all_labels;
@@ -196,6 +198,25 @@ SweepClaims evaluate_claims(const fs::path& db_path, const std::string& sweep, c
     out.claims = parse_claims(rep, all_labels);
   } catch (const InputError& e) {
     throw InputError("sweep " + sweep + " (as stored): " + e.what() + " (run `motionlab sweep collect SPEC` after editing it)");
+  }
+  // Each static claim gets a companion on the static error away from the objects' edges (static_far), a
+  // diagnostic with the paper's direction, where the runs have that metric: it tells which static claims
+  // concern the background and which the edge smear around moving objects.
+  bool have_far = false;
+  for (const auto& r : runs) have_far = have_far || r.metrics.count("static_far.mean");
+  if (static_claims && have_far) {
+    std::vector<ClaimResult> with;
+    for (const auto& c : out.claims) {
+      with.push_back(c);
+      if (c.metric != "static.mean") continue;
+      ClaimResult far = c;
+      far.metric = "static_far.mean";
+      far.kind = "diagnostic";
+      if (far.has_paper) far.expect = far.paper_to < far.paper_from ? -1 : 1;
+      far.has_paper = false;
+      with.push_back(far);
+    }
+    out.claims = std::move(with);
   }
   // A sweep run with --until-decided carries its plan of looks (sweep/runner.cpp).
   std::optional<SequentialPlan> plan;
@@ -214,12 +235,18 @@ SweepClaims evaluate_claims(const fs::path& db_path, const std::string& sweep, c
     const auto k = std::size_t(std::find(columns.begin(), columns.end(), c.metric) - columns.begin());
     if (const Row* r = row_of(c.from)) c.a = r->cells[k], c.a_at_zero = r->at_zero_seeds;
     if (const Row* r = row_of(c.to)) c.b = r->cells[k], c.b_at_zero = r->at_zero_seeds;
-    if (!c.has_paper && c.a.has_paper && c.b.has_paper && c.a.paper != c.b.paper) {
+    if (!c.has_paper && c.metric != "static_far.mean" && c.a.has_paper && c.b.has_paper && c.a.paper != c.b.paper) {
       c.has_paper = true;
       c.paper_from = c.a.paper;
       c.paper_to = c.b.paper;
     }
     if (c.has_paper) c.expect = c.paper_to < c.paper_from ? -1 : 1;
+    if (c.expect == 0 && c.metric == "static_far.mean") {  // a companion: the direction of the rows' static papers
+      const auto k0 = std::size_t(std::find(columns.begin(), columns.end(), "static.mean") - columns.begin());
+      const Row *ra = row_of(c.from), *rb = row_of(c.to);
+      if (ra && rb && ra->cells[k0].has_paper && rb->cells[k0].has_paper && ra->cells[k0].paper != rb->cells[k0].paper)
+        c.expect = rb->cells[k0].paper < ra->cells[k0].paper ? -1 : 1;
+    }
     if (c.expect == 0)
       throw InputError("sweep " + sweep + ": claim '" + c.text + "' (" + c.metric +
                        "): the paper's direction is unknown (give `paper: {from, to}` or `expect: lower|higher`, or reference numbers in both rows)");

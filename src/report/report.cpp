@@ -70,6 +70,7 @@ std::string header_of(const std::string& c) {
       {"static.mean", "Static mean"}, {"static.median", "Static median"}, {"slow.mean", "Slow mean"},
       {"slow.median", "Slow median"}, {"fast.mean", "Fast mean"},         {"fast.median", "Fast median"},
       {"bg_acc", "BG acc"},           {"fg_acc", "FG acc"},               {"overall_acc", "Overall acc"},
+      {"static_far.mean", "Static >1 m from motion"}, {"static_far.median", "Static median >1 m from motion"},
       {"static_bg", "Static from BG cells"}, {"static_fg", "Static from still objects"},
       {"static_bg_near_moving", "Static from BG cells near moving objects"},
       {"oracle_fgbg.static", "Static, GT FG/BG"}, {"oracle_fgbg.slow", "Slow, GT FG/BG"},
@@ -182,6 +183,15 @@ Table build_table(const fs::path& db_path, const std::string& sweep, const std::
     }
   }
   sqlite3_finalize(s);
+  // Beside the static mean, the static error away from the objects' edges (eval/metrics.hpp static_far),
+  // wherever the runs have it and the columns were not given on the command line.
+  if (columns.empty()) {
+    const auto st = std::find(t.columns.begin(), t.columns.end(), "static.mean");
+    bool have = false;
+    for (const auto& [row, a] : rows) have = have || a.values.count("static_far.mean");
+    if (have && st != t.columns.end() && std::find(t.columns.begin(), t.columns.end(), "static_far.mean") == t.columns.end())
+      t.columns.insert(st + 1, "static_far.mean");
+  }
   // The CPU kind of each result the table shows (the run's newest, or the given version's).
   sqlite3_prepare_v2(h, "SELECT COALESCE(json_extract(x.provenance_json, '$.cpu.kind'), ''), COUNT(*) FROM sweep_runs w "
                         "JOIN runs r ON r.run_id = w.run_id JOIN results x ON x.run_id = r.run_id AND "

@@ -456,12 +456,17 @@ void Store::import_run(const std::string& run_id, const fs::path& dir) {
         Stmt(db_, "INSERT INTO metrics(run_id, version, split, name, value) VALUES (?1, ?5, ?2, ?3, ?4)")
             .bind(1, run_id).bind(2, split).bind(3, name).bind(4, v).bind(5, version).step();
       };
-      for (const char* g : {"static", "slow", "fast"}) {
-        if (!m.contains(g)) continue;
+      for (const char* g : {"static", "slow", "fast", "static_far"}) {
+        if (!m.contains(g)) continue;  // static_far: metrics from before it
         one(std::string(g) + ".mean", m[g]["mean"].get<double>());
         one(std::string(g) + ".median", m[g]["median"].get<double>());
         one(std::string(g) + ".count", m[g]["count"].get<double>());
       }
+      // The evaluation's own noise (a bootstrap over the split's scenes): "eval_noise.slow", ...
+      if (m.contains("eval_noise") && m["eval_noise"].is_object())
+        for (const char* g : {"static", "slow", "fast", "static_far", "scenes"})
+          if (m["eval_noise"].contains(g) && m["eval_noise"][g].is_number())
+            one(std::string("eval_noise.") + g, m["eval_noise"][g].get<double>());
       for (const char* a : {"bg_acc", "fg_acc", "overall_acc"})
         if (m.contains(a)) one(a, m[a].get<double>());
       // PreSegNet's own accuracy on the validation split (Table 8), beside the run's metrics of its split.

@@ -32,6 +32,7 @@ json evaluate(const Context& c, model::NetworkImpl& net, const std::vector<data:
     es.gt_disp = s.gt.disp.data(), es.valid = s.gt.valid.data(), es.pred = out.disp.data_ptr<float>();
     es.category = s.gt.category.data(), es.non_empty = s.gt.non_empty.data();
     if (out.fgbg.defined()) es.fgbg = out.fgbg.data_ptr<float>();
+    es.scene = e.scene;
     ev.add(es);
     if (exported) exported->add(es, e.name);
     if (figure) {

@@ -506,8 +506,9 @@ TEST(CliSweep, OnARealSlurmClusterWorkersDrainTheSweepAndCancelledRunsComeBack) 
 
 // `sweep run --until-decided` on a tiny sweep with one planted effect and one null claim: a row with a
 // shorter GT horizon (16 future sweeps instead of 20: every fast object's error at about 0.8x) is decided
-// at the first look, and its rows get no seeds; two learning rates a tenth apart, with a margin too narrow
-// for equivalence, get seeds up to the last look and the run stops there. `sweep plan --until-decided`
+// at the first look, and its rows get no seeds; a null claim (the losses' points subsampled to 3,000 a
+// frame: another random subset, the same expected error), with a margin too narrow for equivalence, gets
+// seeds up to the last look and the run stops there; so does the static claim's companion on static_far. `sweep plan --until-decided`
 // estimates what it would add; the report judges the claims at the planned looks; a later plain run keeps
 // the added runs.
 TEST(CliSweep, UntilDecidedAddsSeedsOnlyWhereNeededAndStops) {
@@ -520,13 +521,13 @@ axes:
       - {label: "A", set: {loss.preset: chamfer_l2}}
       - {label: "B", set: {loss.preset: chamfer_l2, data.future_sweeps: 16}}
       - {label: "C", set: {loss.preset: chamfer_l1}}
-      - {label: "D", set: {loss.preset: chamfer_l1, train.lr: 0.0009}}
+      - {label: "D", set: {loss.preset: chamfer_l1, data.fg_point_cap: 3000}}
 seeds: [0, 1, 2]
 report:
   columns: [static.mean, fast.mean]
   claims:
     - {claim: "a shorter horizon lowers the fast error", from: A, to: B, metric: fast.mean, expect: lower}
-    - {claim: "a tenth less learning rate", from: C, to: D, metric: static.mean, expect: lower, margin: 0.001}
+    - {claim: "3000 loss points", from: C, to: D, metric: static.mean, expect: lower, margin: 0.001}
 )");
   const auto p = run_motionlab({"data", "prepare", "--profile", "tiny", "--dataset", synth_fixture().string(),
                                 "runtime.cache_dir=" + (d / "cache").string()});
@@ -541,8 +542,8 @@ report:
 
   auto r = run_motionlab(sweep_args(d, "run", {"--jobs", "2", "--until-decided", "--max-seeds", "5"}));
   ASSERT_EQ(r.exit_code, 0) << r.err;
-  EXPECT_NE(r.out.find("until-decided: 1 of 2 claims undecided; adding 4 runs (C: 3 -> 5; D: 3 -> 5)"), std::string::npos) << r.out;
-  EXPECT_NE(r.out.find("until-decided: 1 of 2 claims decided, 1 undecided at the last look (5 seeds per row); looks at 3, 5"),
+  EXPECT_NE(r.out.find("until-decided: 2 of 3 claims undecided; adding 4 runs (C: 3 -> 5; D: 3 -> 5)"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("until-decided: 1 of 3 claims decided, 2 undecided at the last look (5 seeds per row); looks at 3, 5"),
             std::string::npos) << r.out;
   EXPECT_NE(r.out.find("16 of 16 runs done"), std::string::npos) << r.out;
   const fs::path db = d / "r.sqlite";
@@ -566,8 +567,8 @@ report:
   const auto pl = run_motionlab(sweep_args(d, "plan", {"--until-decided", "--max-seeds", "5"}));
   ASSERT_EQ(pl.exit_code, 0) << pl.err;
   EXPECT_NE(pl.out.find("until-decided: looks at 3, 5 seeds per row"), std::string::npos) << pl.out;
-  EXPECT_NE(pl.out.find("undecided: a tenth less learning rate (static.mean)"), std::string::npos) << pl.out;
-  EXPECT_NE(pl.out.find("until-decided: 1 of 2 claims undecided; about 0 more runs"), std::string::npos) << pl.out;
+  EXPECT_NE(pl.out.find("undecided: 3000 loss points (static.mean)"), std::string::npos) << pl.out;
+  EXPECT_NE(pl.out.find("until-decided: 2 of 3 claims undecided; about 0 more runs"), std::string::npos) << pl.out;
   // The report: the planted effect reproduced at the first look, the other undecided after two.
   const auto rep = run_motionlab({"report", "--sweep", "ud", "--db", db.string(), "--out", (d / "report").string(), "--no-figures"});
   ASSERT_EQ(rep.exit_code, 0) << rep.err;

@@ -127,8 +127,8 @@ TEST(Evaluator, FindsTheBackgroundCellsNearMovingOnesByBruteForce) {
     eval::EvalOptions opt;
     opt.near_moving_cells = r;
     eval::Evaluator ev(opt);
-    std::size_t count[3] = {0, 0, 0}, moved[3] = {0, 0, 0};
-    double sum[3] = {0, 0, 0};
+    std::size_t count[3] = {0, 0, 0}, moved[3] = {0, 0, 0}, far_count = 0;
+    double sum[3] = {0, 0, 0}, far_sum = 0;
     for (unsigned seed : {5u, 6u, 7u}) {
       OwnedSample a(seed);
       const int H = a.H, W = a.W, HW = H * W;
@@ -156,6 +156,8 @@ TEST(Evaluator, FindsTheBackgroundCellsNearMovingOnesByBruteForce) {
           bool near = false;
           for (int i2 = std::max(0, i - r); i2 <= std::min(H - 1, i + r); ++i2)
             for (int j2 = std::max(0, j - r); j2 <= std::min(W - 1, j + r); ++j2) near = near || moving(i2 * W + j2);
+          const double err = std::hypot(a.gt[std::size_t((19 * HW + c) * 2)] - px, a.gt[std::size_t((19 * HW + c) * 2 + 1)] - py);
+          if (!near) ++far_count, far_sum += err;  // static_far: any category, no moving cell within r
           for (int k : {arg == 0 ? 0 : 1, arg == 0 && near ? 2 : -1}) {
             if (k < 0) continue;
             ++count[k];
@@ -177,7 +179,53 @@ TEST(Evaluator, FindsTheBackgroundCellsNearMovingOnesByBruteForce) {
     const auto j = m.to_json();
     EXPECT_EQ(j["static_sources"]["bg_near_moving"]["within_cells"].get<int>(), r);
     EXPECT_EQ(j["static_sources"]["bg_near_moving"]["count"].get<std::size_t>(), count[2]);
+    EXPECT_EQ(m.static_far.count, far_count) << r;
+    EXPECT_NEAR(m.static_far.mean, far_sum / double(far_count), 1e-6) << r;
+    EXPECT_LT(far_count, m.groups[0].count) << r;
+    EXPECT_EQ(j["static_far"]["beyond_cells"].get<int>(), r);
   }
+}
+
+// The evaluation noise: the bootstrap over scenes against the exact bootstrap distribution, enumerated
+// (3 scenes: 27 equally likely resamples), and no noise where every scene is the same.
+TEST(Evaluator, EvaluationNoiseIsTheBootstrapOverScenes) {
+  std::vector<OwnedSample> samples;
+  for (unsigned seed = 11; seed < 17; ++seed) samples.emplace_back(seed);
+  eval::Evaluator ev;
+  double sum[3][3] = {}, count[3][3] = {};  // [scene][group]
+  for (std::size_t i = 0; i < samples.size(); ++i) {
+    eval::EvalSample v = samples[i].view();
+    v.scene = int(i / 2);
+    ev.add(v);
+    eval::Evaluator one;
+    one.add(samples[i].view());
+    const auto m = one.result();
+    for (int g = 0; g < 3; ++g) sum[i / 2][g] += m.groups[g].mean * double(m.groups[g].count), count[i / 2][g] += double(m.groups[g].count);
+  }
+  const auto m = ev.result(40000);
+  EXPECT_EQ(m.noise.scenes, 3u);
+  for (int g = 0; g < 3; ++g) {
+    double s1 = 0, s2 = 0;
+    for (int a = 0; a < 3; ++a)
+      for (int b = 0; b < 3; ++b)
+        for (int c = 0; c < 3; ++c) {
+          const double mean = (sum[a][g] + sum[b][g] + sum[c][g]) / (count[a][g] + count[b][g] + count[c][g]);
+          s1 += mean / 27, s2 += mean * mean / 27;
+        }
+    const double exact = std::sqrt(s2 - s1 * s1) / s1;
+    ASSERT_GT(exact, 0.002) << g;
+    EXPECT_NEAR(m.noise.relative_sd[g], exact, 0.03 * exact) << g;
+  }
+  // One sample repeated as three scenes: every resample is the same pooled mean.
+  eval::Evaluator same;
+  for (int k = 0; k < 3; ++k) {
+    eval::EvalSample v = samples[0].view();
+    v.scene = k;
+    same.add(v);
+  }
+  const auto ms = same.result();
+  for (int g = 0; g < 4; ++g) EXPECT_NEAR(ms.noise.relative_sd[g], 0.0, 1e-12) << g;
+  EXPECT_EQ(ms.to_json()["eval_noise"]["scenes"].get<int>(), 3);
 }
 
 TEST(BevFigure, HoldsEveryNonEmptyRoiCellWithTheProtocolsPrediction) {

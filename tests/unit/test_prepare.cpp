@@ -109,6 +109,55 @@ TEST(GtRules, MajorityValidityCategoriesAndOverwrite) {
   EXPECT_FALSE(box_contains(box(0, 0, 2, 1), Eigen::Vector3d(1.0001, 0, 0)));
 }
 
+TEST(GtRules, AnEarlierOverlappingBoxMovesThePointsWhereTheLaterOneVanishes) {
+  // Two points of cell (128, 128) inside a vehicle box j (annotation 0) and a pedestrian box k (annotation
+  // 1) that overlaps it. The later box wins the category (pedestrian, f = 1). Per future sweep the
+  // displacement is that of the last containing box that exists at that sweep (spec section 3 step 5):
+  //   step 1: both exist, k moves +2 m in y                       -> d = (0, 2) for both points
+  //   step 2: k missing; j moves +2 m in x and turns 90 degrees   -> j's motion, worked out below
+  //   step 3: both missing                                        -> NaN, the cell invalid
+  //   step 4: j missing, k moves +4 m in y                        -> d = (0, 4)
+  BevGrid g;
+  std::vector<float> pts = {0.1f, 0.1f, 0, 0.2f, 0.2f, 0};
+  GtInput in;
+  in.points = pts.data();
+  in.n = 2;
+  in.keep_point_disp = true;
+  in.boxes = {box(0.15, 0.15, 1, 1), box(0.15, 0.15, 0.5, 0.5)};
+  in.categories = {1, 2};
+  GtBox j2 = box(2.15, 0.15, 1, 1, M_PI / 2), k1 = box(0.15, 2.15, 0.5, 0.5), k4 = box(0.15, 4.15, 0.5, 0.5);
+  GtBox j1 = in.boxes[0];
+  j1.center.x() += 7;  // j exists at step 1 but k, the later box, decides
+  in.future = {{j1, k1}, {j2, std::nullopt}, {std::nullopt, std::nullopt}, {std::nullopt, k4}};
+  const GtResult r = compute_gt(in, g);
+  ASSERT_EQ(r.cells.size(), 1u);
+  EXPECT_EQ(r.point_category[0], 2);
+  EXPECT_EQ(r.point_instance[1], 1);
+  EXPECT_FLOAT_EQ(r.category[2], 1.0f);
+  // Step 2 by hand: p' = dR p + (c2 - dR c0) with dR a +90 degree turn, c0 = (0.15, 0.15), c2 = (2.15, 0.15).
+  // p = (0.1, 0.1): p - c0 = (-0.05, -0.05) turns to (0.05, -0.05); p' = (2.2, 0.1), d = (2.1, 0).
+  // p = (0.2, 0.2): p - c0 = (0.05, 0.05) turns to (-0.05, 0.05); p' = (2.1, 0.2), d = (1.9, 0).
+  const double want_point[4][2][2] = {{{0, 2}, {0, 2}}, {{2.1, 0}, {1.9, 0}}, {{NAN, NAN}, {NAN, NAN}}, {{0, 4}, {0, 4}}};
+  for (std::size_t s = 0; s < 4; ++s)
+    for (std::size_t i = 0; i < 2; ++i)
+      for (std::size_t c = 0; c < 2; ++c) {
+        const double got = r.point_disp[(s * 2 + i) * 2 + c], want = want_point[s][i][c];
+        if (std::isnan(want)) {
+          EXPECT_TRUE(std::isnan(got)) << "step " << s + 1 << " point " << i;
+        } else {
+          EXPECT_NEAR(got, want, 1e-6) << "step " << s + 1 << " point " << i;
+        }
+      }
+  // The cell: the mean over its pedestrian points, valid unless a point has no box.
+  const float want_cell[4][2] = {{0, 2}, {2.0f, 0}, {0, 0}, {0, 4}};
+  const std::uint8_t want_valid[4] = {1, 1, 0, 1};
+  for (std::size_t s = 0; s < 4; ++s) {
+    EXPECT_EQ(r.valid[s], want_valid[s]) << "step " << s + 1;
+    EXPECT_NEAR(r.disp[s * 2], want_cell[s][0], 1e-6) << "step " << s + 1;
+    EXPECT_NEAR(r.disp[s * 2 + 1], want_cell[s][1], 1e-6) << "step " << s + 1;
+  }
+}
+
 TEST(GtRules, InterpolationClampsAndSlerps) {
   const GtBox a = box(0, 0, 4, 2, 0), b = box(10, 0, 4, 2, M_PI / 2);
   const GtBox m = interpolate_box(a, 0, b, 100, 50);
@@ -128,16 +177,31 @@ TEST(Prepare, SplitSelectionFollowsTheParityRule) {
   const auto root = test::synth_fixture();
   const auto t = nuscenes::load_tables(root, "v1.0-synth");
   const auto sp = read_splits(root / "splits.txt");
-  // 11 keyframes, 101 sweeps per scene. Train: keyframes 3..8 (29 back, 20 forward); val/test every
-  // second keyframe from the first: 0 and 2 fail (24 back sweeps missing), 4, 6, 8 pass, 10 fails.
+  // 11 keyframes (every 10 sweeps), 101 sweeps per scene. Train: keyframe 3 is the first with 29 earlier
+  // sweeps; keyframe 8 has 20 future sweeps but the next sweep has only 19, so MotionNet's pair (r and the
+  // next sweep) fails and it is dropped: keyframes 3..7. Val/test every second keyframe from the first:
+  // 0 and 2 fail (24 back sweeps missing), 4, 6, 8 pass, 10 fails.
   const auto train = select_samples(t, sp, "train");
-  ASSERT_EQ(train.size(), 6u);
+  ASSERT_EQ(train.size(), 5u);
   EXPECT_EQ(train[0].name, "0_0");
   EXPECT_EQ(train[0].back.size(), 30u);
   EXPECT_EQ(train[0].forward.size(), 20u);
   EXPECT_EQ(t.samples[std::size_t(train[0].sample)].token, t.samples[std::size_t(t.sample_index.at(
       t.samples[std::size_t(t.sample_index.at(t.samples[std::size_t(t.sample_index.at(
           t.samples[std::size_t(t.sample_index.at(t.scenes[0].first_sample_token))].next))].next))].next))].token);
+  EXPECT_EQ(train.back().name, "0_4");
+  // The chain cut 20 sweeps after keyframe 7 (sweep 90) drops it too; cut 21 sweeps after, it stays.
+  auto cut_after = [&](int sweeps_after_first_train_key) {
+    nuscenes::Tables c = t;
+    int s = train[0].back[0];  // sweep 30
+    for (int n = 0; n < sweeps_after_first_train_key; ++n) s = c.lidar[std::size_t(s)].next_index;
+    const int next = c.lidar[std::size_t(s)].next_index;
+    c.lidar[std::size_t(s)].next_index = -1;
+    if (next >= 0) c.lidar[std::size_t(next)].prev_index = -1;
+    return select_samples(c, sp, "train").size();
+  };
+  EXPECT_EQ(cut_after(60), 4u);  // sweep 90: keyframe 7 has exactly 20 future sweeps
+  EXPECT_EQ(cut_after(61), 5u);  // sweep 91: 21
   const auto val = select_samples(t, sp, "val");
   ASSERT_EQ(val.size(), 3u);
   EXPECT_EQ(val[0].back.size(), 25u);
@@ -228,10 +292,10 @@ TEST(Prepare, CacheIsIncrementalChecksummedAndTiedToItsConfig) {
   o.progress = false;
   o.threads = 2;
   auto s = prepare_cache(o);
-  EXPECT_EQ(s.samples, 12u);
-  EXPECT_EQ(s.built, 12u);
+  EXPECT_EQ(s.samples, 11u);
+  EXPECT_EQ(s.built, 11u);
   const auto idx = open_cache(o.out, s.hash);
-  ASSERT_EQ(idx.split("train").size(), 6u);
+  ASSERT_EQ(idx.split("train").size(), 5u);
   // Entries read back through mmap with their shapes.
   const auto f = CacheFile::open(idx.split("train")[0].file, s.hash, true);
   const auto v = f.view<std::uint16_t>("voxels");
@@ -249,7 +313,7 @@ TEST(Prepare, CacheIsIncrementalChecksummedAndTiedToItsConfig) {
   fs::remove(idx.split("train")[3].file);
   s = prepare_cache(o);
   EXPECT_EQ(s.built, 2u);
-  EXPECT_EQ(s.reused, 10u);
+  EXPECT_EQ(s.reused, 9u);
   EXPECT_NO_THROW(CacheFile::open(victim, s.hash, true));
   // Another data config is refused, the cache untouched.
   PrepareOptions other = o;

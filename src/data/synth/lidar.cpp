@@ -10,7 +10,7 @@ Eigen::Vector3d beam_direction(const LidarSpec& spec, int beam, int step) {
   const double e = (spec.min_elevation_deg +
                     (spec.max_elevation_deg - spec.min_elevation_deg) * beam / std::max(1, spec.beams - 1)) *
                    M_PI / 180.0;
-  const double a = 2.0 * M_PI * step / spec.azimuth_steps;
+  const double a = 2.0 * M_PI * (step + spec.azimuth_offset) / spec.azimuth_steps;
   return {std::cos(e) * std::cos(a), std::cos(e) * std::sin(a), std::sin(e)};
 }
 

@@ -15,6 +15,9 @@ struct LidarSpec {
   int beams = 32;
   double min_elevation_deg = -30.67, max_elevation_deg = 10.67;
   int azimuth_steps = 1080;
+  // The azimuth of step k is (k + azimuth_offset) steps: half a step keeps every ray off the sensor's axes,
+  // where a point's cell would depend on rounding (|x| or |y| about 1e-16 after the pose transform).
+  double azimuth_offset = 0.5;
   double max_range = 70.0;
   double range_noise = 0.012;  // metres (1 sigma)
   double dropout = 0.02;       // base probability of a lost return; grows with range

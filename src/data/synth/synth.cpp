@@ -39,17 +39,20 @@ const Registry<SynthProfile>& synth_profiles() {
     r->add("tiny", tiny.doc, tiny);
     SynthProfile cpu;
     cpu.name = "cpu";
-    // 40 scenes: train 26 / val 4 / test 10. The test split's size sets how many moving objects the slow and
-    // fast errors average over (3 test scenes gave 210 slow cells, and a seed-to-seed std of 16 %); the cpu
-    // experiment profile draws 128 training samples per epoch from the 416, so a job's cost does not grow.
-    cpu.scenes = 40;
+    // 96 scenes: train 26 / val 10 / test 60. The test split's size sets how many moving objects the slow and
+    // fast errors average over (3 test scenes gave 210 slow cells and a seed-to-seed std of 16 %, 10 about
+    // 7 %); 60 keep the evaluation's own noise (a bootstrap over the test scenes) under a quarter of the
+    // seed-to-seed spread (docs/findings.md). The cpu experiment profile draws 128 training samples per
+    // epoch from the 26 train scenes' 390, so a job's training cost does not grow with the test split.
+    cpu.scenes = 96;
+    cpu.val_scenes = 10, cpu.test_scenes = 60;
     cpu.duration_s = 10.0;
     cpu.lidar.azimuth_steps = 600;
     // Denser traffic than a typical city street: the CPU budget sees ~100x fewer samples than nuScenes,
     // so moving objects must be common enough for the self-supervised signal to show within minutes.
     cpu.scene.moving_vehicles = 26, cpu.scene.cyclists = 8, cpu.scene.pedestrians = 24, cpu.scene.parked_vehicles = 4,
     cpu.scene.cones = 2;
-    cpu.doc = "40 scenes x 10 s, 32 beams x 600 steps (0.6 deg; ~8000 sweeps, ~2.7 GB): the CPU ablations";
+    cpu.doc = "96 scenes x 10 s (train 26, val 10, test 60), 32 beams x 600 steps (0.6 deg; ~19000 sweeps, ~6.5 GB): the CPU ablations";
     r->add("cpu", cpu.doc, cpu);
     SynthProfile paper;
     paper.name = "paper";
@@ -394,7 +397,9 @@ SynthSummary generate_dataset(const SynthOptions& opt) {
   write_table(tables, "map", ojson::array());
 
   // Splits by scene index (the position in scene.json), in the format of the MotionNet split file.
-  const int n_test = std::max(1, int(std::lround(0.25 * scenes))), n_val = std::max(1, int(std::lround(0.1 * scenes)));
+  const bool fixed = scenes == prof.scenes && prof.val_scenes > 0 && prof.test_scenes > 0;
+  const int n_test = fixed ? prof.test_scenes : std::max(1, int(std::lround(0.25 * scenes)));
+  const int n_val = fixed ? prof.val_scenes : std::max(1, int(std::lround(0.1 * scenes)));
   const int n_train = scenes - n_test - n_val;
   std::string split = "# synthetic split: indices into scene.json. train " + std::to_string(n_train) + ", val " +
                       std::to_string(n_val) + ", test " + std::to_string(n_test) + ".\n";
@@ -412,7 +417,8 @@ SynthSummary generate_dataset(const SynthOptions& opt) {
   write_file_atomic(tmp / "splits.txt", split);
   const ojson info{{"generator", "motionlab data synth"}, {"profile", opt.profile}, {"seed", opt.seed},
                    {"scenes", scenes},                    {"version", opt.version}, {"duration_s", prof.duration_s},
-                   {"azimuth_steps", prof.lidar.azimuth_steps}, {"max_range", prof.lidar.max_range},
+                   {"azimuth_steps", prof.lidar.azimuth_steps}, {"azimuth_offset", prof.lidar.azimuth_offset},
+                   {"max_range", prof.lidar.max_range},
                    {"ego_roof", prof.lidar.ego_roof},       {"no_return_points", prof.lidar.no_return_points}};
   write_file_atomic(tmp / "synth.json", info.dump(2) + "\n");
 

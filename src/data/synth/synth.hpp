@@ -17,6 +17,9 @@ namespace motionlab::data::synth {
 struct SynthProfile {
   std::string name;
   int scenes = 8;
+  // Scenes of the val and test splits (the rest train; scenes are assigned train, val, test in index
+  // order). 0: 10 % and 25 % of the scenes; also where --scenes changes the count.
+  int val_scenes = 0, test_scenes = 0;
   double duration_s = 8.0;  // per scene; keyframes every 0.5 s, sweeps at 20 Hz
   LidarSpec lidar;
   SceneOptions scene;
