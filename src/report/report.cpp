@@ -111,6 +111,29 @@ std::string at_zero_note(const Table& t) {
          " % of the zero predictor's on the same cells): " + rows + ".";
 }
 
+std::string recipe_note(const Table& t) {
+  if (t.deviations.empty()) return "";
+  std::string out = "Recipe: deviates from the paper's in ";
+  for (std::size_t i = 0; i < t.deviations.size(); ++i) out += (i ? "; " : "") + t.deviations[i];
+  return out + ".";
+}
+
+std::string eval_noise_note(const Table& t) {
+  if (t.eval_noise.empty()) return "";
+  std::string out = "Evaluation noise (the relative std of each mean over a bootstrap of the " + std::to_string(t.eval_scenes) +
+                    " " + t.split + " scenes; median run):";
+  bool first = true;
+  for (const char* g : {"static", "static_far", "slow", "fast"}) {
+    auto it = t.eval_noise.find(g);
+    if (it == t.eval_noise.end()) continue;
+    char v[32];
+    std::snprintf(v, sizeof v, "%.1f %%", 100 * it->second);
+    out += std::string(first ? " " : ", ") + (std::string(g) == "static_far" ? "static >1 m from motion" : g) + " " + v;
+    first = false;
+  }
+  return out + ".";
+}
+
 std::string cpu_note(const Table& t) {
   int recorded = 0, unrecorded = 0;
   for (const auto& [kind, n] : t.cpu_kinds) (kind.empty() ? unrecorded : recorded) += n;
@@ -202,6 +225,41 @@ Table build_table(const fs::path& db_path, const std::string& sweep, const std::
   while (sqlite3_step(s) == SQLITE_ROW)
     t.cpu_kinds[reinterpret_cast<const char*>(sqlite3_column_text(s, 0))] += sqlite3_column_int(s, 1);
   sqlite3_finalize(s);
+  // The recipe's deviations from the paper, from the done runs' configs: the L1 start (loss.penalty_warmup_epochs).
+  sqlite3_prepare_v2(h, "SELECT COALESCE(json_extract(r.config_json, '$.loss.penalty_warmup_epochs'), 0) AS n, w.label, MIN(w.row) "
+                        "FROM sweep_runs w JOIN runs r ON r.run_id = w.run_id WHERE w.sweep = ?1 AND r.state = 'done' "
+                        "GROUP BY n, w.label ORDER BY n, MIN(w.row)", -1, &s, nullptr);
+  sqlite3_bind_text(s, 1, sweep.c_str(), -1, SQLITE_TRANSIENT);
+  std::map<int, std::vector<std::string>> warmup;  // epochs -> row labels
+  std::size_t labels_done = 0;
+  while (sqlite3_step(s) == SQLITE_ROW) {
+    warmup[sqlite3_column_int(s, 0)].push_back(reinterpret_cast<const char*>(sqlite3_column_text(s, 1)));
+    ++labels_done;
+  }
+  sqlite3_finalize(s);
+  for (const auto& [n, labels] : warmup) {
+    if (n <= 0) continue;
+    std::string d = "its first " + std::to_string(n) + " epoch" + (n == 1 ? "" : "s") +
+                    " on the L1 penalty before the configured one (loss.penalty_warmup_epochs, a start off zero motion)";
+    if (labels.size() < labels_done) {
+      d += " in rows ";
+      for (std::size_t i = 0; i < labels.size(); ++i) d += (i ? ", " : "") + labels[i];
+    }
+    t.deviations.push_back(d);
+  }
+  // The evaluation noise of the table's runs (median per group).
+  {
+    std::map<std::string, std::vector<double>> noise;
+    for (const auto& o : obs)
+      for (const char* g : {"static", "static_far", "slow", "fast", "scenes"})
+        if (auto it = o.values.find(std::string("eval_noise.") + g); it != o.values.end()) noise[g].push_back(it->second);
+    for (auto& [g, v] : noise) {
+      std::sort(v.begin(), v.end());
+      const double med = v.size() % 2 ? v[v.size() / 2] : 0.5 * (v[v.size() / 2 - 1] + v[v.size() / 2]);
+      if (g == "scenes") t.eval_scenes = int(std::lround(med));
+      else t.eval_noise[g] = med;
+    }
+  }
   sqlite3_prepare_v2(h, "SELECT w.row, COUNT(*), SUM(CASE WHEN ?2 = '' THEN r.state = 'done' ELSE EXISTS (SELECT 1 FROM results x "
                         "WHERE x.run_id = r.run_id AND x.version = ?2) END) FROM sweep_runs w JOIN runs r ON r.run_id = w.run_id "
                         "WHERE w.sweep = ?1 GROUP BY w.row", -1, &s, nullptr);
@@ -316,6 +374,8 @@ std::string render_markdown(const Table& t) {
   o << "Split: " << t.split << ". Mean ± std over seeds (n runs); errors in metres at 1 s; the paper's value beside each; "
     << "relative change to the baseline row in brackets (n.s.: not significant, Welch's t-test over the seeds on the logarithms of the errors, p >= 0.05); "
     << "best value per column in bold.\n\n";
+  if (const std::string r = recipe_note(t); !r.empty()) o << r << "\n\n";
+  if (const std::string e = eval_noise_note(t); !e.empty()) o << e << "\n\n";
   o << "| Row | n |";
   for (const auto& c : t.columns) o << " " << header_of(c) << " | paper |";
   o << "\n|---|---|";
@@ -345,6 +405,8 @@ std::string render_markdown(const Table& t) {
 std::string render_latex(const Table& t) {
   std::ostringstream o;
   o << "% " << t.title << " (motionlab report; split " << t.split << ")\n";
+  if (const std::string r = recipe_note(t); !r.empty()) o << "% " << r << "\n";
+  if (const std::string e = eval_noise_note(t); !e.empty()) o << "% " << e << "\n";
   o << "\\begin{table}[t]\n\\centering\n\\small\n\\begin{tabular}{l r";
   for (std::size_t i = 0; i < t.columns.size(); ++i) o << " r r";
   o << "}\n\\toprule\nRow & $n$";
@@ -380,7 +442,10 @@ std::string render_html(const Table& t) {
     << ".best{font-weight:bold}.chart{margin-top:2em}</style></head><body>\n";
   o << "<h1>" << html_escape(t.title) << "</h1>\n<p>Split: " << html_escape(t.split)
     << ". Mean &plusmn; std over seeds; errors in metres at 1 s; paper values in grey; relative change to the baseline "
-       "in brackets (n.s.: not significant, Welch's t-test over the seeds on the logarithms of the errors, p &ge; 0.05); best per column in bold.</p>\n<table><tr><th>Row</th><th>n</th>";
+       "in brackets (n.s.: not significant, Welch's t-test over the seeds on the logarithms of the errors, p &ge; 0.05); best per column in bold.</p>\n";
+  if (const std::string r = recipe_note(t); !r.empty()) o << "<p>" << html_escape(r) << "</p>\n";
+  if (const std::string e = eval_noise_note(t); !e.empty()) o << "<p>" << html_escape(e) << "</p>\n";
+  o << "<table><tr><th>Row</th><th>n</th>";
   for (const auto& c : t.columns) o << "<th>" << html_escape(header_of(c)) << "</th><th class=\"paper\">paper</th>";
   o << "</tr>\n";
   for (const auto& r : t.rows) {

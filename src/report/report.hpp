@@ -56,7 +56,18 @@ struct Table {
   std::string claims_markdown;                 // the sweep's claims (claims.hpp), rendered by write_reports
   // CPU kind (provenance cpu.kind, "" for results recorded before it was) -> results of the table's runs.
   std::map<std::string, int> cpu_kinds;
+  // The recipe's deviations from the paper that the table's runs carry (e.g. an L1 start), per setting the
+  // rows that have it; empty when none does.
+  std::vector<std::string> deviations;
+  // Median over the table's runs of the evaluation noise (eval_noise.*: a bootstrap over the split's
+  // scenes), where the runs record it.
+  std::map<std::string, double> eval_noise;
+  int eval_scenes = 0;
 };
+
+// "Recipe: ..." and "Evaluation noise: ..." lines of a table's header; empty without deviations or noise.
+std::string recipe_note(const Table& t);
+std::string eval_noise_note(const Table& t);
 
 // One line naming the CPU kind of the table's results, and every kind with its count when they are mixed
 // (results of two CPU kinds differ by about the seed noise); empty when no result records its CPU (the

@@ -586,6 +586,67 @@ TEST(Report, RunsNoBetterThanZeroMotionAreNamedInTheTableAndTheClaims) {
   EXPECT_NE(cm.find("undecided (collapsed: fewer than two runs moved in a row; 1/3 \u2192 2/3)"), std::string::npos) << cm;
 }
 
+// Runs that record static_far and eval_noise: the table shows the static error away from motion beside the
+// static mean, each static claim gets a diagnostic companion on it, and the header names the evaluation
+// noise (median run) and the recipe's deviation (the L1 start) with the rows that have it.
+TEST(Report, StaticFarCompanionClaimsRecipeAndEvaluationNoise) {
+  test::TempDir d;
+  const fs::path db = d / "f.sqlite";
+  store::Store s(db);
+  s.upsert_sweep("f", nlohmann::json::parse(R"({"name": "f",
+      "axes": [{"kind": "variants", "variants": [{"label": "A"}, {"label": "B"}]}],
+      "report": {"columns": ["static.mean", "slow.mean"], "claim_kind": "paper",
+                 "claims": [{"claim": "B is stiller", "from": "A", "to": "B", "metric": "static.mean", "expect": "lower"},
+                            {"claim": "B moves better", "from": "A", "to": "B", "metric": "slow.mean", "expect": "lower"}]}})"));
+  for (int r = 0; r < 2; ++r)
+    for (int k = 0; k < 3; ++k) {
+      const std::string id = "f" + std::to_string(r) + std::to_string(k);
+      const nlohmann::json cfg = r ? nlohmann::json{{"loss", {{"penalty_warmup_epochs", 2}}}} : nlohmann::json::object();
+      s.add_sweep_run("f", id, "g" + std::to_string(r), r, r ? "B" : "A", k, cfg);
+      const double x = 1.0 + 0.1 * k - 0.3 * r;
+      d.write(id + "/metrics.json",
+              nlohmann::json{{"split", "test"},
+                             {"static", {{"count", 100}, {"mean", 0.05 * x}, {"median", 0.0}}},
+                             {"static_far", {{"count", 80}, {"mean", 0.01 * x}, {"median", 0.0}}},
+                             {"slow", {{"count", 10}, {"mean", x}, {"median", 0.0}}},
+                             {"eval_noise", {{"scenes", 60}, {"static", 0.01 * (k + 1)}, {"static_far", 0.02}, {"slow", 0.03}}}}
+                  .dump());
+      d.write(id + "/status.json", R"({"state": "done"})");
+      s.import_run(id, d / id);
+    }
+  const auto t = report::build_table(db, "f");
+  EXPECT_EQ(t.columns, (std::vector<std::string>{"static.mean", "static_far.mean", "slow.mean"}));
+  const std::string md = report::render_markdown(t);
+  EXPECT_NE(md.find("| Static mean | paper | Static >1 m from motion | paper | Slow mean |"), std::string::npos) << md;
+  EXPECT_NE(md.find("Recipe: deviates from the paper's in its first 2 epochs on the L1 penalty before the configured one "
+                    "(loss.penalty_warmup_epochs, a start off zero motion) in rows B."),
+            std::string::npos) << md;
+  EXPECT_NE(md.find("Evaluation noise (the relative std of each mean over a bootstrap of the 60 test scenes; median run): "
+                    "static 2.0 %, static >1 m from motion 2.0 %, slow 3.0 %."),
+            std::string::npos) << md;
+  const auto c = report::evaluate_claims(db, "f");
+  ASSERT_EQ(c.claims.size(), 3u);
+  EXPECT_EQ(c.claims[0].metric, "static.mean");
+  EXPECT_EQ(c.claims[1].metric, "static_far.mean");
+  EXPECT_EQ(c.claims[1].kind, "diagnostic");
+  EXPECT_EQ(c.claims[1].expect, -1);
+  EXPECT_EQ(c.claims[0].kind, "paper");
+  EXPECT_EQ(c.claims[2].metric, "slow.mean");
+  EXPECT_EQ(c.claims[1].inf.used_from, 3);
+  // Without static_far in the runs (every archived run), no column and no companion: reports read as before.
+  store::Store s2(d / "g.sqlite");
+  s2.upsert_sweep("f", s.sweep_spec("f"));
+  for (int r = 0; r < 2; ++r) {
+    const std::string id = "h" + std::to_string(r);
+    s2.add_sweep_run("f", id, "g" + std::to_string(r), r, r ? "B" : "A", 0, nlohmann::json::object());
+    d.write(id + "/metrics.json", R"({"split": "test", "static": {"count": 1, "mean": 0.1, "median": 0.1}})");
+    d.write(id + "/status.json", R"({"state": "done"})");
+    s2.import_run(id, d / id);
+  }
+  EXPECT_EQ(report::build_table(d / "g.sqlite", "f").columns, (std::vector<std::string>{"static.mean", "slow.mean"}));
+  EXPECT_EQ(report::evaluate_claims(d / "g.sqlite", "f").claims.size(), 2u);
+}
+
 // Claims whose rows mix code versions are undecided (mixed runs) unless mixing is allowed; the scoreboard
 // keeps the paper's own claims apart, counts a comparison of the same runs once, and takes its q-values
 // over each kind of claim across sweeps.
