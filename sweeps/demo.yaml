@@ -3,7 +3,7 @@
 # WeakMotion-FB supervision without the segmentation head, as the paper's rows (a)-(h); the demo uses the
 # full FG masks (100 %) so that no PreSegNet stage is needed (sweeps/cpu/table6.yaml is the 1 % version with
 # every row). Why these rows: sweeps/cpu/demo_probe.yaml (the same runs, with (d) Chamfer-GM and Table 9's
-# rows) showed that at 8 epochs GM stays at zero motion in 2 of 3 seeds (docs/findings.md), while (a) -> (h)
+# rows) showed that at 8 epochs GM stays at zero motion in 2 of 3 seeds (docs/old-data/findings-40-scenes.md), while (a) -> (h)
 # shows the paper's static and slow gains with p < 0.05.
 name: demo
 title: "Demo: Table 6 rows (a) and (h), synthetic cpu profile, 8 epochs, 3 seeds"

@@ -1,8 +1,8 @@
 # Raw points: every point of the three keyframes supervises motion (Tables 7 and 9).
 # alpha_bg / phi_bg are the cpu profile's recalibrated dataset weights (the paper's nuScenes 0.005 left the
-# FG/BG head biased to FG on this data): the probes and why are in docs/findings.md ("Class weights").
+# FG/BG head biased to FG on this data): the probes and why are in docs/old-data/findings-40-scenes.md ("Class weights").
 # With these weights raw points' head hides their ego-following field; with the paper's (alpha_bg 0.005,
-# fg_point_cap 12000) their static error is 2.5-5x FB (100 %)'s, as in Table 7 (docs/findings.md).
+# fg_point_cap 12000) their static error is 2.5-5x FB (100 %)'s, as in Table 7 (docs/old-data/findings-40-scenes.md).
 base: ../profiles/cpu.yaml
 method: raw_points
 model: {name: weakmotionnet}

@@ -160,7 +160,7 @@ std::string zero_motion_warning(const loss::MotionLossOptions& loss, int epoch, 
   if (bounded && loss.penalty_warmup_epochs == 0)
     w += "; a bounded penalty (" + loss.penalty.name +
          ") has almost no gradient for metre-long residuals there: loss.penalty_warmup_epochs: 2 starts on L1 "
-         "(docs/findings.md)";
+         "(docs/old-data/findings-40-scenes.md)";
   return w;
 }
 

@@ -46,7 +46,7 @@ bool run_stage(const Context& c, model::Network net, const StageSpec& st, const 
 
 // A motion stage at zero motion: from epoch penalty_warmup_epochs + 3 on, the mean predicted 0.5 s motion of
 // the supervised points (train.jsonl's `motion_length`) below kZeroMotionLength, under a third of the protocol's
-// 0.2 m-per-second zeroing rule. Such a run scores as the zero predictor (docs/findings.md: a bounded
+// 0.2 m-per-second zeroing rule. Such a run scores as the zero predictor (docs/old-data/findings-40-scenes.md: a bounded
 // penalty from this start). The warning for the log, naming the cure where there is one; empty otherwise.
 // Measured (gm_start's plain GM, cpu profile): a seed that ends at zero motion has 0.019 / 0.016 at epochs
 // 2 / 3, a seed that moves 0.074 / 0.66.

@@ -1,6 +1,6 @@
 # Which of the paper's claims show within the demo's budget? The demo's setting (FB supervision at 100 %
 # masks, no segmentation head, no PreSegNet) at 8 epochs, 3 seeds: Table 6 rows (a), (d), (h) and Table 9's
-# raw points against SelfMotion-NG (both without a head). Its report chose the demo's rows (docs/findings.md).
+# raw points against SelfMotion-NG (both without a head). Its report chose the demo's rows (docs/old-data/findings-40-scenes.md).
 name: demo_probe_cpu
 title: "Demo probe: Table 6 (a, d, h) and Table 9 rows at 8 epochs (cpu profile, 3 seeds)"
 base: ../../experiments/cpu/weakmotion_fb.yaml

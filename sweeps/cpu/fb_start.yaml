@@ -1,8 +1,8 @@
-# Is FB (0.01 %)'s collapsed seed the zero-motion start (docs/findings.md, Table 7 at 0.01 %)? Table 7's FB
+# Is FB (0.01 %)'s collapsed seed the zero-motion start (docs/old-data/findings-40-scenes.md, Table 7 at 0.01 %)? Table 7's FB
 # (0.01 %) seed 1 ends at zero motion (0.0011 m per 0.5 s on the test cells) with the static term at 0.001, the
 # GM start the gm_start runs cure with 2 L1 epochs first. Test: FB (0.01 %) with `loss.penalty_warmup_epochs: 2`,
 # beside Table 7's FB and raw points rows at 0.01 % (the same run ids: done there).
-# Result (docs/findings.md, Table 7 section): no; seed 1 falls to zero motion within the L1 epochs too (its
+# Result (docs/old-data/findings-40-scenes.md, Table 7 section): no; seed 1 falls to zero motion within the L1 epochs too (its
 # PreSegNet calls 5.9 % of the background FG), seeds 0 and 2 end where they were.
 name: fb_start_cpu
 title: "FB at 0.01 % from zero motion: Table 7's rows, plain and with 2 L1 epochs first (cpu profile, bf16)"

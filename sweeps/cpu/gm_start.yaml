@@ -1,4 +1,4 @@
-# Why do the redescending penalties stay at zero motion in some seeds (docs/findings.md)? Geman-McClure's
+# Why do the redescending penalties stay at zero motion in some seeds (docs/old-data/findings-40-scenes.md)? Geman-McClure's
 # gradient 2e / (e^2 + 1)^2 is 0.16 at 2 m and 0.015 at 5 m, and from zero motion the residuals of moving
 # points are metres long. Test: the same GM training with its first 2 epochs on the L1 penalty (Table 6 (b),
 # whose gradient does not fade), in the demo probe's setting (FB supervision at 100 % masks, no head, no

@@ -1,6 +1,6 @@
 # Does a better ground mask give better motion? The two methods that learn from non-ground points
 # (WeakMotion-NG, SelfMotion-NG) on the cpu profile, with the paper's RANSAC and with the zone model
-# (KITTI scan IoU 0.890 vs 0.927, docs/findings.md "Ground segmentation"). The segmenter is a data key:
+# (KITTI scan IoU 0.890 vs 0.927, docs/old-data/findings-40-scenes.md "Ground segmentation"). The segmenter is a data key:
 # each one builds its own cache.
 name: ground_ng_cpu
 title: "Ground segmenter for the non-ground methods (cpu profile)"

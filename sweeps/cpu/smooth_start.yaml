@@ -1,4 +1,4 @@
-# Why does the smoothness term make Table 6's (h) worse than (g) here (docs/findings.md)? In (h)'s train.jsonl
+# Why does the smoothness term make Table 6's (h) worse than (g) here (docs/old-data/findings-40-scenes.md)? In (h)'s train.jsonl
 # the smoothness term stays at 0.001-0.004 for 10-25 epochs while the future Chamfer term stays at 0.4-0.5: the
 # field is locally constant (next to zero motion), and (g)'s seeds leave that plateau by epoch 7. The L1
 # smoothness gradient does not fade with the residual, GM's does (0.16 at 2 m, 0.015 at 5 m), so from zero

@@ -4,7 +4,7 @@ name: table1_cpu
 title: "Table 1: weakly and self-supervised methods (cpu profile, bf16)"
 base: ../../experiments/cpu/weakmotion_fb.yaml
 overrides:
-  train.precision: bf16   # 1.2x a job (docs/findings.md, "bf16"); tables 1, 2 and 7 share their runs
+  train.precision: bf16   # 1.2x a job (docs/old-data/findings-40-scenes.md, "bf16"); tables 1, 2 and 7 share their runs
 axes:
   - variants:
       - {label: "SelfMotion-NG (0 %)", set: {method: selfmotion_ng, model.name: selfmotionnet, loss.phi: 0.02}, reference: {static: 0.0439, slow: 0.2656, fast: 2.1838}}

@@ -1,4 +1,4 @@
-# Table 1's reversed "FB beats the CVPR loss on static" (docs/findings.md, Table 1 section): with one head FB's
+# Table 1's reversed "FB beats the CVPR loss on static" (docs/old-data/findings-40-scenes.md, Table 1 section): with one head FB's
 # field beats the CVPR loss's (head swap, -30 % in every seed), and the CVPR runs' heads call more of the
 # background BG (99.5 % against 97.5 % at 1 %). Their settings differ in the loss weights too: the CVPR runs keep
 # the public code's beta1 = beta2 = 1, FB the paper's beta2 = 5 (the motion loss five times the head's

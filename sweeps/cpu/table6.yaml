@@ -5,7 +5,7 @@ title: "Table 6: RCCD ablation (WeakMotion-FB, 1 % masks, cpu profile, bf16)"
 base: ../../experiments/cpu/weakmotion_fb.yaml
 overrides:
   model.name: selfmotionnet
-  train.precision: bf16   # 1.2x a job; within the seed noise of fp32 (docs/findings.md, "bf16")
+  train.precision: bf16   # 1.2x a job; within the seed noise of fp32 (docs/old-data/findings-40-scenes.md, "bf16")
 axes:
   - variants:
       - {label: "(a) Chamfer-L2 (baseline)", set: {loss.preset: chamfer_l2}, reference: {static: 0.524, slow: 0.824, fast: 2.274}}

@@ -1,4 +1,4 @@
-# Table 7's two reversed claims at 1 % (docs/findings.md): with the cpu profile's FG/BG class weight
+# Table 7's two reversed claims at 1 % (docs/old-data/findings-40-scenes.md): with the cpu profile's FG/BG class weight
 # (alpha_bg 0.1) and point cap (4,000) raw points learn next to no motion and their head is 98.8 % right on
 # the background, so it hides the field that raw points put on the static world (no zeroing: static 0.48-2.93
 # against FB's 0.05-0.06). The same two rows with the paper's alpha_bg 0.005 and 12,000-point cap, as
