@@ -164,220 +164,336 @@ std::string zero_motion_warning(const loss::MotionLossOptions& loss, int epoch, 
   return w;
 }
 
-bool run_stage(const Context& c, model::Network net, const StageSpec& st, const RunFolder& run) {
-  dist::Group* g = dist::current();
-  const bool lead = !g || g->rank() == 0;  // writes the files
-  const fs::path& dir = run.dir;
-  const fs::path ckpt = dir / "checkpoints" / (st.name + "_last.pt");
-  const fs::path prev_ckpt = dir / "checkpoints" / (st.name + "_prev.pt");
-  const fs::path best_ckpt = dir / "checkpoints" / (st.name + "_best.pt");
-  if (lead) fs::create_directories(dir / "checkpoints");
-  torch::optim::Adam opt(net->parameters(), torch::optim::AdamOptions(c.cfg.train.lr).betas({0.9, 0.999}).eps(1e-8));
-  int start = 1;
+namespace {
+
+// The ranks of a training: its data-parallel group, or this process alone, where every collective is a
+// no-op and the stage loop reads the same either way.
+class Ranks {
+ public:
+  explicit Ranks(dist::Group* g) : g_(g) {}
+  bool lead() const { return !g_ || g_->rank() == 0; }  // writes the files
+  int world() const { return g_ ? g_->world() : 1; }
+  // Every rank read the same checkpoint (or none): the same epoch, weights and optimizer state.
+  void agree_on_start(int start, model::NetworkImpl& net, const std::string& stage, const fs::path& dir) const {
+    if (!g_) return;
+    const auto [lo, hi] = dist::range_across(*g_, {double(start)});
+    if (lo != hi)
+      throw RuntimeFailure(g_->who() + ": the ranks resume " + stage + " from different epochs (" + std::to_string(int(lo[0])) +
+                           " to " + std::to_string(int(hi[0])) + "); is " + dir.string() + " on a file system every rank sees?");
+    dist::broadcast_module(*g_, net);
+  }
+  // This rank's share of each batch; a rank left without one (a last batch smaller than the ranks) takes
+  // the batch's first item as a stand-in that contributes nothing. Alone: the whole batch.
+  std::vector<std::size_t> take_shares(std::vector<std::vector<std::size_t>>& batches) const {
+    std::vector<std::size_t> share(batches.size(), 0);
+    for (std::size_t bi = 0; bi < batches.size(); ++bi) {
+      auto& b = batches[bi];
+      if (!g_) {
+        share[bi] = b.size();
+        continue;
+      }
+      const auto [lo, hi] = dist::shard(b.size(), g_->rank(), g_->world());
+      share[bi] = hi - lo;
+      b = lo == hi ? std::vector<std::size_t>{b.front()} : std::vector<std::size_t>(b.begin() + std::ptrdiff_t(lo), b.begin() + std::ptrdiff_t(hi));
+    }
+    return share;
+  }
+  // BatchNorm statistics over every rank's share, through forward and backward (alone: none).
+  void open_batch_norm(std::optional<model::SyncBatchNormScope>& scope, std::size_t share) const {
+    if (g_) scope.emplace(dist::sum_across(*g_), share > 0);
+  }
+  // The batch's loss: the share-weighted mean of the ranks' losses (each a mean over its samples), with
+  // `loss` scaled by this rank's share so that the summed gradients are the whole batch's. NaN when a rank's
+  // loss is not finite. Alone, an undefined loss (nothing supervises the batch) is skipped: nullopt.
+  std::optional<double> batch_loss(torch::Tensor& loss, std::size_t share, const std::string& stage) const {
+    if (!g_) {
+      if (!loss.defined()) return std::nullopt;
+      return loss.item<double>();
+    }
+    if (!loss.defined()) throw RuntimeFailure(g_->who() + ": " + stage + ": a batch without a loss cannot be trained data-parallel");
+    const double mine = share > 0 ? loss.item<double>() : 0.0;
+    std::vector<torch::Tensor> agg{torch::tensor({double(share), mine * double(share), std::isfinite(mine) ? 0.0 : 1.0}, torch::kFloat64)};
+    g_->sum(agg);
+    const double n = agg[0][0].item<double>();
+    loss = loss * (double(share) / n);
+    return agg[0][2].item<double>() > 0 ? std::nan("") : agg[0][1].item<double>() / n;
+  }
+  void sum_gradients(const std::vector<torch::Tensor>& params) const {
+    if (g_) dist::sum_gradients(*g_, params);
+  }
+  void check_in_sync(model::NetworkImpl& net, const std::string& when) const {
+    if (g_) dist::check_in_sync(*g_, net, when);
+  }
+  void broadcast(model::NetworkImpl& net) const {
+    if (g_) dist::broadcast_module(*g_, net);
+  }
+  void annotate(json& j) const {  // train.jsonl lines and the stage summary name the rank count
+    if (g_) j["ranks"] = g_->world();
+  }
+
+ private:
+  dist::Group* g_;
+};
+
+// The files of a stage in the run folder.
+struct StageFiles {
+  fs::path dir, last, prev, best, log;
+  StageFiles(const fs::path& d, const std::string& stage)
+      : dir(d), last(d / "checkpoints" / (stage + "_last.pt")), prev(d / "checkpoints" / (stage + "_prev.pt")),
+        best(d / "checkpoints" / (stage + "_best.pt")), log(d / "train.jsonl") {}
+};
+
+struct Selection {
   double best_score = -1;
   int best_epoch = 0;
-  // The best-so-far checkpoint first: when it cannot be read, the selection over the last epochs cannot be
-  // resumed either, so the stage starts again from its first epoch.
-  bool resumable = true;
-  if (st.select && fs::exists(best_ckpt)) {
+};
+
+// Where the stage resumes: the epoch after its last readable checkpoint (the last, else the one before
+// it), 1 without one. The best-so-far checkpoint first: when it cannot be read, the selection over the last
+// epochs cannot be resumed either, so the stage starts again from its first epoch.
+int resume_stage(const StageSpec& st, const StageFiles& f, model::NetworkImpl& net, torch::optim::Adam& opt, Selection& sel,
+                 bool lead) {
+  if (st.select && fs::exists(f.best)) {
     try {
-      const auto best = model::load_checkpoint(best_ckpt, net->name());
-      best_score = best.meta.value("select_score", -1.0);
-      best_epoch = best.meta.value("epoch", 0);
+      const auto best = model::load_checkpoint(f.best, net.name());
+      sel.best_score = best.meta.value("select_score", -1.0);
+      sel.best_epoch = best.meta.value("epoch", 0);
     } catch (const std::exception& e) {
-      set_aside(best_ckpt, e.what(), "starting the stage again");
-      resumable = false;
+      set_aside(f.best, e.what(), "starting the stage again");
+      return 1;
     }
   }
-  // The last checkpoint, else the one before it (a last one cut by a full disk or damaged is set aside).
-  for (const fs::path& p : {ckpt, prev_ckpt}) {
-    if (!resumable) break;
-    if (const auto epoch = resume_from(p, *net, opt, p == ckpt ? "trying the previous checkpoint" : "starting the stage again")) {
-      start = *epoch + 1;
+  for (const fs::path& p : {f.last, f.prev}) {
+    if (const auto epoch = resume_from(p, net, opt, p == f.last ? "trying the previous checkpoint" : "starting the stage again")) {
       if (lead)
-        spdlog::info("{}: resuming {} from epoch {}{}", dir.string(), st.name, start, p == prev_ckpt ? " (the previous checkpoint)" : "");
-      break;
+        spdlog::info("{}: resuming {} from epoch {}{}", f.dir.string(), st.name, *epoch + 1, p == f.prev ? " (the previous checkpoint)" : "");
+      return *epoch + 1;
     }
   }
-  if (g) {
-    // Every rank read the same checkpoint (or none): the same epoch, weights and optimizer state.
-    const auto [lo, hi] = dist::range_across(*g, {double(start)});
-    if (lo != hi)
-      throw RuntimeFailure(g->who() + ": the ranks resume " + st.name + " from different epochs (" +
-                           std::to_string(int(lo[0])) + " to " + std::to_string(int(hi[0])) + "); is " + dir.string() +
-                           " on a file system every rank sees?");
-    dist::broadcast_module(*g, *net);
+  return 1;
+}
+
+// The epoch's draw (a function of seed and epoch: a resumed run sees the same batches), its batches and
+// this rank's share of each.
+struct EpochPlan {
+  std::vector<std::size_t> order;
+  std::vector<std::vector<std::size_t>> batches;
+  std::vector<std::size_t> share;
+};
+
+EpochPlan plan_epoch(const Context& c, const StageSpec& st, int epoch, const Ranks& ranks) {
+  EpochPlan p;
+  p.order.resize(st.items);
+  std::iota(p.order.begin(), p.order.end(), 0);
+  std::mt19937_64 rng(mix(std::uint64_t(c.cfg.seed), std::uint64_t(epoch) + std::uint64_t(st.order_salt)));
+  std::shuffle(p.order.begin(), p.order.end(), rng);
+  if (st.per_epoch > 0 && std::size_t(st.per_epoch) < p.order.size()) p.order.resize(std::size_t(st.per_epoch));
+  for (std::size_t i = 0; i < p.order.size(); i += std::size_t(st.batch_size)) {
+    p.batches.emplace_back(p.order.begin() + std::ptrdiff_t(i),
+                           p.order.begin() + std::ptrdiff_t(std::min(p.order.size(), i + std::size_t(st.batch_size))));
   }
-  const fs::path log = dir / "train.jsonl";
-  if (lead) drop_lines_from(log, st.name, start);
-  const auto kill_at = kill_point(st.name);
-  const std::vector<torch::Tensor> params = net->parameters();
-  StageTimes total;
-  std::size_t total_samples = 0;
-  double total_s = 0;
+  p.share = ranks.take_shares(p.batches);
+  return p;
+}
+
+// What every batch of the stage uses.
+struct Loop {
+  const Context& c;
+  model::NetworkImpl& net;
+  torch::optim::Adam& opt;
+  const StageSpec& st;
+  const Ranks& ranks;
+  const StageFiles& f;
+  const RunFolder& run;
+  std::vector<torch::Tensor> params;
+  std::optional<std::pair<int, int>> kill_at;  // MOTIONLAB_TEST_KILL_AT's (epoch, batch) for this stage
+};
+
+struct EpochSums {
+  StageTimes times;
+  Terms terms;
+  double loss = 0;
+  int counted = 0, skipped = 0;
+};
+
+enum class BatchOutcome { kTrained, kSkipped, kDiverged };
+
+// One optimizer step on a batch: forward and loss (st.step), the loss combined over the ranks, backward,
+// the gradients summed, the step. kDiverged after writing status.json when the loss is not finite.
+BatchOutcome train_batch(const Loop& l, Batch& batch, int epoch, std::size_t bi, std::size_t share, EpochSums& e) {
+  const Context& c = l.c;
+  const StageSpec& st = l.st;
+  const Ranks& ranks = l.ranks;
+  torch::optim::Adam& opt = l.opt;
+  const auto& kill_at = l.kill_at;
+  Terms terms;
+  opt.zero_grad();
+  std::optional<model::SyncBatchNormScope> sync_bn;
+  ranks.open_batch_norm(sync_bn, share);
+  torch::Tensor loss = st.step(l.net, batch, epoch, terms, e.times);
+  const std::optional<double> value = ranks.batch_loss(loss, share, st.name);
+  if (!value) {  // nothing supervises this batch (no valid GT cell): no optimizer step
+    ++e.skipped;
+    return BatchOutcome::kSkipped;
+  }
+  if (!std::isfinite(*value)) {
+    if (ranks.lead())
+      write_status(l.f.dir, {{"state", "diverged"}, {"data_hash", c.hash}, {"stage", st.name}, {"epoch", epoch}, {"batch", bi},
+                             {"reason", "non-finite loss (" + std::to_string(*value) + ")"}});
+    spdlog::error("{}: {} loss is not finite at epoch {} batch {}: run diverged", l.f.dir.string(), st.name, epoch, bi);
+    return BatchOutcome::kDiverged;
+  }
+  if (kill_at && kill_at->first == epoch && kill_at->second == int(bi)) {
+    spdlog::warn("MOTIONLAB_TEST_KILL_AT: killing the process at epoch {} batch {}", epoch, bi);
+    std::raise(SIGKILL);
+  }
+  const auto b0 = std::chrono::steady_clock::now();
+  if (loss.requires_grad()) loss.backward();
+  sync_bn.reset();
+  compat::synchronize(c.device);
+  const auto b1 = std::chrono::steady_clock::now();
+  ranks.sum_gradients(l.params);
+  const auto b2 = std::chrono::steady_clock::now();
+  opt.step();
+  compat::synchronize(c.device);
+  const auto b3 = std::chrono::steady_clock::now();
+  e.times.backward += std::chrono::duration<double>(b1 - b0).count();
+  e.times.sync += std::chrono::duration<double>(b2 - b1).count();
+  e.times.step += std::chrono::duration<double>(b3 - b2).count();
+  e.loss += *value;
+  ++e.counted;
+  for (const auto& [k, v] : terms) e.terms[k] += v;
+  return BatchOutcome::kTrained;
+}
+
+// Trains the epoch's batches, the next one assembled on a worker while one trains; false when diverged.
+// SIGTERM / SIGINT stop it between batches: the last epoch's checkpoint stays, and the same command
+// resumes from it (the run folder's lock goes with the process).
+bool train_epoch(const Loop& l, const EpochPlan& p, int epoch, double lr, EpochSums& e) {
+  const StageSpec& st = l.st;
+  const StageFiles& f = l.f;
+  std::unique_ptr<Progress> bar;
+  if (l.run.progress && l.ranks.lead()) {
+    ProgressOptions po;
+    po.unit = "batches";
+    bar = std::make_unique<Progress>(st.name + " epoch " + std::to_string(epoch) + "/" + std::to_string(st.epochs),
+                                     std::int64_t(p.batches.size()), po);
+  }
+  std::future<Batch> next = std::async(std::launch::async, st.make, p.batches[0], epoch);
+  for (std::size_t bi = 0; bi < p.batches.size(); ++bi) {
+    if (stop_requested()) {
+      next.wait();
+      throw_if_stopped(f.dir.string() + ": " + st.name + " epoch " + std::to_string(epoch) + " batch " + std::to_string(bi) +
+                       "; the run resumes from its last finished epoch when trained again");
+    }
+    const auto w0 = std::chrono::steady_clock::now();
+    Batch batch = next.get();
+    e.times.data += std::chrono::duration<double>(std::chrono::steady_clock::now() - w0).count();
+    if (bi + 1 < p.batches.size()) next = std::async(std::launch::async, st.make, p.batches[bi + 1], epoch);
+    const BatchOutcome out = train_batch(l, batch, epoch, bi, p.share[bi], e);
+    if (out == BatchOutcome::kDiverged) {
+      if (bi + 1 < p.batches.size()) next.wait();
+      return false;
+    }
+    if (bar && out == BatchOutcome::kTrained) {
+      char buf[64];
+      std::snprintf(buf, sizeof buf, "loss %.4f lr %.2g", e.loss / e.counted, lr);
+      bar->set_status(buf);
+    }
+    if (bar) bar->advance();
+  }
+  if (bar) bar->finish();
+  return true;
+}
+
+struct StageTotals {
+  StageTimes times;
+  std::size_t samples = 0;
+  double seconds = 0;
   bool zero_warned = false;  // the zero-motion warning, once until the network leaves zero motion
+};
+
+// The end of an epoch: its train.jsonl line, the model selection over the last epochs, the zero-motion
+// warning and the checkpoint rotation (rank 0 alone writes).
+void end_epoch(const Loop& l, const EpochPlan& p, int epoch, double lr, double secs, const EpochSums& e, Selection& sel,
+               StageTotals& tot) {
+  const StageSpec& st = l.st;
+  const Ranks& ranks = l.ranks;
+  const StageFiles& f = l.f;
+  model::NetworkImpl& net = l.net;
+  Terms means;
+  for (const auto& [k, v] : e.terms) means[k] = v / std::max(1, e.counted);
+  json line = {{"stage", st.name}, {"epoch", epoch}, {"lr", lr}, {"loss", e.loss / std::max(1, e.counted)},
+               {"terms", means.empty() ? json::object() : json(means)}, {"items", p.order.size()}, {"seconds", secs},
+               {"samples_per_s", double(p.order.size()) / secs}, {"times", e.times.to_json()}};
+  ranks.annotate(line);  // terms and times: rank 0's; loss: the whole batches'
+  if (e.skipped > 0) line["skipped_batches"] = e.skipped;
+  if (ranks.lead() && st.select && epoch > st.epochs - st.select_last) {
+    const double score = st.select(net);
+    line["select_score"] = score;
+    if (score > sel.best_score) {
+      sel.best_score = score, sel.best_epoch = epoch;
+      model::save_checkpoint(f.best, net, {{"epoch", epoch}, {"stage", st.name}, {"select_score", score}});
+    }
+  }
+  tot.times.data += e.times.data, tot.times.forward += e.times.forward, tot.times.loss += e.times.loss,
+      tot.times.backward += e.times.backward, tot.times.step += e.times.step, tot.times.sync += e.times.sync;
+  tot.samples += p.order.size();
+  tot.seconds += secs;
+  if (!ranks.lead()) return;
+  append_line(f.log, line);
+  if (const std::string w = zero_motion_warning(l.c.motion_loss, epoch, means); !w.empty()) {
+    if (!tot.zero_warned) spdlog::warn("{}: {}", f.dir.string(), w);
+    tot.zero_warned = true;
+  } else if (tot.zero_warned && means.count("motion_length")) {
+    spdlog::info("{}: motion epoch {}: the network left zero motion", f.dir.string(), epoch);
+    tot.zero_warned = false;
+  }
+  // The last checkpoint becomes the previous one before the new one is written: a kill or a full disk at
+  // any moment leaves at least one readable checkpoint.
+  std::error_code ec;
+  if (fs::exists(f.last)) fs::rename(f.last, f.prev, ec);
+  model::save_checkpoint(f.last, net, {{"epoch", epoch}, {"stage", st.name}}, &l.opt);
+}
+
+}  // namespace
+
+bool run_stage(const Context& c, model::Network net, const StageSpec& st, const RunFolder& run) {
+  const Ranks ranks(dist::current());
+  const StageFiles f(run.dir, st.name);
+  if (ranks.lead()) fs::create_directories(run.dir / "checkpoints");
+  torch::optim::Adam opt(net->parameters(), torch::optim::AdamOptions(c.cfg.train.lr).betas({0.9, 0.999}).eps(1e-8));
+  Selection sel;
+  const int start = resume_stage(st, f, *net, opt, sel, ranks.lead());
+  ranks.agree_on_start(start, *net, st.name, run.dir);
+  if (ranks.lead()) drop_lines_from(f.log, st.name, start);
+  const Loop loop{c, *net, opt, st, ranks, f, run, net->parameters(), kill_point(st.name)};
+  StageTotals tot;
   for (int epoch = start; epoch <= st.epochs; ++epoch) {
     const double lr = lr_at(c.cfg.train, epoch);
     set_lr(opt, lr);
     net->train();
-    // The order of the epoch is a function of (seed, epoch): a resumed run sees the same batches.
-    std::vector<std::size_t> order(st.items);
-    std::iota(order.begin(), order.end(), 0);
-    std::mt19937_64 rng(mix(std::uint64_t(c.cfg.seed), std::uint64_t(epoch) + std::uint64_t(st.order_salt)));
-    std::shuffle(order.begin(), order.end(), rng);
-    if (st.per_epoch > 0 && std::size_t(st.per_epoch) < order.size()) order.resize(std::size_t(st.per_epoch));
-    std::vector<std::vector<std::size_t>> batches;
-    for (std::size_t i = 0; i < order.size(); i += std::size_t(st.batch_size)) {
-      batches.emplace_back(order.begin() + std::ptrdiff_t(i),
-                           order.begin() + std::ptrdiff_t(std::min(order.size(), i + std::size_t(st.batch_size))));
-    }
-    // This rank's share of each batch; a rank left without one (a last batch smaller than the ranks)
-    // takes the batch's first item as a stand-in that contributes nothing.
-    std::vector<std::size_t> share_of(batches.size(), 0);
-    if (g) {
-      for (std::size_t bi = 0; bi < batches.size(); ++bi) {
-        auto& b = batches[bi];
-        const auto [lo, hi] = dist::shard(b.size(), g->rank(), g->world());
-        share_of[bi] = hi - lo;
-        b = lo == hi ? std::vector<std::size_t>{b.front()} : std::vector<std::size_t>(b.begin() + std::ptrdiff_t(lo), b.begin() + std::ptrdiff_t(hi));
-      }
-    }
-    std::unique_ptr<Progress> bar;
-    if (run.progress && lead) {
-      ProgressOptions po;
-      po.unit = "batches";
-      bar = std::make_unique<Progress>(st.name + " epoch " + std::to_string(epoch) + "/" + std::to_string(st.epochs),
-                                       std::int64_t(batches.size()), po);
-    }
-    StageTimes times;
-    Terms sums;
-    double loss_sum = 0;
-    int counted = 0, skipped = 0;
+    const EpochPlan plan = plan_epoch(c, st, epoch, ranks);
+    EpochSums sums;
     const auto e0 = std::chrono::steady_clock::now();
-    // Prefetch: the next batch is assembled on a worker while this one trains.
-    std::future<Batch> next = std::async(std::launch::async, st.make, batches[0], epoch);
-    for (std::size_t bi = 0; bi < batches.size(); ++bi) {
-      // SIGTERM / SIGINT: stop between batches; the last epoch's checkpoint stays, and the same command
-      // resumes from it (the run folder's lock goes with the process).
-      if (stop_requested()) {
-        next.wait();
-        throw_if_stopped(dir.string() + ": " + st.name + " epoch " + std::to_string(epoch) + " batch " + std::to_string(bi) +
-                         "; the run resumes from its last finished epoch when trained again");
-      }
-      const auto w0 = std::chrono::steady_clock::now();
-      Batch batch = next.get();
-      times.data += std::chrono::duration<double>(std::chrono::steady_clock::now() - w0).count();
-      if (bi + 1 < batches.size()) next = std::async(std::launch::async, st.make, batches[bi + 1], epoch);
-      Terms terms;
-      opt.zero_grad();
-      // Data-parallel: BatchNorm statistics over every rank's share, through forward and backward.
-      std::optional<model::SyncBatchNormScope> sync_bn;
-      if (g) sync_bn.emplace(dist::sum_across(*g), share_of[bi] > 0);
-      torch::Tensor loss = st.step(*net, batch, epoch, terms, times);
-      double value = 0;
-      if (g) {
-        if (!loss.defined()) throw RuntimeFailure(g->who() + ": " + st.name + ": a batch without a loss cannot be trained data-parallel");
-        // The batch's loss is the share-weighted mean of the ranks' losses (each a mean over its samples).
-        const double mine = share_of[bi] > 0 ? loss.item<double>() : 0.0;
-        std::vector<torch::Tensor> agg{torch::tensor({double(share_of[bi]), mine * double(share_of[bi]),
-                                                      std::isfinite(mine) ? 0.0 : 1.0}, torch::kFloat64)};
-        g->sum(agg);
-        const double n = agg[0][0].item<double>();
-        value = agg[0][2].item<double>() > 0 ? std::nan("") : agg[0][1].item<double>() / n;
-        loss = loss * (double(share_of[bi]) / n);
-      } else if (!loss.defined()) {  // nothing supervises this batch (no valid GT cell): no optimizer step
-        ++skipped;
-        if (bar) bar->advance();
-        continue;
-      } else {
-        value = loss.item<double>();
-      }
-      if (!std::isfinite(value)) {
-        if (bi + 1 < batches.size()) next.wait();
-        if (lead)
-          write_status(dir, {{"state", "diverged"}, {"data_hash", c.hash}, {"stage", st.name}, {"epoch", epoch}, {"batch", bi},
-                             {"reason", "non-finite loss (" + std::to_string(value) + ")"}});
-        spdlog::error("{}: {} loss is not finite at epoch {} batch {}: run diverged", dir.string(), st.name, epoch, bi);
-        return false;
-      }
-      if (kill_at && kill_at->first == epoch && kill_at->second == int(bi)) {
-        spdlog::warn("MOTIONLAB_TEST_KILL_AT: killing the process at epoch {} batch {}", epoch, bi);
-        std::raise(SIGKILL);
-      }
-      const auto b0 = std::chrono::steady_clock::now();
-      if (loss.requires_grad()) loss.backward();
-      sync_bn.reset();
-      compat::synchronize(c.device);
-      const auto b1 = std::chrono::steady_clock::now();
-      if (g) dist::sum_gradients(*g, params);
-      const auto b2 = std::chrono::steady_clock::now();
-      opt.step();
-      compat::synchronize(c.device);
-      const auto b3 = std::chrono::steady_clock::now();
-      times.backward += std::chrono::duration<double>(b1 - b0).count();
-      times.sync += std::chrono::duration<double>(b2 - b1).count();
-      times.step += std::chrono::duration<double>(b3 - b2).count();
-      loss_sum += value;
-      ++counted;
-      for (const auto& [k, v] : terms) sums[k] += v;
-      if (bar) {
-        char buf[64];
-        std::snprintf(buf, sizeof buf, "loss %.4f lr %.2g", loss_sum / counted, lr);
-        bar->set_status(buf);
-        bar->advance();
-      }
-    }
-    if (bar) bar->finish();
-    if (g) dist::check_in_sync(*g, *net, "after " + st.name + " epoch " + std::to_string(epoch));
+    if (!train_epoch(loop, plan, epoch, lr, sums)) return false;
+    ranks.check_in_sync(*net, "after " + st.name + " epoch " + std::to_string(epoch));
     const double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - e0).count();
-    Terms means;
-    for (const auto& [k, v] : sums) means[k] = v / std::max(1, counted);
-    const json terms = means.empty() ? json::object() : json(means);
-    json line = {{"stage", st.name}, {"epoch", epoch}, {"lr", lr}, {"loss", loss_sum / std::max(1, counted)},
-                 {"terms", terms}, {"items", order.size()}, {"seconds", secs}, {"samples_per_s", double(order.size()) / secs},
-                 {"times", times.to_json()}};
-    if (g) line["ranks"] = g->world();  // terms and times: rank 0's; loss: the whole batches'
-    if (skipped > 0) line["skipped_batches"] = skipped;
-    if (lead && st.select && epoch > st.epochs - st.select_last) {
-      const double score = st.select(*net);
-      line["select_score"] = score;
-      if (score > best_score) {
-        best_score = score, best_epoch = epoch;
-        model::save_checkpoint(best_ckpt, *net, {{"epoch", epoch}, {"stage", st.name}, {"select_score", score}});
-      }
-    }
-    total.data += times.data, total.forward += times.forward, total.loss += times.loss, total.backward += times.backward,
-        total.step += times.step, total.sync += times.sync;
-    total_samples += order.size();
-    total_s += secs;
-    if (!lead) continue;
-    append_line(log, line);
-    if (const std::string w = zero_motion_warning(c.motion_loss, epoch, means); !w.empty()) {
-      if (!zero_warned) spdlog::warn("{}: {}", dir.string(), w);
-      zero_warned = true;
-    } else if (zero_warned && means.count("motion_length")) {
-      spdlog::info("{}: motion epoch {}: the network left zero motion", dir.string(), epoch);
-      zero_warned = false;
-    }
-    // The last checkpoint becomes the previous one before the new one is written: a kill or a full disk
-    // at any moment leaves at least one readable checkpoint.
-    std::error_code ec;
-    if (fs::exists(ckpt)) fs::rename(ckpt, prev_ckpt, ec);
-    model::save_checkpoint(ckpt, *net, {{"epoch", epoch}, {"stage", st.name}}, &opt);
+    end_epoch(loop, plan, epoch, lr, secs, sums, sel, tot);
   }
-  if (lead && st.select && fs::exists(best_ckpt)) {
-    const auto best = model::load_checkpoint(best_ckpt, net->name());
+  if (ranks.lead() && st.select && fs::exists(f.best)) {
+    const auto best = model::load_checkpoint(f.best, net->name());
     copy_weights(*best.net, *net);
-    spdlog::info("{}: {} ends with epoch {} (best validation score {:.4f})", dir.string(), st.name, best_epoch, best_score);
+    spdlog::info("{}: {} ends with epoch {} (best validation score {:.4f})", run.dir.string(), st.name, sel.best_epoch, sel.best_score);
   }
-  if (g) dist::broadcast_module(*g, *net);  // the selected weights on every rank
+  ranks.broadcast(*net);  // the selected weights on every rank
   if (run.summary) {
     (*run.summary)[st.name] = {
         {"epochs", st.epochs}, {"items", st.items},
-        {"items_per_epoch", total_samples / std::size_t(std::max(1, st.epochs - start + 1))},
-        {"samples_per_s", total_s > 0 ? double(total_samples) / total_s : 0.0}, {"seconds", total_s},
-        {"times", total.to_json()}};
-    if (g) (*run.summary)[st.name]["ranks"] = g->world();
+        {"items_per_epoch", tot.samples / std::size_t(std::max(1, st.epochs - start + 1))},
+        {"samples_per_s", tot.seconds > 0 ? double(tot.samples) / tot.seconds : 0.0}, {"seconds", tot.seconds},
+        {"times", tot.times.to_json()}};
+    ranks.annotate((*run.summary)[st.name]);
   }
   return true;
 }
