@@ -53,6 +53,13 @@ target_link_libraries(motionlab_unit_tests PRIVATE motionlab_testing GTest::gtes
 
 gtest_discover_tests(motionlab_unit_tests PROPERTIES LABELS unit DISCOVERY_TIMEOUT 60)
 
+# The source tree's shape: file and function sizes, and no include that runs upward (docs/extending.md).
+find_package(Python3 COMPONENTS Interpreter)
+if(Python3_Interpreter_FOUND)
+  add_test(NAME Structure.LayersAndSizes COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/structure/check_structure.py ${CMAKE_SOURCE_DIR})
+  set_tests_properties(Structure.LayersAndSizes PROPERTIES LABELS unit TIMEOUT 60)
+endif()
+
 if(MOTIONLAB_WITH_TORCH)
   file(GLOB TORCH_TESTS CONFIGURE_DEPENDS unit/test_*_torch.cpp)
   add_executable(motionlab_torch_tests ${TORCH_TESTS})

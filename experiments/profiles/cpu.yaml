@@ -3,7 +3,7 @@
 base: paper.yaml
 profile: cpu
 data:
-  dataset: results/data/synth-cpu
+  dataset: results/data/synth-cpu96
   version: v1.0-synth
   x_range: [-16.0, 16.0]
   y_range: [-16.0, 16.0]
@@ -18,7 +18,7 @@ train:
   milestones: [15, 22, 27]
   stage1_epochs: 8
   stage1_batch_size: 16
-  # The synthetic cpu dataset has 416 training samples (26 scenes); each epoch draws a fresh 128 of them
+  # The synthetic cpu dataset has 390 training samples (26 scenes); each epoch draws a fresh 128 of them
   # (PreSegNet: 320 of the 1248 labelled keyframes), so a job costs what 30 epochs of 128 samples cost
   # while seeing 3x more scenes. PreSegNet's validation score peaks by epoch 3-5 here.
   samples_per_epoch: 128

@@ -77,7 +77,10 @@ int run_demo(const DemoCmd& o) {
   install_stop_handlers();  // SIGTERM / SIGINT: stop at the next safe point (docs/reliability.md, Signals)
   const fs::path spec_file = o.spec.empty() ? resource_path("sweeps/demo.yaml") : fs::path(o.spec);
   const auto spec = sweep::read_sweep(spec_file);
-  const auto base = config::resolve_experiment(spec.base, {});
+  // The spec's own overrides apply (its dataset among them), as they do to every job of the sweep.
+  std::vector<std::string> overrides;
+  for (const auto& [k, v] : spec.overrides.items()) overrides.push_back(k + "=" + (v.is_string() ? v.get<std::string>() : v.dump()));
+  const auto base = config::resolve_experiment(spec.base, overrides);
   const auto& d = base.config.data;
   // 1. The synthetic dataset (kept when already generated with the same settings).
   const fs::path dataset(d.dataset);

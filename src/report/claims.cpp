@@ -164,19 +164,11 @@ std::vector<ClaimResult> parse_claims(const json& report, const std::vector<std:
   return out;
 }
 
-SweepClaims evaluate_claims(const fs::path& db_path, const std::string& sweep, const ClaimOptions& options) {
-  if (!fs::exists(db_path)) throw InputError(db_path.string() + ": no results database");
-  json spec;
-  std::vector<StoredRun> runs;
-  store::Store db(db_path);
-  spec = db.sweep_spec(sweep);
-  SweepClaims out;
-  out.sweep = sweep;
-  out.title = spec.value("title", sweep);
-  const json rep = spec.value("report", json::object());
-  if (!rep.contains("claims")) return out;
-  // One table with the claims' metrics as its columns (every registered row is a row, pending ones too);
-  // its row labels then check the stored claims. Its cells show mean +- std beside the verdicts.
+namespace {
+
+// The metrics the stored claims name, in order (a table with them as its columns), and static_far beside
+// a static claim.
+std::vector<std::string> claim_columns(const json& rep) {
   std::vector<std::string> columns;
   for (const auto& c : rep["claims"].is_array() ? rep["claims"] : json::array()) {
     if (!c.is_object()) continue;
@@ -187,11 +179,92 @@ SweepClaims evaluate_claims(const fs::path& db_path, const std::string& sweep, c
       if (m.is_string() && std::find(columns.begin(), columns.end(), m.get<std::string>()) == columns.end())
         columns.push_back(m.get<std::string>());
   }
-  if (columns.empty()) columns.push_back("static.mean");  // malformed claims: parse_claims below names the problem
-  const bool static_claims = std::find(columns.begin(), columns.end(), "static.mean") != columns.end();
-  if (static_claims) columns.push_back("static_far.mean");
+  if (columns.empty()) columns.push_back("static.mean");  // malformed claims: parse_claims names the problem
+  if (std::find(columns.begin(), columns.end(), "static.mean") != columns.end()) columns.push_back("static_far.mean");
+  return columns;
+}
+
+// Each static claim gets a companion on the static error away from the objects' edges (static_far), a
+// diagnostic with the paper's direction, where the runs have that metric: it tells which static claims
+// concern the background and which the edge smear around moving objects.
+void add_far_companions(std::vector<ClaimResult>& claims, const std::vector<StoredRun>& runs) {
+  bool have_far = false;
+  for (const auto& r : runs) have_far = have_far || r.metrics.count("static_far.mean");
+  if (!have_far) return;
+  std::vector<ClaimResult> with;
+  for (const auto& c : claims) {
+    with.push_back(c);
+    if (c.metric != "static.mean") continue;
+    ClaimResult far = c;
+    far.metric = "static_far.mean";
+    far.kind = "diagnostic";
+    if (far.has_paper) far.expect = far.paper_to < far.paper_from ? -1 : 1;
+    far.has_paper = false;
+    with.push_back(far);
+  }
+  claims = std::move(with);
+}
+
+// The claim's paper numbers and direction: from the claim, else from the two rows' references (a static_far
+// companion: the direction of the rows' static references). InputError when no direction is known.
+void settle_direction(ClaimResult& c, const Table& t, const std::vector<std::string>& columns, const std::string& sweep) {
+  auto row_of = [&](const std::string& label) -> const Row* {
+    for (const auto& r : t.rows)
+      if (r.label == label) return &r;
+    return nullptr;
+  };
+  const auto k = std::size_t(std::find(columns.begin(), columns.end(), c.metric) - columns.begin());
+  if (const Row* r = row_of(c.from)) c.a = r->cells[k], c.a_at_zero = r->at_zero_seeds;
+  if (const Row* r = row_of(c.to)) c.b = r->cells[k], c.b_at_zero = r->at_zero_seeds;
+  if (!c.has_paper && c.metric != "static_far.mean" && c.a.has_paper && c.b.has_paper && c.a.paper != c.b.paper) {
+    c.has_paper = true;
+    c.paper_from = c.a.paper;
+    c.paper_to = c.b.paper;
+  }
+  if (c.has_paper) c.expect = c.paper_to < c.paper_from ? -1 : 1;
+  if (c.expect == 0 && c.metric == "static_far.mean") {
+    const auto k0 = std::size_t(std::find(columns.begin(), columns.end(), "static.mean") - columns.begin());
+    const Row *ra = row_of(c.from), *rb = row_of(c.to);
+    if (ra && rb && ra->cells[k0].has_paper && rb->cells[k0].has_paper && ra->cells[k0].paper != rb->cells[k0].paper)
+      c.expect = rb->cells[k0].paper < ra->cells[k0].paper ? -1 : 1;
+  }
+  if (c.expect == 0)
+    throw InputError("sweep " + sweep + ": claim '" + c.text + "' (" + c.metric +
+                     "): the paper's direction is unknown (give `paper: {from, to}` or `expect: lower|higher`, or reference numbers in both rows)");
+}
+
+// The claim's runs: each row's per-seed values with what the mixed-runs rule compares.
+ClaimData claim_data(ClaimResult& c, const std::vector<StoredRun>& runs) {
+  ClaimData d;
+  d.error_metric = !higher_is_better(c.metric);
+  d.expect = c.expect, d.has_paper = c.has_paper, d.paper_from = c.paper_from, d.paper_to = c.paper_to, d.margin = c.margin;
+  for (const auto& r : runs) {
+    const auto m = r.metrics.find(c.metric);
+    if (m == r.metrics.end() || (r.label != c.from && r.label != c.to)) continue;
+    (r.label == c.from ? d.from : d.to).push_back({r.seed, m->second, r.collapsed(), r.version, r.threads, r.cpu});
+    (r.label == c.from ? c.a_runs : c.b_runs).push_back(r.run_id);
+  }
+  std::sort(c.a_runs.begin(), c.a_runs.end());
+  std::sort(c.b_runs.begin(), c.b_runs.end());
+  return d;
+}
+
+}  // namespace
+
+SweepClaims evaluate_claims(const fs::path& db_path, const std::string& sweep, const ClaimOptions& options) {
+  if (!fs::exists(db_path)) throw InputError(db_path.string() + ": no results database");
+  store::Store db(db_path);
+  const json spec = db.sweep_spec(sweep);
+  SweepClaims out;
+  out.sweep = sweep;
+  out.title = spec.value("title", sweep);
+  const json rep = spec.value("report", json::object());
+  if (!rep.contains("claims")) return out;
+  // One table with the claims' metrics as its columns (every registered row is a row, pending ones too);
+  // its row labels then check the stored claims. Its cells show mean +- std beside the verdicts.
+  const std::vector<std::string> columns = claim_columns(rep);
   const Table t = build_table(db_path, sweep, "", columns);
-  runs = stored_runs(db, sweep, t.split);
+  const std::vector<StoredRun> runs = stored_runs(db, sweep, t.split);
   std::vector<std::string> all_labels;
   for (const auto& r : t.rows) all_labels.push_back(r.label);
   try {
@@ -199,25 +272,7 @@ SweepClaims evaluate_claims(const fs::path& db_path, const std::string& sweep, c
   } catch (const InputError& e) {
     throw InputError("sweep " + sweep + " (as stored): " + e.what() + " (run `motionlab sweep collect SPEC` after editing it)");
   }
-  // Each static claim gets a companion on the static error away from the objects' edges (static_far), a
-  // diagnostic with the paper's direction, where the runs have that metric: it tells which static claims
-  // concern the background and which the edge smear around moving objects.
-  bool have_far = false;
-  for (const auto& r : runs) have_far = have_far || r.metrics.count("static_far.mean");
-  if (static_claims && have_far) {
-    std::vector<ClaimResult> with;
-    for (const auto& c : out.claims) {
-      with.push_back(c);
-      if (c.metric != "static.mean") continue;
-      ClaimResult far = c;
-      far.metric = "static_far.mean";
-      far.kind = "diagnostic";
-      if (far.has_paper) far.expect = far.paper_to < far.paper_from ? -1 : 1;
-      far.has_paper = false;
-      with.push_back(far);
-    }
-    out.claims = std::move(with);
-  }
+  add_far_companions(out.claims, runs);
   // A sweep run with --until-decided carries its plan of looks (sweep/runner.cpp).
   std::optional<SequentialPlan> plan;
   if (spec.contains("sequential") && spec["sequential"].contains("stages")) {
@@ -225,43 +280,10 @@ SweepClaims evaluate_claims(const fs::path& db_path, const std::string& sweep, c
     out.stages = spec["sequential"]["stages"].get<std::vector<int>>();
     plan = obrien_fleming_plan(out.stages, kAlpha);
   }
-  auto row_of = [&](const std::string& label) -> const Row* {
-    for (const auto& r : t.rows)
-      if (r.label == label) return &r;
-    return nullptr;
-  };
   std::vector<Inference*> family;
   for (auto& c : out.claims) {
-    const auto k = std::size_t(std::find(columns.begin(), columns.end(), c.metric) - columns.begin());
-    if (const Row* r = row_of(c.from)) c.a = r->cells[k], c.a_at_zero = r->at_zero_seeds;
-    if (const Row* r = row_of(c.to)) c.b = r->cells[k], c.b_at_zero = r->at_zero_seeds;
-    if (!c.has_paper && c.metric != "static_far.mean" && c.a.has_paper && c.b.has_paper && c.a.paper != c.b.paper) {
-      c.has_paper = true;
-      c.paper_from = c.a.paper;
-      c.paper_to = c.b.paper;
-    }
-    if (c.has_paper) c.expect = c.paper_to < c.paper_from ? -1 : 1;
-    if (c.expect == 0 && c.metric == "static_far.mean") {  // a companion: the direction of the rows' static papers
-      const auto k0 = std::size_t(std::find(columns.begin(), columns.end(), "static.mean") - columns.begin());
-      const Row *ra = row_of(c.from), *rb = row_of(c.to);
-      if (ra && rb && ra->cells[k0].has_paper && rb->cells[k0].has_paper && ra->cells[k0].paper != rb->cells[k0].paper)
-        c.expect = rb->cells[k0].paper < ra->cells[k0].paper ? -1 : 1;
-    }
-    if (c.expect == 0)
-      throw InputError("sweep " + sweep + ": claim '" + c.text + "' (" + c.metric +
-                       "): the paper's direction is unknown (give `paper: {from, to}` or `expect: lower|higher`, or reference numbers in both rows)");
-    ClaimData d;
-    d.error_metric = !higher_is_better(c.metric);
-    d.expect = c.expect, d.has_paper = c.has_paper, d.paper_from = c.paper_from, d.paper_to = c.paper_to, d.margin = c.margin;
-    for (const auto& r : runs) {
-      const auto m = r.metrics.find(c.metric);
-      if (m == r.metrics.end() || (r.label != c.from && r.label != c.to)) continue;
-      (r.label == c.from ? d.from : d.to).push_back({r.seed, m->second, r.collapsed(), r.version, r.threads, r.cpu});
-      (r.label == c.from ? c.a_runs : c.b_runs).push_back(r.run_id);
-    }
-    std::sort(c.a_runs.begin(), c.a_runs.end());
-    std::sort(c.b_runs.begin(), c.b_runs.end());
-    c.inf = infer(d, plan ? &*plan : nullptr);
+    settle_direction(c, t, columns, sweep);
+    c.inf = infer(claim_data(c, runs), plan ? &*plan : nullptr);
     family.push_back(&c.inf);
   }
   decide(family, options.allow_mixed);

@@ -61,6 +61,42 @@ double pooled_sd(const std::vector<double>& a, const std::vector<double>& b) {
   return std::sqrt((ss(a) + ss(b)) / double(a.size() + b.size() - 2));
 }
 
+// The planned looks the rows have reached, each on the first n_k runs (by seed) of both rows: the smallest
+// p and TOST p, each scaled by the look's share of alpha (O'Brien-Fleming).
+void sequential_p(Inference& x, const std::vector<RunValue>& from, const std::vector<RunValue>& to, const SequentialPlan& plan,
+                  bool error_metric, bool unmixed, double margin_of_test) {
+  x.p = 1, x.tost = 1;
+  for (std::size_t k = 0; k < plan.stages.size(); ++k) {
+    const std::size_t n = std::size_t(plan.stages[k]);
+    if (from.size() < n || to.size() < n) break;
+    const std::vector<RunValue> fa(from.begin(), from.begin() + long(n)), tb(to.begin(), to.begin() + long(n));
+    const Test look = test_of(fa, tb, error_metric, unmixed, margin_of_test);
+    if (!look.ok) continue;
+    ++x.looks;
+    const double scale = plan.alpha / plan.increment[k];
+    x.p = std::min({x.p, look.p * scale, 1.0});
+    x.tost = std::min({x.tost, look.tost * scale, 1.0});
+  }
+}
+
+// Power at the design of the test: paired on the spread of the per-seed differences, Welch on the pooled
+// spread of the two rows; `target` is the effect to detect on the test's scale.
+void add_power(Inference& x, const Sample& a, const Sample& b, bool error_metric, double target) {
+  double mde = 0;
+  if (x.diff.paired) {
+    const double sd_diff = x.diff.se * std::sqrt(double(x.used_from));
+    mde = paired_minimum_detectable_effect(sd_diff, x.used_from, kAlpha, kPower);
+    x.seeds_needed = paired_seeds_for_power(target, sd_diff, kAlpha, kPower);
+    x.seeds_needed_seen = paired_seeds_for_power(x.diff.estimate, sd_diff, kAlpha, kPower);
+  } else {
+    const double sd = pooled_sd(a.x, b.x);
+    mde = minimum_detectable_effect(sd, x.used_from, x.used_to, kAlpha, kPower);
+    x.seeds_needed = seeds_for_power(target, sd, kAlpha, kPower);
+    x.seeds_needed_seen = seeds_for_power(x.diff.estimate, sd, kAlpha, kPower);
+  }
+  x.mde = error_metric ? std::expm1(mde) : mde;
+}
+
 }  // namespace
 
 Inference infer(const ClaimData& c, const SequentialPlan* plan) {
@@ -112,37 +148,11 @@ Inference infer(const ClaimData& c, const SequentialPlan* plan) {
   if (!plan) {
     x.p = all.p, x.tost = all.tost, x.looks = 1;
   } else {
-    // The planned looks the rows have reached, each on the first n_k runs (by seed) of both rows.
-    x.p = 1, x.tost = 1;
-    for (std::size_t k = 0; k < plan->stages.size(); ++k) {
-      const std::size_t n = std::size_t(plan->stages[k]);
-      if (from.size() < n || to.size() < n) break;
-      const std::vector<RunValue> fa(from.begin(), from.begin() + long(n)), tb(to.begin(), to.begin() + long(n));
-      const Test look = test_of(fa, tb, c.error_metric, unmixed, margin_of_test);
-      if (!look.ok) continue;
-      ++x.looks;
-      const double scale = plan->alpha / plan->increment[k];
-      x.p = std::min({x.p, look.p * scale, 1.0});
-      x.tost = std::min({x.tost, look.tost * scale, 1.0});
-    }
+    sequential_p(x, from, to, *plan, c.error_metric, unmixed, margin_of_test);
   }
   if (!c.power) return x;
-  // Power at the design of the test: paired on the spread of the per-seed differences, Welch on the
-  // pooled spread of the two rows.
-  const double target = x.has_paper_effect && paper_on_test_scale != 0 ? std::fabs(paper_on_test_scale) : margin_of_test;
-  double mde = 0;
-  if (x.diff.paired) {
-    const double sd_diff = x.diff.se * std::sqrt(double(x.used_from));
-    mde = paired_minimum_detectable_effect(sd_diff, x.used_from, kAlpha, kPower);
-    x.seeds_needed = paired_seeds_for_power(target, sd_diff, kAlpha, kPower);
-    x.seeds_needed_seen = paired_seeds_for_power(x.diff.estimate, sd_diff, kAlpha, kPower);
-  } else {
-    const double sd = pooled_sd(a.x, b.x);
-    mde = minimum_detectable_effect(sd, x.used_from, x.used_to, kAlpha, kPower);
-    x.seeds_needed = seeds_for_power(target, sd, kAlpha, kPower);
-    x.seeds_needed_seen = seeds_for_power(x.diff.estimate, sd, kAlpha, kPower);
-  }
-  x.mde = c.error_metric ? std::expm1(mde) : mde;
+  add_power(x, a, b, c.error_metric,
+            x.has_paper_effect && paper_on_test_scale != 0 ? std::fabs(paper_on_test_scale) : margin_of_test);
   return x;
 }
 

@@ -145,6 +145,116 @@ SweepSpec read_sweep(const fs::path& file) {
   }
 }
 
+// The spec's `seeds`: distinct integers in [0, kMaxSeed], at most kMaxSeeds of them.
+static std::vector<std::int64_t> read_seeds(const fs::path& file, const YAML::Node& n) {
+  if (!n.IsSequence() || n.size() == 0) fail(file, n, "seeds", "expected a non-empty list of integers");
+  if (n.size() > kMaxSeeds) fail(file, n, "seeds", std::to_string(n.size()) + " seeds, more than the " + std::to_string(kMaxSeeds) + " a sweep may list");
+  std::vector<std::int64_t> seeds;
+  std::set<std::int64_t> seen;
+  for (const auto& e : n) {
+    const json v = e.IsScalar() ? to_json(e) : json();
+    // Seeds are stored as 32-bit integers: 2^32 was once stored as seed 0.
+    if (!v.is_number_integer() || v.get<std::int64_t>() < 0 || v.get<std::int64_t>() > kMaxSeed)
+      fail(file, e, "seeds", "'" + (e.IsScalar() ? one_line(e.Scalar()) : std::string("a non-scalar")) + "' is not a seed (an integer in [0, " + std::to_string(kMaxSeed) + "])");
+    if (!seen.insert(v.get<std::int64_t>()).second) fail(file, e, "seeds", "seed " + std::to_string(v.get<std::int64_t>()) + " is listed twice");
+    seeds.push_back(v.get<std::int64_t>());
+  }
+  return seeds;
+}
+
+// A grid or zip axis: keys to non-empty lists (a zip's of one length).
+static void read_grid_axis(const fs::path& file, const YAML::Node& a, const std::string& where, Axis& ax) {
+  ax.kind = a["grid"] ? "grid" : "zip";
+  const auto& m = a[ax.kind];
+  if (!m.IsMap() || m.size() == 0) fail(file, m, where + "." + ax.kind, "expected a mapping of keys to lists");
+  std::size_t len = 0;
+  for (const auto& kv : m) {
+    const std::string key = kv.first.as<std::string>();
+    if (!kv.second.IsSequence() || kv.second.size() == 0) {
+      fail(file, kv.second, where + "." + ax.kind + "." + key, "expected a non-empty list of values");
+    }
+    if (ax.kind == "zip" && len && kv.second.size() != len) {
+      fail(file, kv.second, where + ".zip." + key,
+           "has " + std::to_string(kv.second.size()) + " values, the other zipped keys " + std::to_string(len));
+    }
+    len = kv.second.size();
+    ax.keys.push_back(key);
+    std::vector<json> vals;
+    for (const auto& e : kv.second) vals.push_back(to_json(e));
+    ax.values.push_back(vals);
+  }
+}
+
+// A variants axis: labelled rows, each with the keys it sets and the paper's numbers for it.
+static void read_variants_axis(const fs::path& file, const YAML::Node& a, const std::string& where, Axis& ax) {
+  ax.kind = "variants";
+  const auto& vs = a["variants"];
+  if (!vs.IsSequence() || vs.size() == 0) fail(file, vs, where + ".variants", "expected a non-empty list");
+  std::set<std::string> labels;
+  for (std::size_t j = 0; j < vs.size(); ++j) {
+    const auto& v = vs[j];
+    const std::string vw = where + ".variants[" + std::to_string(j) + "]";
+    if (!v.IsMap()) fail(file, v, vw, "expected a mapping with label and set");
+    check_keys(file, v, vw, {"label", "set", "reference"});
+    if (!v["label"]) fail(file, v, vw + ".label", "missing");
+    Axis::Variant var;
+    var.label = v["label"].as<std::string>();
+    if (!labels.insert(var.label).second) fail(file, v["label"], vw + ".label", "duplicate label '" + var.label + "'");
+    if (v["set"]) {
+      if (!v["set"].IsMap()) fail(file, v["set"], vw + ".set", "expected a mapping of keys to values");
+      flatten(to_json(v["set"]), "", var.set);
+    }
+    if (v["reference"]) var.reference = to_json(v["reference"]);
+    ax.variants.push_back(var);
+  }
+}
+
+static std::vector<Axis> read_axes(const fs::path& file, const YAML::Node& axes) {
+  if (!axes.IsSequence()) fail(file, axes, "axes", "expected a list of axes");
+  std::vector<Axis> out;
+  for (std::size_t i = 0; i < axes.size(); ++i) {
+    const auto& a = axes[i];
+    const std::string where = "axes[" + std::to_string(i) + "]";
+    if (!a.IsMap()) fail(file, a, where, "expected a mapping with grid, zip or variants");
+    check_keys(file, a, where, {"grid", "zip", "variants", "when"});
+    Axis ax;
+    int kinds = 0;
+    for (const char* k : {"grid", "zip", "variants"}) kinds += a[k] ? 1 : 0;
+    if (kinds != 1) fail(file, a, where, "exactly one of grid, zip, variants");
+    if (a["when"]) {
+      if (!a["when"].IsMap()) fail(file, a["when"], where + ".when", "expected a mapping of keys to values");
+      flatten(to_json(a["when"]), "", ax.when);
+    }
+    if (a["grid"] || a["zip"]) read_grid_axis(file, a, where, ax);
+    else read_variants_axis(file, a, where, ax);
+    out.push_back(ax);
+  }
+  return out;
+}
+
+// `exclude` and `report` (its keys and calibration rows; the claims are checked against the rows later).
+static void read_exclude_and_report(const fs::path& file, const YAML::Node& root, SweepSpec& s) {
+  if (root["exclude"]) {
+    if (!root["exclude"].IsSequence()) fail(file, root["exclude"], "exclude", "expected a list of mappings");
+    for (const auto& e : root["exclude"]) {
+      if (!e.IsMap()) fail(file, e, "exclude", "expected a mapping of keys to values");
+      json f = json::object();
+      flatten(to_json(e), "", f);
+      s.exclude.push_back(f);
+    }
+  }
+  if (root["report"]) {
+    check_keys(file, root["report"], "report", {"columns", "baseline", "split", "notes", "higher_is_better", "claims", "calibration", "claim_kind"});
+    const auto& cal = root["report"]["calibration"];
+    if (cal) {
+      if (!cal.IsSequence()) fail(file, cal, "report.calibration", "expected a list (zero_motion)");
+      for (const auto& e : cal)
+        if (!e.IsScalar() || e.Scalar() != "zero_motion") fail(file, e, "report.calibration", "unknown calibration row (zero_motion)");
+    }
+    s.report = to_json(root["report"]);
+  }
+}
+
 static SweepSpec read_sweep_checked(const fs::path& file) {
   if (!fs::exists(file)) throw InputError(file.string() + ": no such sweep spec");
   if (fs::is_directory(file)) throw InputError(file.string() + ": a folder, not a sweep spec");
@@ -175,101 +285,9 @@ static SweepSpec read_sweep_checked(const fs::path& file) {
     if (!root["overrides"].IsMap()) fail(file, root["overrides"], "overrides", "expected a mapping of keys to values");
     flatten(to_json(root["overrides"]), "", s.overrides);
   }
-  if (root["seeds"]) {
-    const auto& n = root["seeds"];
-    if (!n.IsSequence() || n.size() == 0) fail(file, n, "seeds", "expected a non-empty list of integers");
-    if (n.size() > kMaxSeeds) fail(file, n, "seeds", std::to_string(n.size()) + " seeds, more than the " + std::to_string(kMaxSeeds) + " a sweep may list");
-    s.seeds.clear();
-    std::set<std::int64_t> seen;
-    for (const auto& e : n) {
-      const json v = e.IsScalar() ? to_json(e) : json();
-      // Seeds are stored as 32-bit integers: 2^32 was once stored as seed 0.
-      if (!v.is_number_integer() || v.get<std::int64_t>() < 0 || v.get<std::int64_t>() > kMaxSeed)
-        fail(file, e, "seeds", "'" + (e.IsScalar() ? one_line(e.Scalar()) : std::string("a non-scalar")) + "' is not a seed (an integer in [0, " + std::to_string(kMaxSeed) + "])");
-      if (!seen.insert(v.get<std::int64_t>()).second) fail(file, e, "seeds", "seed " + std::to_string(v.get<std::int64_t>()) + " is listed twice");
-      s.seeds.push_back(v.get<std::int64_t>());
-    }
-  }
-  if (root["axes"]) {
-    const auto& axes = root["axes"];
-    if (!axes.IsSequence()) fail(file, axes, "axes", "expected a list of axes");
-    for (std::size_t i = 0; i < axes.size(); ++i) {
-      const auto& a = axes[i];
-      const std::string where = "axes[" + std::to_string(i) + "]";
-      if (!a.IsMap()) fail(file, a, where, "expected a mapping with grid, zip or variants");
-      check_keys(file, a, where, {"grid", "zip", "variants", "when"});
-      Axis ax;
-      int kinds = 0;
-      for (const char* k : {"grid", "zip", "variants"}) kinds += a[k] ? 1 : 0;
-      if (kinds != 1) fail(file, a, where, "exactly one of grid, zip, variants");
-      if (a["when"]) {
-        if (!a["when"].IsMap()) fail(file, a["when"], where + ".when", "expected a mapping of keys to values");
-        flatten(to_json(a["when"]), "", ax.when);
-      }
-      if (a["grid"] || a["zip"]) {
-        ax.kind = a["grid"] ? "grid" : "zip";
-        const auto& m = a[ax.kind];
-        if (!m.IsMap() || m.size() == 0) fail(file, m, where + "." + ax.kind, "expected a mapping of keys to lists");
-        std::size_t len = 0;
-        for (const auto& kv : m) {
-          const std::string key = kv.first.as<std::string>();
-          if (!kv.second.IsSequence() || kv.second.size() == 0) {
-            fail(file, kv.second, where + "." + ax.kind + "." + key, "expected a non-empty list of values");
-          }
-          if (ax.kind == "zip" && len && kv.second.size() != len) {
-            fail(file, kv.second, where + ".zip." + key,
-                 "has " + std::to_string(kv.second.size()) + " values, the other zipped keys " + std::to_string(len));
-          }
-          len = kv.second.size();
-          ax.keys.push_back(key);
-          std::vector<json> vals;
-          for (const auto& e : kv.second) vals.push_back(to_json(e));
-          ax.values.push_back(vals);
-        }
-      } else {
-        ax.kind = "variants";
-        const auto& vs = a["variants"];
-        if (!vs.IsSequence() || vs.size() == 0) fail(file, vs, where + ".variants", "expected a non-empty list");
-        std::set<std::string> labels;
-        for (std::size_t j = 0; j < vs.size(); ++j) {
-          const auto& v = vs[j];
-          const std::string vw = where + ".variants[" + std::to_string(j) + "]";
-          if (!v.IsMap()) fail(file, v, vw, "expected a mapping with label and set");
-          check_keys(file, v, vw, {"label", "set", "reference"});
-          if (!v["label"]) fail(file, v, vw + ".label", "missing");
-          Axis::Variant var;
-          var.label = v["label"].as<std::string>();
-          if (!labels.insert(var.label).second) fail(file, v["label"], vw + ".label", "duplicate label '" + var.label + "'");
-          if (v["set"]) {
-            if (!v["set"].IsMap()) fail(file, v["set"], vw + ".set", "expected a mapping of keys to values");
-            flatten(to_json(v["set"]), "", var.set);
-          }
-          if (v["reference"]) var.reference = to_json(v["reference"]);
-          ax.variants.push_back(var);
-        }
-      }
-      s.axes.push_back(ax);
-    }
-  }
-  if (root["exclude"]) {
-    if (!root["exclude"].IsSequence()) fail(file, root["exclude"], "exclude", "expected a list of mappings");
-    for (const auto& e : root["exclude"]) {
-      if (!e.IsMap()) fail(file, e, "exclude", "expected a mapping of keys to values");
-      json f = json::object();
-      flatten(to_json(e), "", f);
-      s.exclude.push_back(f);
-    }
-  }
-  if (root["report"]) {
-    check_keys(file, root["report"], "report", {"columns", "baseline", "split", "notes", "higher_is_better", "claims", "calibration", "claim_kind"});
-    const auto& cal = root["report"]["calibration"];
-    if (cal) {
-      if (!cal.IsSequence()) fail(file, cal, "report.calibration", "expected a list (zero_motion)");
-      for (const auto& e : cal)
-        if (!e.IsScalar() || e.Scalar() != "zero_motion") fail(file, e, "report.calibration", "unknown calibration row (zero_motion)");
-    }
-    s.report = to_json(root["report"]);
-  }
+  if (root["seeds"]) s.seeds = read_seeds(file, root["seeds"]);
+  if (root["axes"]) s.axes = read_axes(file, root["axes"]);
+  read_exclude_and_report(file, root, s);
   return s;
 }
 
@@ -287,109 +305,107 @@ std::vector<Job> expand(const SweepSpec& spec) {
   }
 }
 
-static std::vector<Job> expand_checked(const SweepSpec& spec) {
-  struct Row {
-    json assignment;
-    std::vector<std::string> label;
-    json reference = json::object();
-  };
-  std::vector<Row> rows{{spec.overrides, {}, json::object()}};
+namespace {
+
+struct Row {
+  json assignment;
+  std::vector<std::string> label;
+  json reference = json::object();
+};
+
+// The size of the row set after `ax`, counted before it is built (a grid of 10 keys x 100 values once hung
+// `sweep plan` instead of being refused): InputError above kMaxJobs jobs.
+void check_growth(const SweepSpec& spec, const std::vector<Row>& rows, const Axis& ax) {
   const long double seeds = (long double)std::max<std::size_t>(1, spec.seeds.size());
-  for (const auto& ax : spec.axes) {
-    // The size of the next row set, counted before it is built: a grid of 10 keys x 100 values once hung
-    // `sweep plan` instead of being refused.
-    long double factor = 1;
-    if (ax.kind == "variants") factor = (long double)ax.variants.size();
-    else if (ax.kind == "zip") factor = (long double)ax.values[0].size();
-    else
-      for (const auto& v : ax.values) factor *= (long double)v.size();
-    long double projected = 0;
-    for (const auto& r : rows) projected += matches(r.assignment, ax.when) ? factor : 1;
-    if (projected * seeds > (long double)kMaxJobs) {
-      char count[64];
-      std::snprintf(count, sizeof count, "%.4Lg", projected * seeds);
-      throw InputError(spec.file.string() + ": axes: the sweep expands to " + count + " jobs (rows x seeds), more than the " +
-                       std::to_string(kMaxJobs) + " a sweep may hold; split it into several specs");
-    }
-    std::vector<Row> next;
-    for (const auto& r : rows) {
-      if (!matches(r.assignment, ax.when)) {
-        next.push_back(r);
-        continue;
-      }
-      if (ax.kind == "variants") {
-        for (const auto& v : ax.variants) {
-          Row n = r;
-          for (const auto& [k, val] : v.set.items()) n.assignment[k] = val;
-          n.label.push_back(v.label);
-          if (!v.reference.empty()) n.reference = v.reference;
-          next.push_back(n);
-        }
-      } else if (ax.kind == "zip") {
-        for (std::size_t i = 0; i < ax.values[0].size(); ++i) {
-          Row n = r;
-          std::string l;
-          for (std::size_t k = 0; k < ax.keys.size(); ++k) {
-            n.assignment[ax.keys[k]] = ax.values[k][i];
-            l += (l.empty() ? "" : ", ") + ax.keys[k] + "=" + yaml_value(ax.values[k][i]);
-          }
-          n.label.push_back(l);
-          next.push_back(n);
-        }
-      } else {  // grid: product over its keys, first key outermost
-        std::vector<Row> acc{r};
-        for (std::size_t k = 0; k < ax.keys.size(); ++k) {
-          std::vector<Row> grown;
-          for (const auto& a : acc)
-            for (const auto& val : ax.values[k]) {
-              Row n = a;
-              n.assignment[ax.keys[k]] = val;
-              n.label.push_back(ax.keys[k] + "=" + yaml_value(val));
-              grown.push_back(n);
-            }
-          acc = std::move(grown);
-        }
-        next.insert(next.end(), acc.begin(), acc.end());
-      }
-    }
-    rows = std::move(next);
+  long double factor = 1;
+  if (ax.kind == "variants") factor = (long double)ax.variants.size();
+  else if (ax.kind == "zip") factor = (long double)ax.values[0].size();
+  else
+    for (const auto& v : ax.values) factor *= (long double)v.size();
+  long double projected = 0;
+  for (const auto& r : rows) projected += matches(r.assignment, ax.when) ? factor : 1;
+  if (projected * seeds > (long double)kMaxJobs) {
+    char count[64];
+    std::snprintf(count, sizeof count, "%.4Lg", projected * seeds);
+    throw InputError(spec.file.string() + ": axes: the sweep expands to " + count + " jobs (rows x seeds), more than the " +
+                     std::to_string(kMaxJobs) + " a sweep may hold; split it into several specs");
   }
-  std::vector<Job> jobs;
-  int row_index = 0;
-  for (const auto& r : rows) {
-    bool excluded = false;
-    for (const auto& e : spec.exclude) excluded = excluded || matches(r.assignment, e);
-    if (excluded) continue;
-    std::string label;
-    for (const auto& l : r.label) label += (label.empty() ? "" : " / ") + l;
-    if (label.empty()) label = "base";
-    // A row that sets `seed` itself is one job with that seed; the others repeat over `seeds`.
-    std::vector<std::int64_t> seeds = spec.seeds;
-    if (r.assignment.contains("seed")) {
-      if (!r.assignment["seed"].is_number_integer()) throw InputError(spec.file.string() + ": row '" + label + "': seed: expected an integer");
-      seeds = {r.assignment["seed"].get<std::int64_t>()};
+}
+
+// The rows one axis makes of row r (r itself where the axis's `when` does not match it).
+void apply_axis(const Axis& ax, const Row& r, std::vector<Row>& next) {
+  if (!matches(r.assignment, ax.when)) {
+    next.push_back(r);
+  } else if (ax.kind == "variants") {
+    for (const auto& v : ax.variants) {
+      Row n = r;
+      for (const auto& [k, val] : v.set.items()) n.assignment[k] = val;
+      n.label.push_back(v.label);
+      if (!v.reference.empty()) n.reference = v.reference;
+      next.push_back(n);
     }
-    for (auto seed : seeds) {
-      Job j;
-      j.row = row_index;
-      j.label = label;
-      j.seed = seed;
-      j.assignment = r.assignment;
-      j.reference = r.reference;
-      for (const auto& [k, v] : r.assignment.items())
-        if (k != "seed") j.overrides.push_back(k + "=" + yaml_value(v));
-      j.overrides.push_back("seed=" + std::to_string(seed));
-      try {
-        j.experiment = config::resolve_experiment(spec.base, j.overrides);
-      } catch (const InputError& e) {
-        throw InputError(spec.file.string() + ": row '" + label + "': " + e.what());
+  } else if (ax.kind == "zip") {
+    for (std::size_t i = 0; i < ax.values[0].size(); ++i) {
+      Row n = r;
+      std::string l;
+      for (std::size_t k = 0; k < ax.keys.size(); ++k) {
+        n.assignment[ax.keys[k]] = ax.values[k][i];
+        l += (l.empty() ? "" : ", ") + ax.keys[k] + "=" + yaml_value(ax.values[k][i]);
       }
-      jobs.push_back(std::move(j));
+      n.label.push_back(l);
+      next.push_back(n);
     }
-    ++row_index;
+  } else {  // grid: product over its keys, first key outermost
+    std::vector<Row> acc{r};
+    for (std::size_t k = 0; k < ax.keys.size(); ++k) {
+      std::vector<Row> grown;
+      for (const auto& a : acc)
+        for (const auto& val : ax.values[k]) {
+          Row n = a;
+          n.assignment[ax.keys[k]] = val;
+          n.label.push_back(ax.keys[k] + "=" + yaml_value(val));
+          grown.push_back(n);
+        }
+      acc = std::move(grown);
+    }
+    next.insert(next.end(), acc.begin(), acc.end());
   }
+}
+
+// The jobs of one row: one per seed (a row that sets `seed` itself is one job with that seed).
+void add_row_jobs(const SweepSpec& spec, const Row& r, int row_index, std::vector<Job>& jobs) {
+  std::string label;
+  for (const auto& l : r.label) label += (label.empty() ? "" : " / ") + l;
+  if (label.empty()) label = "base";
+  std::vector<std::int64_t> seeds = spec.seeds;
+  if (r.assignment.contains("seed")) {
+    if (!r.assignment["seed"].is_number_integer()) throw InputError(spec.file.string() + ": row '" + label + "': seed: expected an integer");
+    seeds = {r.assignment["seed"].get<std::int64_t>()};
+  }
+  for (auto seed : seeds) {
+    Job j;
+    j.row = row_index;
+    j.label = label;
+    j.seed = seed;
+    j.assignment = r.assignment;
+    j.reference = r.reference;
+    for (const auto& [k, v] : r.assignment.items())
+      if (k != "seed") j.overrides.push_back(k + "=" + yaml_value(v));
+    j.overrides.push_back("seed=" + std::to_string(seed));
+    try {
+      j.experiment = config::resolve_experiment(spec.base, j.overrides);
+    } catch (const InputError& e) {
+      throw InputError(spec.file.string() + ": row '" + label + "': " + e.what());
+    }
+    jobs.push_back(std::move(j));
+  }
+}
+
+// The claims name rows of this sweep (report/claims.hpp); two jobs of one run (the same config and seed)
+// would train once and be reported twice: a repeated axis value or a row that a later axis sets back to
+// another row's values.
+void check_jobs(const SweepSpec& spec, const std::vector<Job>& jobs) {
   if (jobs.empty()) throw InputError(spec.file.string() + ": the sweep expands to no jobs (everything excluded?)");
-  // The claims name rows of this sweep (report/claims.hpp).
   std::vector<std::string> labels;
   for (const auto& j : jobs)
     if (labels.empty() || labels.back() != j.label) labels.push_back(j.label);
@@ -398,8 +414,6 @@ static std::vector<Job> expand_checked(const SweepSpec& spec) {
   } catch (const InputError& e) {
     throw InputError(spec.file.string() + ": " + e.what());
   }
-  // Two jobs of one run (the same config and seed) would train once and be reported twice: a repeated axis
-  // value or a row that a later axis sets back to another row's values.
   std::map<std::string, const Job*> by_run;
   for (const auto& j : jobs) {
     auto [it, fresh] = by_run.emplace(j.experiment.run_id, &j);
@@ -408,6 +422,27 @@ static std::vector<Job> expand_checked(const SweepSpec& spec) {
                        std::to_string(j.seed) + ") are the same run " + j.experiment.run_id.substr(0, 12) +
                        " (a repeated axis value, or axes that set the same keys to the same values)");
   }
+}
+
+}  // namespace
+
+static std::vector<Job> expand_checked(const SweepSpec& spec) {
+  std::vector<Row> rows{{spec.overrides, {}, json::object()}};
+  for (const auto& ax : spec.axes) {
+    check_growth(spec, rows, ax);
+    std::vector<Row> next;
+    for (const auto& r : rows) apply_axis(ax, r, next);
+    rows = std::move(next);
+  }
+  std::vector<Job> jobs;
+  int row_index = 0;
+  for (const auto& r : rows) {
+    bool excluded = false;
+    for (const auto& e : spec.exclude) excluded = excluded || matches(r.assignment, e);
+    if (excluded) continue;
+    add_row_jobs(spec, r, row_index++, jobs);
+  }
+  check_jobs(spec, jobs);
   return jobs;
 }
 

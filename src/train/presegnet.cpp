@@ -196,31 +196,27 @@ void reuse_stage1(const Context& c, const json& identity, const json& rec, model
 
 }  // namespace
 
-bool presegnet_stage(Context& c, const RunFolder& run) {
-  const auto& train_items = c.cache.split("train");
-  torch::manual_seed(std::uint64_t(c.cfg.seed) + 17);
-  auto seg_net = model::make_network("presegnet", model_options(c, true));
-  seg_net->to(c.device);
-  const bool reusable = stage1_reusable(c);
-  const json identity = reusable ? stage1_identity(c) : json();
-  {
-    dist::Group* g = dist::current();
-    std::optional<json> rec;
-    if (reusable && (!g || g->rank() == 0)) rec = find_stage1(c, identity, *seg_net);
-    bool reuse = rec.has_value();
-    if (g && reusable) {  // rank 0 decides; the others read the same record
-      std::vector<torch::Tensor> flag{torch::tensor({reuse ? 1.0 : 0.0}, torch::kFloat64)};
-      g->broadcast(flag);
-      reuse = flag[0].item<double>() > 0;
-      if (reuse && !rec) rec = json::parse(read_file(stage1_dir(c, identity) / "stage1.json"));
-    }
-    if (reuse) {
-      reuse_stage1(c, identity, *rec, *seg_net, run);
-      predict_fg_masks(c, *seg_net, train_items);
-      return true;
-    }
-  }
-  // Items: the (sample, keyframe) pairs whose keyframe carries labels.
+namespace {
+
+// A recorded stage 1 of the same computation, when there is one to reuse: rank 0 decides, the other ranks
+// read the same record.
+std::optional<json> stage1_to_reuse(Context& c, const json& identity, model::NetworkImpl& seg_net) {
+  dist::Group* g = dist::current();
+  std::optional<json> rec;
+  if (!g || g->rank() == 0) rec = find_stage1(c, identity, seg_net);
+  if (!g) return rec;
+  bool reuse = rec.has_value();
+  std::vector<torch::Tensor> flag{torch::tensor({reuse ? 1.0 : 0.0}, torch::kFloat64)};
+  g->broadcast(flag);
+  reuse = flag[0].item<double>() > 0;
+  if (!reuse) return std::nullopt;
+  if (!rec) rec = json::parse(read_file(stage1_dir(c, identity) / "stage1.json"));
+  return rec;
+}
+
+// PreSegNet's stage: its items are the (sample, keyframe) pairs whose keyframe carries labels, its loss the
+// FG/BG cross-entropy, its selection the validation FG + overall accuracy over the last 10 epochs (Q23).
+StageSpec presegnet_spec(Context& c, const std::vector<data::CacheEntry>& train_items, const std::vector<data::CacheEntry>& val_items) {
   auto frames = std::make_shared<std::vector<LabelledFrame>>();
   for (const auto& e : train_items) {
     const auto rec = data::read_sample(data::CacheFile::open(e.file, c.hash, false), data::SampleParts::headers());
@@ -230,10 +226,6 @@ bool presegnet_stage(Context& c, const RunFolder& run) {
     }
   }
   if (frames->empty()) throw InputError("no labelled keyframes in the training split for PreSegNet");
-  // A stage resumed from an earlier process's checkpoint may have been trained by another build: only a
-  // stage 1 trained here from its first epoch is recorded for reuse.
-  const bool fresh = !fs::exists(run.dir / "checkpoints" / "presegnet_last.pt") &&
-                     !fs::exists(run.dir / "checkpoints" / "presegnet_prev.pt");
   StageSpec st;
   st.name = "presegnet";
   st.epochs = c.cfg.train.stage1_epochs;
@@ -269,21 +261,48 @@ bool presegnet_stage(Context& c, const RunFolder& run) {
     terms["cls"] = l.item<double>();
     return l;
   };
-  // Model selection by the validation FG + overall accuracy over the last 10 epochs (spec Q23).
-  const auto val_items = c.cache.split("val");
   st.select_last = 10;
   st.select = [&c, val_items](model::NetworkImpl& net) { return val_score(c, net, val_items); };
+  return st;
+}
+
+// The summary of the selected PreSegNet: its epoch and score, and its accuracy on the validation split
+// (Table 8; the store imports it as presegnet.bg_acc / fg_acc / overall_acc).
+void summarise_presegnet(Context& c, model::NetworkImpl& seg_net, const std::vector<data::CacheEntry>& val_items, const RunFolder& run) {
+  const auto b = model::load_checkpoint(run.dir / "checkpoints" / "presegnet_best.pt", "presegnet");
+  (*run.summary)["presegnet"]["selected_epoch"] = b.meta.value("epoch", 0);
+  (*run.summary)["presegnet"]["select_score"] = b.meta.value("select_score", 0.0);
+  if (!val_items.empty()) {
+    const auto m = val_accuracy(c, seg_net, val_items);
+    (*run.summary)["presegnet"]["val"] = {{"bg_acc", m.bg_acc}, {"fg_acc", m.fg_acc}, {"overall_acc", m.overall_acc}};
+  }
+}
+
+}  // namespace
+
+bool presegnet_stage(Context& c, const RunFolder& run) {
+  const auto& train_items = c.cache.split("train");
+  torch::manual_seed(std::uint64_t(c.cfg.seed) + 17);
+  auto seg_net = model::make_network("presegnet", model_options(c, true));
+  seg_net->to(c.device);
+  const bool reusable = stage1_reusable(c);
+  const json identity = reusable ? stage1_identity(c) : json();
+  if (reusable) {
+    if (const auto rec = stage1_to_reuse(c, identity, *seg_net)) {
+      reuse_stage1(c, identity, *rec, *seg_net, run);
+      predict_fg_masks(c, *seg_net, train_items);
+      return true;
+    }
+  }
+  // A stage resumed from an earlier process's checkpoint may have been trained by another build: only a
+  // stage 1 trained here from its first epoch is recorded for reuse.
+  const bool fresh = !fs::exists(run.dir / "checkpoints" / "presegnet_last.pt") &&
+                     !fs::exists(run.dir / "checkpoints" / "presegnet_prev.pt");
+  const auto val_items = c.cache.split("val");
+  const StageSpec st = presegnet_spec(c, train_items, val_items);
   if (!run_stage(c, seg_net, st, run)) return false;
   if (run.summary && run.summary->contains("presegnet")) {
-    const auto b = model::load_checkpoint(run.dir / "checkpoints" / "presegnet_best.pt", "presegnet");
-    (*run.summary)["presegnet"]["selected_epoch"] = b.meta.value("epoch", 0);
-    (*run.summary)["presegnet"]["select_score"] = b.meta.value("select_score", 0.0);
-    // The selected network's accuracy on the validation split (Table 8; the store imports it as
-    // presegnet.bg_acc / fg_acc / overall_acc).
-    if (!val_items.empty()) {
-      const auto m = val_accuracy(c, *seg_net, val_items);
-      (*run.summary)["presegnet"]["val"] = {{"bg_acc", m.bg_acc}, {"fg_acc", m.fg_acc}, {"overall_acc", m.overall_acc}};
-    }
+    summarise_presegnet(c, *seg_net, val_items, run);
     if (reusable && fresh) record_stage1(c, identity, run);
   }
   predict_fg_masks(c, *seg_net, train_items);

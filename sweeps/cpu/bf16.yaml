@@ -4,6 +4,8 @@
 name: bf16_cpu
 title: "bf16 against fp32 (cpu profile, 3 seeds)"
 base: ../../experiments/cpu/selfmotion_ng.yaml
+overrides:
+  data.dataset: results/data/synth-cpu   # the first benchmark's 40-scene world (docs/old-data/): these runs' ids
 axes:
   - variants:
       - {label: "SelfMotion-NG", set: {}}

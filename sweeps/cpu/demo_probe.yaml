@@ -5,6 +5,7 @@ name: demo_probe_cpu
 title: "Demo probe: Table 6 (a, d, h) and Table 9 rows at 8 epochs (cpu profile, 3 seeds)"
 base: ../../experiments/cpu/weakmotion_fb.yaml
 overrides:
+  data.dataset: results/data/synth-cpu   # the first benchmark's 40-scene world (docs/old-data/): these runs' ids
   model.name: selfmotionnet
   data.annotation_ratio: 1.0
   train.epochs: 8

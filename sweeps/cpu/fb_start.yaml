@@ -8,6 +8,7 @@ name: fb_start_cpu
 title: "FB at 0.01 % from zero motion: Table 7's rows, plain and with 2 L1 epochs first (cpu profile, bf16)"
 base: ../../experiments/cpu/weakmotion_fb.yaml
 overrides:
+  data.dataset: results/data/synth-cpu   # the first benchmark's 40-scene world (docs/old-data/): these runs' ids
   train.precision: bf16
   data.annotation_ratio: 0.001
   data.annotation_mode: one_frame_per_sequence

@@ -7,6 +7,7 @@ name: gm_start_cpu
 title: "Geman-McClure from zero motion: plain against 2 L1 epochs first, and L2 (cpu profile, 8 epochs, 6 seeds)"
 base: ../../experiments/cpu/weakmotion_fb.yaml
 overrides:
+  data.dataset: results/data/synth-cpu   # the first benchmark's 40-scene world (docs/old-data/): these runs' ids
   model.name: selfmotionnet
   data.annotation_ratio: 1.0
   train.epochs: 8

@@ -5,6 +5,8 @@
 name: ground_ng_cpu
 title: "Ground segmenter for the non-ground methods (cpu profile)"
 base: ../../experiments/cpu/weakmotion_ng.yaml
+overrides:
+  data.dataset: results/data/synth-cpu   # the first benchmark's 40-scene world (docs/old-data/): these runs' ids
 axes:
   - variants:
       - {label: "WeakMotion-NG", set: {}}

@@ -4,6 +4,8 @@
 name: methods_cpu
 title: "Methods on the synthetic cpu profile (one job each)"
 base: ../../experiments/cpu/weakmotion_fb.yaml
+overrides:
+  data.dataset: results/data/synth-cpu   # the first benchmark's 40-scene world (docs/old-data/): these runs' ids
 axes:
   - variants:
       - {label: "WeakMotion-FB (1 %)", set: {data.annotation_ratio: 0.01}, reference: {static: 0.0231, slow: 0.2390, fast: 1.2108, bg_acc: 0.956, fg_acc: 0.920, overall_acc: 0.954}}

@@ -3,6 +3,8 @@
 name: noise_floor_cpu
 title: "SelfMotion-NG, three seeds (cpu profile): the noise floor"
 base: ../../experiments/cpu/selfmotion_ng.yaml
+overrides:
+  data.dataset: results/data/synth-cpu   # the first benchmark's 40-scene world (docs/old-data/): these runs' ids
 axes:
   - variants:
       - {label: "SelfMotion-NG", set: {}, reference: {static: 0.0439, slow: 0.2656, fast: 2.1838}}

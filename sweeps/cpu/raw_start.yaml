@@ -8,6 +8,7 @@ name: raw_start_cpu
 title: "Raw points from zero motion: Table 7's 1 % rows, plain and with 2 L1 epochs first (cpu profile, bf16)"
 base: ../../experiments/cpu/weakmotion_fb.yaml
 overrides:
+  data.dataset: results/data/synth-cpu   # the first benchmark's 40-scene world (docs/old-data/): these runs' ids
   train.precision: bf16
   data.annotation_ratio: 0.01
   data.annotation_mode: per_frame

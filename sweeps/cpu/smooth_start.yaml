@@ -9,6 +9,7 @@ name: smooth_start_cpu
 title: "Smoothness from zero motion: Table 6 (g) and (h), plain and with 2 L1 epochs first (cpu profile, 1 % masks, bf16)"
 base: ../../experiments/cpu/weakmotion_fb.yaml
 overrides:
+  data.dataset: results/data/synth-cpu   # the first benchmark's 40-scene world (docs/old-data/): these runs' ids
   model.name: selfmotionnet
   train.precision: bf16
 axes:

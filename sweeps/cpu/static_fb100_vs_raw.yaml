@@ -5,6 +5,8 @@
 name: static_fb100_vs_raw_cpu
 title: "WeakMotion-FB (100 %) against raw points: static error, three seeds (cpu profile)"
 base: ../../experiments/cpu/weakmotion_fb.yaml
+overrides:
+  data.dataset: results/data/synth-cpu   # the first benchmark's 40-scene world (docs/old-data/): these runs' ids
 axes:
   - variants:
       - {label: "WeakMotion-FB (100 %)", set: {data.annotation_ratio: 1.0}, reference: {static: 0.0224, slow: 0.2366, fast: 1.1974, bg_acc: 0.937, fg_acc: 0.951, overall_acc: 0.938}}

@@ -7,6 +7,7 @@ name: static_fb100_vs_raw_lr2_cpu
 title: "WeakMotion-FB (100 %) against raw points at lr 0.002: static error, three seeds (cpu profile, 2x its lr)"
 base: ../../experiments/cpu/weakmotion_fb.yaml
 overrides:
+  data.dataset: results/data/synth-cpu   # the first benchmark's 40-scene world (docs/old-data/): these runs' ids
   train.lr: 0.002
 axes:
   - variants:

@@ -4,6 +4,7 @@ name: table1_cpu
 title: "Table 1: weakly and self-supervised methods (cpu profile, bf16)"
 base: ../../experiments/cpu/weakmotion_fb.yaml
 overrides:
+  data.dataset: results/data/synth-cpu   # the first benchmark's 40-scene world (docs/old-data/): these runs' ids
   train.precision: bf16   # 1.2x a job (docs/old-data/findings-40-scenes.md, "bf16"); tables 1, 2 and 7 share their runs
 axes:
   - variants:

@@ -8,6 +8,7 @@ name: table1_weights_cpu
 title: "FB against the CVPR loss at 1 % with the CVPR's loss weights (cpu profile, bf16, 5 seeds)"
 base: ../../experiments/cpu/weakmotion_fb.yaml
 overrides:
+  data.dataset: results/data/synth-cpu   # the first benchmark's 40-scene world (docs/old-data/): these runs' ids
   train.precision: bf16
   data.annotation_ratio: 0.01
 axes:

@@ -4,6 +4,7 @@ name: table2_cpu
 title: "Table 2: FG/BG segmentation of the WeakMotionNet head (cpu profile, bf16)"
 base: ../../experiments/cpu/weakmotion_fb.yaml
 overrides:
+  data.dataset: results/data/synth-cpu   # the first benchmark's 40-scene world (docs/old-data/): these runs' ids
   train.precision: bf16   # the runs of sweeps/cpu/table1.yaml (the same rows)
 axes:
   - variants:

@@ -4,6 +4,7 @@ name: table6_cpu
 title: "Table 6: RCCD ablation (WeakMotion-FB, 1 % masks, cpu profile, bf16)"
 base: ../../experiments/cpu/weakmotion_fb.yaml
 overrides:
+  data.dataset: results/data/synth-cpu   # the first benchmark's 40-scene world (docs/old-data/): these runs' ids
   model.name: selfmotionnet
   train.precision: bf16   # 1.2x a job; within the seed noise of fp32 (docs/old-data/findings-40-scenes.md, "bf16")
 axes:

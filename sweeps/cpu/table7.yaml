@@ -4,6 +4,7 @@ name: table7_cpu
 title: "Table 7: weak supervision source (cpu profile, bf16; Table 8: PreSegNet's own accuracy)"
 base: ../../experiments/cpu/weakmotion_fb.yaml
 overrides:
+  data.dataset: results/data/synth-cpu   # the first benchmark's 40-scene world (docs/old-data/): these runs' ids
   train.precision: bf16   # shares the NG (0.01 %) and FB (1 %) runs of sweeps/cpu/table1.yaml
 # Rows: each source at 1 % of every keyframe and at 0.01 % (0.1 % of one keyframe per 10); the paper's
 # numbers as references (Table 8's PreSegNet accuracy on the FB rows).

@@ -8,6 +8,7 @@ name: table7_paper_weights_cpu
 title: "Table 7 at 1 % with the paper's alpha_bg 0.005 and 12,000-point cap: raw points against WeakMotion-FB (cpu profile, bf16)"
 base: ../../experiments/cpu/weakmotion_fb.yaml
 overrides:
+  data.dataset: results/data/synth-cpu   # the first benchmark's 40-scene world (docs/old-data/): these runs' ids
   train.precision: bf16
   loss.alpha_bg: 0.005
   data.fg_point_cap: 12000

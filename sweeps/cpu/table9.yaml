@@ -2,6 +2,8 @@
 name: table9_cpu
 title: "Table 9: self-supervision source (cpu profile)"
 base: ../../experiments/cpu/selfmotion_ng.yaml
+overrides:
+  data.dataset: results/data/synth-cpu   # the first benchmark's 40-scene world (docs/old-data/): these runs' ids
 axes:
   - variants:
       - {label: "raw points", set: {method: raw_points}, reference: {static: 1.721, slow: 0.529, fast: 6.123}}

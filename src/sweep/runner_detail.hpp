@@ -1,0 +1,40 @@
+// What the sweep runner's commands share (src/sweep/runner*.cpp): the jobs of a spec registered in the
+// store, the run folders' state, and the child processes that train, prepare and evaluate.
+#pragma once
+
+#include <filesystem>
+#include <ostream>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "store/store.hpp"
+#include "sweep/runner.hpp"
+
+namespace motionlab::sweep::detail {
+
+std::filesystem::path run_dir(const Job& j);
+// Done = status "done" with readable metrics, trained on the data the job's config describes now.
+bool folder_done(const Job& j);
+std::string folder_version(const Job& j);  // the code version of a finished run folder ("" when none)
+// --rerun-on-new-code: a run folder of another code version moves aside (<run id>.code-<version>), kept.
+void archive_folder(const Job& j, const std::string& version);
+std::string owner_id();                             // host:pid, plus " slurm=<job>" for a SLURM worker
+std::string slurm_job_of(const std::string& owner);  // the SLURM job id in a lease owner, or empty
+// Runs argv, returns (exit code, stdout). RuntimeFailure when it cannot be started.
+std::pair<int, std::string> capture(const std::vector<std::string>& args);
+std::string shell_quote(const std::string& s);
+// The spec read and expanded before the store is opened, so a bad spec creates no store.
+std::vector<Job> load_jobs(const RunnerOptions& o, SweepSpec& spec);
+// Registers the spec and its jobs (adopting an --until-decided plan stored earlier); a finished folder is
+// imported (again with reimport), a done run whose folder is gone or stale is pending again.
+void register_jobs(const RunnerOptions& o, store::Store& db, SweepSpec& spec, std::vector<Job>& jobs, bool reimport = false);
+// Runs args (args[0]: the executable) with stdout and stderr appended to `log`; its exit code or -signal.
+int run_process(std::vector<std::string> args, const std::filesystem::path& log);
+int run_child(const RunnerOptions& o, const SweepSpec& spec, const Job& j, int threads);  // `train` of one job
+// The sample caches of the runs still to do, each data config once, before any training starts.
+void prepare_caches(const RunnerOptions& o, const SweepSpec& spec, const std::vector<Job>& jobs, store::Store& db, int threads);
+// `eval RUN_DIR` on the test and val splits of every finished run of the sweep (`collect --reevaluate`).
+void reevaluate(const RunnerOptions& o, std::ostream& out, CollectSummary& sum);
+
+}  // namespace motionlab::sweep::detail

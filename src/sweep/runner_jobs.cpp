@@ -1,0 +1,286 @@
+#include "sweep/runner_detail.hpp"
+
+#include <fcntl.h>
+#include <signal.h>
+#include <spdlog/spdlog.h>
+#include <sys/prctl.h>
+#include <sys/resource.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <atomic>
+#include <cctype>
+#include <cerrno>
+#include <cstdlib>
+#include <chrono>
+#include <condition_variable>
+#include <iostream>
+#include <map>
+#include <memory>
+#include <set>
+#include <sstream>
+#include <ctime>
+#include <mutex>
+#include <optional>
+#include <thread>
+
+#include "core/error.hpp"
+#include "core/fs.hpp"
+#include "core/process.hpp"
+#include "core/progress.hpp"
+#include "core/signals.hpp"
+#include "core/strings.hpp"
+#include "core/provenance.hpp"
+#include "core/threads.hpp"
+#include "data/prepare.hpp"
+#include "store/store.hpp"
+
+namespace fs = std::filesystem;
+using nlohmann::json;
+namespace motionlab::sweep::detail {
+
+fs::path run_dir(const Job& j) { return fs::path(j.experiment.config.runtime.runs_dir) / j.experiment.run_id; }
+
+// Done = status "done" with readable metrics, trained on the data the job's config describes now (a
+// metrics.json cut short or damaged is not done: `train` evaluates the run again).
+bool folder_done(const Job& j) {
+  const fs::path dir = run_dir(j);
+  if (!fs::exists(dir / "metrics.json") || !fs::exists(dir / "status.json")) return false;
+  try {
+    const json st = json::parse(read_file(dir / "status.json"));
+    const auto& d = j.experiment.config.data;
+    if (st.value("state", "") != "done" || st.value("data_hash", "") != data::data_config_hash(d, d.dataset, d.version))
+      return false;
+    return json::parse(read_file(dir / "metrics.json")).is_object();
+  } catch (...) {
+    return false;
+  }
+}
+
+// The code version of a finished run folder ("" when it has none).
+std::string folder_version(const Job& j) {
+  try {
+    const json st = json::parse(read_file(run_dir(j) / "status.json"));
+    return store::result_version(st.value("provenance", json::object()));
+  } catch (...) {
+    return "";
+  }
+}
+
+// --rerun-on-new-code: a run folder of another code version moves aside (<run id>.code-<version>), kept.
+void archive_folder(const Job& j, const std::string& version) {
+  const fs::path dir = run_dir(j);
+  if (!fs::exists(dir)) return;
+  std::string tag;
+  for (char ch : version) tag += std::isalnum(static_cast<unsigned char>(ch)) || ch == '+' || ch == '-' ? ch : '_';
+  fs::path aside = dir.string() + ".code-" + tag;
+  if (fs::exists(aside)) aside = aside.string() + "-" + std::to_string(std::time(nullptr));
+  fs::rename(dir, aside);
+  spdlog::info("run {}: result of code version {} kept in {}", j.experiment.run_id.substr(0, 12), version, aside.string());
+}
+
+// host:pid, plus the SLURM job id when the runner is a SLURM worker (`sweep collect` reads it back).
+std::string owner_id() {
+  char host[256] = {0};
+  ::gethostname(host, sizeof host - 1);
+  std::string id = std::string(host) + ":" + std::to_string(::getpid());
+  if (const char* job = std::getenv("SLURM_JOB_ID"); job && *job) id += std::string(" slurm=") + job;
+  return id;
+}
+
+// The SLURM job id in a lease owner ("host:pid slurm=123/0"), or empty.
+std::string slurm_job_of(const std::string& owner) {
+  const auto at = owner.find(" slurm=");
+  if (at == std::string::npos) return "";
+  std::string id = owner.substr(at + 7);
+  const auto slash = id.find('/');
+  if (slash != std::string::npos) id = id.substr(0, slash);
+  return id;
+}
+
+// Runs argv, returns (exit code, stdout). RuntimeFailure when it cannot be started.
+std::pair<int, std::string> capture(const std::vector<std::string>& args) {
+  int fds[2];
+  if (::pipe(fds) != 0) throw RuntimeFailure("pipe failed");
+  const pid_t pid = ::fork();
+  if (pid < 0) throw RuntimeFailure("fork failed");
+  if (pid == 0) {
+    ::dup2(fds[1], 1);
+    ::close(fds[0]);
+    ::close(fds[1]);
+    std::vector<char*> argv;
+    for (const auto& a : args) argv.push_back(const_cast<char*>(a.c_str()));
+    argv.push_back(nullptr);
+    ::execvp(argv[0], argv.data());
+    _exit(127);
+  }
+  ::close(fds[1]);
+  std::string out;
+  char buf[4096];
+  for (ssize_t n; (n = ::read(fds[0], buf, sizeof buf)) != 0;) {
+    if (n < 0) {
+      if (errno == EINTR) continue;
+      break;
+    }
+    out.append(buf, std::size_t(n));
+  }
+  ::close(fds[0]);
+  int st = 0;
+  while (::waitpid(pid, &st, 0) < 0 && errno == EINTR) {
+  }
+  const int rc = WIFEXITED(st) ? WEXITSTATUS(st) : 128 + (WIFSIGNALED(st) ? WTERMSIG(st) : 0);
+  if (rc == 127) throw RuntimeFailure("cannot run '" + args[0] + "' (not installed or not on PATH)");
+  return {rc, out};
+}
+
+std::string shell_quote(const std::string& s) {
+  std::string o = "'";
+  for (char c : s) {
+    if (c == '\'') o += "'\\''";
+    else o += c;
+  }
+  return o + "'";
+}
+
+// reimport: import every finished folder again (`collect`), so that a run re-evaluated with `eval RUN_DIR`
+// (or scored by a newer evaluator) reaches the reports.
+// The spec is read and expanded before the store is opened (load_jobs), so a bad spec creates no store.
+std::vector<Job> load_jobs(const RunnerOptions& o, SweepSpec& spec) {
+  spec = read_sweep(o.spec);
+  return expand(spec);
+}
+
+// A sweep run with --until-decided keeps its plan and added seeds in the store: they are adopted here (the
+// spec file does not carry them) and their jobs join the spec's.
+void register_jobs(const RunnerOptions& o, store::Store& db, SweepSpec& spec, std::vector<Job>& jobs, bool reimport) {
+  if (spec.sequential.is_null() && !o.take_over_name)
+    if (const auto old = db.find_sweep_spec(spec.name); old && old->contains("sequential")) spec.sequential = (*old)["sequential"];
+  for (auto& j : expand_extra_seeds(spec)) jobs.push_back(std::move(j));
+  db.upsert_sweep(spec.name, spec.to_json(), o.take_over_name);
+  for (const auto& j : jobs) {
+    db.add_sweep_run(spec.name, j.experiment.run_id, j.experiment.group_id, j.row, j.label, int(j.seed),
+                     j.experiment.canonical);
+    // The run folder is the source of truth: a finished folder is imported, whatever the database says.
+    const auto r = db.run(j.experiment.run_id);
+    const bool done = folder_done(j);
+    if (done && r && (r->state != "done" || reimport)) db.import_run(j.experiment.run_id, run_dir(j));
+    if (!done && r && r->state == "done") db.reset(j.experiment.run_id);  // stale or deleted folder
+  }
+}
+
+// Runs `args` (args[0]: the executable) with stdout and stderr appended to `log`; returns its exit code
+// (or -signal). The child dies with its parent.
+int run_process(std::vector<std::string> args, const fs::path& log) {
+  const pid_t parent = ::getpid();
+  const pid_t pid = ::fork();
+  if (pid < 0) throw RuntimeFailure("fork failed");
+  if (pid == 0) {
+    ::prctl(PR_SET_PDEATHSIG, SIGKILL);
+    if (::getppid() != parent) _exit(127);
+    redirect_child_stdio(log.c_str(), true);
+    std::vector<char*> argv;
+    for (auto& a : args) argv.push_back(a.data());
+    argv.push_back(nullptr);
+    ::setenv("MOTIONLAB_LOG_NO_TTY", "1", 1);
+    ::execv(argv[0], argv.data());
+    _exit(127);
+  }
+  // Polled, so that a stop request (SIGTERM / SIGINT to the runner) is passed on to the child, which stops
+  // at its next batch; one that has not ended a minute later is killed.
+  int st = 0;
+  std::optional<std::chrono::steady_clock::time_point> asked;
+  for (;;) {
+    const pid_t r = ::waitpid(pid, &st, WNOHANG);
+    if (r == pid) break;
+    if (r < 0 && errno != EINTR) return -1;
+    if (stop_requested() && !asked) {
+      ::kill(pid, SIGTERM);
+      asked = std::chrono::steady_clock::now();
+    }
+    if (asked && std::chrono::steady_clock::now() - *asked > std::chrono::seconds(60)) ::kill(pid, SIGKILL);
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  }
+  if (WIFEXITED(st)) return WEXITSTATUS(st);
+  if (WIFSIGNALED(st)) return -WTERMSIG(st);
+  return -1;
+}
+
+int run_child(const RunnerOptions& o, const SweepSpec& spec, const Job& j, int threads) {
+  const fs::path dir = run_dir(j);
+  fs::create_directories(dir);
+  std::vector<std::string> args{o.executable.string(), "train", fs::absolute(spec.base).string()};
+  for (const auto& ov : j.overrides) args.push_back(ov);
+  args.push_back("runtime.threads=" + std::to_string(threads));
+  if (o.ranks_per_job > 1) {
+    args.push_back("--nproc");
+    args.push_back(std::to_string(o.ranks_per_job));
+  }
+  return run_process(std::move(args), dir / "sweep.log");
+}
+
+// The sample caches of the runs still to do, each data config once, before any training starts: a
+// missing or incomplete one is built by a child `data prepare` with the first such run's config (its
+// output in that run's folder, prepare.log). Runs whose cache cannot be built fail with that log named.
+// Two workers that prepare one cache at once both write the same files atomically (prepare is
+// incremental), so a SLURM array needs no extra lock.
+void prepare_caches(const RunnerOptions& o, const SweepSpec& spec, const std::vector<Job>& jobs, store::Store& db,
+                    int threads) {
+  std::map<fs::path, std::vector<const Job*>> need;
+  std::map<fs::path, bool> ready;  // per cache folder: the dataset fingerprint and manifest are read once
+  for (const auto& j : jobs) {
+    const auto r = db.run(j.experiment.run_id);
+    if (r && !o.force && (r->state == "done" || r->state == "diverged" || (r->state == "failed" && !o.rerun_failed)))
+      continue;
+    const auto& d = j.experiment.config.data;
+    const fs::path cache = data::default_cache_dir(j.experiment.config.runtime.cache_dir, d);
+    auto it = ready.find(cache);
+    if (it == ready.end()) it = ready.emplace(cache, data::cache_ready(cache, data::data_config_hash(d, d.dataset, d.version))).first;
+    if (!it->second) need[cache].push_back(&j);
+  }
+  for (const auto& [cache, users] : need) {
+    const Job& j = *users.front();
+    const fs::path dir = run_dir(j), log = dir / "prepare.log";
+    fs::create_directories(dir);
+    std::vector<std::string> args{o.executable.string(), "data", "prepare", "--config", fs::absolute(spec.base).string(),
+                                  "--threads", std::to_string(threads)};
+    for (const auto& ov : j.overrides) args.push_back(ov);
+    spdlog::info("sweep {}: preparing the sample cache {} for {} run(s) (log: {})", spec.name, cache.string(),
+                 users.size(), log.string());
+    const int rc = run_process(std::move(args), log);
+    if (rc == 0) continue;
+    spdlog::warn("sweep {}: data prepare of {} failed (exit {}; log: {})", spec.name, cache.string(), rc, log.string());
+    for (const Job* u : users)
+      db.set_state(u->experiment.run_id, "failed", "data prepare failed (log: " + log.string() + ")");
+  }
+}
+
+// `eval RUN_DIR` on the test and val splits of every finished run of the sweep (each run once), so that a
+// newer evaluator's metrics reach the reports; the children's output goes to the run's sweep.log.
+void reevaluate(const RunnerOptions& o, std::ostream& out, CollectSummary& sum) {
+  const SweepSpec spec = read_sweep(o.spec);
+  const auto jobs = expand(spec);
+  std::set<std::string> seen;
+  std::vector<const Job*> todo;
+  for (const auto& j : jobs)
+    if (folder_done(j) && seen.insert(j.experiment.run_id).second) todo.push_back(&j);
+  const int threads = o.threads_per_job > 0 ? o.threads_per_job : ThreadBudget::resolve(0).total;
+  for (std::size_t k = 0; k < todo.size(); ++k) {
+    const Job& j = *todo[k];
+    const std::string dir = run_dir(j).string();
+    bool ok = true;
+    for (const char* split : {"test", "val"}) {
+      const int rc = run_process({o.executable.string(), "--threads", std::to_string(threads), "eval", dir, "--split", split},
+                                 run_dir(j) / "sweep.log");
+      if (rc != 0) {
+        out << "  " << dir << ": eval --split " << split << " failed (exit " << rc << ", see sweep.log)\n";
+        ok = false;
+      }
+    }
+    (ok ? sum.reevaluated : sum.reevaluation_failures) += 1;
+    out << "  re-evaluated " << (k + 1) << "/" << todo.size() << " " << j.experiment.run_id.substr(0, 12) << " ["
+        << j.label << "]" << (ok ? "" : " with errors") << "\n" << std::flush;
+  }
+}
+
+
+}  // namespace motionlab::sweep::detail
