@@ -49,11 +49,17 @@ fs::path only_run(const TempDir& d) {
 
 void expect_metrics(const fs::path& run, bool accuracy) {
   const auto m = nlohmann::json::parse(read_file(run / "metrics.json"));
-  for (const char* g : {"static", "slow", "fast"}) {
+  for (const char* g : {"static", "slow", "fast", "static_far"}) {
     ASSERT_TRUE(m.contains(g)) << g;
-    EXPECT_GE(m[g]["count"].get<int>(), 0);
+    const double mean = m[g]["mean"].get<double>();
+    EXPECT_TRUE(std::isfinite(mean) && mean >= 0) << g << ": " << mean;
+    if (m[g]["count"].get<int>() == 0) {
+      EXPECT_EQ(mean, 0.0) << g << ": a group without cells has no error";
+    }
   }
   EXPECT_GT(m["static"]["count"].get<int>(), 100);
+  EXPECT_GT(m["slow"]["count"].get<int>() + m["fast"]["count"].get<int>(), 0) << "the tiny test split has moving cells";
+  EXPECT_LE(m["static_far"]["count"].get<int>(), m["static"]["count"].get<int>());
   EXPECT_EQ(m.contains("bg_acc"), accuracy);
   EXPECT_TRUE(m.contains("val"));
   EXPECT_EQ(nlohmann::json::parse(read_file(run / "status.json"))["state"], "done");

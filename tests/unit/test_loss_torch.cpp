@@ -200,7 +200,9 @@ TEST(Penalties, DefinitionsAndBarronSpecialCases) {
 }
 
 TEST(PenaltyGradients, FiniteDifferences) {
-  for (const std::string name : {"l2", "l1", "welsch_leclerc", "geman_mcclure", "cauchy"}) {
+  // Every registered penalty (a new one is checked without touching this test), at its default options.
+  ASSERT_GE(penalties().names().size(), 6u);
+  for (const std::string& name : penalties().names()) {
     torch::manual_seed(2);
     const torch::Tensor r = (torch::randn({30, 3}, torch::kFloat64) * 1.5).requires_grad_(true);
     PenaltyOptions o;
@@ -234,10 +236,8 @@ TEST(PenaltyGradients, FiniteDifferences) {
 }
 
 TEST(MotionLossGradients, FiniteDifferencesForEveryPresetTermAndCombination) {
-  for (const std::string name : {"chamfer_l2", "chamfer_l1", "chamfer_wl", "chamfer_gm", "multiframe_gm", "ccd_l1",
-                                 "rccd", "rccd_smooth", "ccd_cvpr"}) {
-    check_gradient(preset(name), 20, name + " (weights on)");
-  }
+  ASSERT_GE(loss_presets().names().size(), 9u);
+  for (const std::string& name : loss_presets().names()) check_gradient(preset(name), 20, name + " (weights on)");
   check_gradient(preset("rccd_smooth"), 1, "rccd_smooth (warm-up, weights off)");
   MotionLossOptions barron = preset("rccd_smooth");
   barron.penalty.name = "barron";
