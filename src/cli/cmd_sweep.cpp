@@ -215,6 +215,8 @@ void add_sweep_commands(CLI::App& app, Action& action) {
     auto* c = s->add_subcommand("collect", "Import finished runs, release runs of ended SLURM jobs, summarise");
     add_runner_options(c, *o);
     c->add_option("--squeue", *squeue, "The squeue command")->capture_default_str();
+    c->add_flag("--archived", o->archived,
+                "Import every finished run folder whatever dataset is here (archived runs whose world this machine lacks)");
     c->add_flag("--reevaluate", o->reevaluate,
                 "Score every finished run again (eval RUN_DIR on test and val) before importing it, e.g. after an evaluator change");
     c->add_option("--threads-per-job", o->threads_per_job, "Threads of each evaluation (0 = all cores)")->check(integer_in(0, 4096))->capture_default_str();

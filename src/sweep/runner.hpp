@@ -23,6 +23,9 @@ struct RunnerOptions {
   double heartbeat_s = 5.0;
   std::filesystem::path executable;  // the motionlab binary (default: this process's)
   bool reevaluate = false;  // collect: score every finished run again (test and val) before importing it
+  // collect: import every finished run folder whatever dataset this machine has (archived runs restored
+  // where their world is not, or can no longer be generated); the data hash check is skipped.
+  bool archived = false;
   // run: a sweep holds an exclusive lock on its spec name (<database folder>/.sweep-<name>.lock) while it
   // runs, and a second `sweep run` of it exits at once (cron-safe). join = true skips the lock and works as
   // one more worker beside the holder (the runs' leases keep each run single); SLURM array tasks join.

@@ -15,7 +15,8 @@ namespace motionlab::sweep::detail {
 
 std::filesystem::path run_dir(const Job& j);
 // Done = status "done" with readable metrics, trained on the data the job's config describes now.
-bool folder_done(const Job& j);
+// check_data = false: a finished folder whatever the data hash (collect --archived).
+bool folder_done(const Job& j, bool check_data = true);
 std::string folder_version(const Job& j);  // the code version of a finished run folder ("" when none)
 // --rerun-on-new-code: a run folder of another code version moves aside (<run id>.code-<version>), kept.
 void archive_folder(const Job& j, const std::string& version);

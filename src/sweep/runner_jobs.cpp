@@ -43,14 +43,14 @@ fs::path run_dir(const Job& j) { return fs::path(j.experiment.config.runtime.run
 
 // Done = status "done" with readable metrics, trained on the data the job's config describes now (a
 // metrics.json cut short or damaged is not done: `train` evaluates the run again).
-bool folder_done(const Job& j) {
+bool folder_done(const Job& j, bool check_data) {
   const fs::path dir = run_dir(j);
   if (!fs::exists(dir / "metrics.json") || !fs::exists(dir / "status.json")) return false;
   try {
     const json st = json::parse(read_file(dir / "status.json"));
     const auto& d = j.experiment.config.data;
-    if (st.value("state", "") != "done" || st.value("data_hash", "") != data::data_config_hash(d, d.dataset, d.version))
-      return false;
+    if (st.value("state", "") != "done") return false;
+    if (check_data && st.value("data_hash", "") != data::data_config_hash(d, d.dataset, d.version)) return false;
     return json::parse(read_file(dir / "metrics.json")).is_object();
   } catch (...) {
     return false;
@@ -162,7 +162,7 @@ void register_jobs(const RunnerOptions& o, store::Store& db, SweepSpec& spec, st
                      j.experiment.canonical);
     // The run folder is the source of truth: a finished folder is imported, whatever the database says.
     const auto r = db.run(j.experiment.run_id);
-    const bool done = folder_done(j);
+    const bool done = folder_done(j, !o.archived);
     if (done && r && (r->state != "done" || reimport)) db.import_run(j.experiment.run_id, run_dir(j));
     if (!done && r && r->state == "done") db.reset(j.experiment.run_id);  // stale or deleted folder
   }

@@ -130,6 +130,20 @@ TEST(CliSweep, PlanRunSkipAndReport) {
   EXPECT_EQ(query_int(d / "r.sqlite", "SELECT COUNT(*) FROM metrics WHERE value = 7.25 OR value = 9.5"), 0);
   EXPECT_EQ(query_int(d / "r.sqlite", "SELECT COUNT(*) FROM metrics WHERE split = 'test' AND name = 'no_zeroing.static'"), 3);
   expect_each_run_trained_once(d);
+  // Archived runs of a world this machine lacks (their data hash is not the dataset's here): a plain collect
+  // into a new store imports none; `collect --archived` (scripts/results.sh restore) imports every one.
+  for (const auto& e : fs::directory_iterator(d / "runs")) {
+    auto status = nlohmann::json::parse(read_file(e.path() / "status.json"));
+    status["data_hash"] = "a-world-not-here";
+    write_file_atomic(e.path() / "status.json", status.dump());
+  }
+  const std::string other = (d / "other.sqlite").string();
+  auto plain = run_motionlab({"sweep", "collect", (d / "tiny.yaml").string(), "--db", other});
+  ASSERT_EQ(plain.exit_code, 0) << plain.err;
+  EXPECT_NE(plain.out.find("0 of 3 done"), std::string::npos) << plain.out;
+  auto archived = run_motionlab({"sweep", "collect", (d / "tiny.yaml").string(), "--db", (d / "archived.sqlite").string(), "--archived"});
+  ASSERT_EQ(archived.exit_code, 0) << archived.err;
+  EXPECT_NE(archived.out.find("3 of 3 done"), std::string::npos) << archived.out;
 }
 
 // A factorial grid over two loss options runs end to end and its report has the main effects and the
