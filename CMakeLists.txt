@@ -20,10 +20,11 @@ option(MOTIONLAB_FUZZ "libFuzzer targets of the readers (clang, torch-free; the 
 find_program(CCACHE_PROGRAM ccache)
 if(CCACHE_PROGRAM)
   # pch_defines,time_macros make the precompiled torch header cacheable; base_dir lets a fresh clone in
-  # another folder (CI) hit the cache filled by a developer build.
+  # another folder (CI) hit the cache filled by a developer build; nohashdir does the same for the builds
+  # with debug info (asan, fuzz), whose objects would otherwise be keyed by the build folder.
   set(CMAKE_CXX_COMPILER_LAUNCHER ${CMAKE_COMMAND} -E env
       CCACHE_SLOPPINESS=pch_defines,time_macros,include_file_mtime,include_file_ctime
-      CCACHE_BASEDIR=${CMAKE_SOURCE_DIR} ${CCACHE_PROGRAM})
+      CCACHE_BASEDIR=${CMAKE_SOURCE_DIR} CCACHE_NOHASHDIR=true ${CCACHE_PROGRAM})
   message(STATUS "ccache: ${CCACHE_PROGRAM}")
 endif()
 
@@ -71,10 +72,11 @@ target_compile_options(motionlab_warnings INTERFACE -Wall -Wextra -Wno-unused-pa
 # motionlab_lib is the library every target links. Its torch-free part (config, npy, logging, hashing,
 # point files, voxels, RANSAC, ...) is the static library motionlab_core inside it, so that the core unit
 # tests and the sanitizer build do not load LibTorch (0.5 s per test process) or parse its headers.
-# Rule: src/core, geometry, data, eval, store, sweep and report are torch-free except files named *_torch.cpp; every other
-# module uses torch, but for src/loss/options.cpp (the loss options and presets, which the config reads).
-file(GLOB_RECURSE MOTIONLAB_CORE_SOURCES CONFIGURE_DEPENDS src/core/*.cpp src/geometry/*.cpp src/data/*.cpp src/eval/*.cpp
-     src/store/*.cpp src/sweep/*.cpp src/report/*.cpp src/loss/options.cpp)
+# Rule: src/core, geometry, config, data, eval, store, sweep and report are torch-free except files named *_torch.cpp;
+# every other module uses torch. src/config holds the torch-free declarations of the torch components (loss
+# options and presets, the penalty and model catalogues), which the experiment config reads.
+file(GLOB_RECURSE MOTIONLAB_CORE_SOURCES CONFIGURE_DEPENDS src/core/*.cpp src/geometry/*.cpp src/config/*.cpp src/data/*.cpp
+     src/eval/*.cpp src/store/*.cpp src/sweep/*.cpp src/report/*.cpp)
 list(FILTER MOTIONLAB_CORE_SOURCES EXCLUDE REGEX ".*_torch\\.cpp$")
 add_library(motionlab_core STATIC ${MOTIONLAB_CORE_SOURCES})
 add_dependencies(motionlab_core motionlab_version)
@@ -94,7 +96,6 @@ if(MOTIONLAB_WITH_TORCH)
   file(GLOB_RECURSE MOTIONLAB_TORCH_SOURCES CONFIGURE_DEPENDS
        src/core/*_torch.cpp src/geometry/*_torch.cpp src/data/*_torch.cpp src/model/*.cpp src/loss/*.cpp
        src/train/*.cpp src/eval/*_torch.cpp src/sweep/*_torch.cpp src/store/*_torch.cpp src/report/*_torch.cpp)
-  list(FILTER MOTIONLAB_TORCH_SOURCES EXCLUDE REGEX ".*/src/loss/options\\.cpp$")
   add_library(motionlab_lib STATIC ${MOTIONLAB_TORCH_SOURCES})
   target_link_libraries(motionlab_lib PRIVATE motionlab_warnings)
   target_link_libraries(motionlab_lib PUBLIC motionlab_core ${TORCH_LIBRARIES} OpenMP::OpenMP_CXX)

@@ -1,6 +1,3 @@
-# Fully supervised MotionNet on the cpu profile's schedule (the budget every cpu method gets): GT motion,
-# cell category and motion state from the boxes; L = L_disp + L_cls + L_state.
-base: ../profiles/cpu.yaml
-method: motionnet
-model: {name: motionnet}
-data: {annotation_ratio: 1.0}
+# Fully supervised MotionNet (experiments/methods/motionnet.yaml) on the cpu profile's schedule (the budget
+# every cpu method gets).
+base: [../profiles/cpu.yaml, ../methods/motionnet.yaml]

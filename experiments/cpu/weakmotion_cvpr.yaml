@@ -1,11 +1,7 @@
-# The CVPR'23 WeakMotion (1 % labels): PreSegNet masks and the public CCD loss, loss weights 1 and 1.
+# The CVPR'23 WeakMotion (experiments/methods/weakmotion_cvpr.yaml) on the cpu profile.
 # alpha_bg / phi_bg are the cpu profile's recalibrated dataset weights (the paper's nuScenes 0.005 left the
 # FG/BG head biased to FG on this data): the probes and why are in docs/old-data/findings-40-scenes.md ("Class weights").
 # phi stays at the public code's 0.005: the CCD combination already weights the BG term by the BG cell
 # count, and phi 1.0 collapsed the cpu run to zero motion (docs/old-data/findings-40-scenes.md).
-base: ../profiles/cpu.yaml
-method: weakmotion_cvpr
-model: {name: weakmotionnet}
-loss: {preset: ccd_cvpr, phi: 0.005, alpha_bg: 0.1}
-train: {beta1: 1.0, beta2: 1.0}
-data: {annotation_ratio: 0.01, annotation_mode: per_frame}
+base: [../profiles/cpu.yaml, ../methods/weakmotion_cvpr.yaml]
+loss: {alpha_bg: 0.1}

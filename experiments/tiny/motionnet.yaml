@@ -1,5 +1,2 @@
-# Fully supervised MotionNet: GT motion, cell category and motion state from the boxes.
-base: ../profiles/tiny.yaml
-method: motionnet
-model: {name: motionnet}
-data: {annotation_ratio: 1.0}
+# motionnet on the tiny profile (experiments/methods/motionnet.yaml).
+base: [../profiles/tiny.yaml, ../methods/motionnet.yaml]

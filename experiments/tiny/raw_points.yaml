@@ -1,6 +1,2 @@
-# Raw points: every point of the three keyframes supervises motion (Tables 7 and 9).
-base: ../profiles/tiny.yaml
-method: raw_points
-model: {name: weakmotionnet}
-loss: {preset: rccd_smooth, phi: 0.005, alpha_bg: 0.005}
-data: {annotation_ratio: 0.01, annotation_mode: per_frame}
+# raw_points on the tiny profile (experiments/methods/raw_points.yaml).
+base: [../profiles/tiny.yaml, ../methods/raw_points.yaml]

@@ -1,5 +1,2 @@
-# SelfMotion-NG (no labels): non-ground points, ground gets the static loss with phi_g = 0.02.
-base: ../profiles/tiny.yaml
-method: selfmotion_ng
-model: {name: selfmotionnet}
-loss: {preset: rccd_smooth, phi: 0.02}
+# selfmotion_ng on the tiny profile (experiments/methods/selfmotion_ng.yaml).
+base: [../profiles/tiny.yaml, ../methods/selfmotion_ng.yaml]

@@ -1,7 +1,2 @@
-# The CVPR'23 WeakMotion (1 % labels): PreSegNet masks and the public CCD loss, loss weights 1 and 1.
-base: ../profiles/tiny.yaml
-method: weakmotion_cvpr
-model: {name: weakmotionnet}
-loss: {preset: ccd_cvpr, phi: 0.005, alpha_bg: 0.005}
-train: {beta1: 1.0, beta2: 1.0}
-data: {annotation_ratio: 0.01, annotation_mode: per_frame}
+# weakmotion_cvpr on the tiny profile (experiments/methods/weakmotion_cvpr.yaml).
+base: [../profiles/tiny.yaml, ../methods/weakmotion_cvpr.yaml]

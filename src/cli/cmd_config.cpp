@@ -4,8 +4,8 @@
 #include <iostream>
 
 #include "cli/cli.hpp"
-#include "core/config/experiment.hpp"
-#include "core/config/reindex.hpp"
+#include "config/experiment.hpp"
+#include "config/reindex.hpp"
 #include "data/prepare.hpp"
 
 namespace motionlab::cli {

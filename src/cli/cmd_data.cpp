@@ -13,21 +13,20 @@
 #include "core/npy.hpp"
 #include "core/resources.hpp"
 #include "core/threads.hpp"
-#include "core/config/experiment.hpp"
+#include "config/experiment.hpp"
 #include "core/strings.hpp"
 #include "data/nuscenes/check.hpp"
 #include "data/prepare.hpp"
 #include "data/pointcloud.hpp"
 #include "data/synth/synth.hpp"
 #include "geometry/ground.hpp"
+#include "cli/schema_flags.hpp"
 
 namespace motionlab::cli {
 
 struct DataGroundOptions {
   std::string points, out, metrics;
-  config::GroundConfig ground;  // the data.ground keys, checked by their own rules (so --distance nan is refused)
-  std::uint64_t seed = geometry::GroundOptions().seed;
-  geometry::GroundOptions ransac;  // from `ground` and `seed` once checked
+  geometry::GroundOptions ground;  // the data.ground keys as flags, checked by their own rules (so --distance nan is refused)
   int threads = 0, fields = 0;
 };
 
@@ -39,7 +38,7 @@ void print_ground_metrics(const DataGroundOptions& opt, const data::PointCloud& 
                      " (one 0/1 label per point of " + opt.points + ")");
   if (labels.dtype != DType::kUInt8 && labels.dtype != DType::kBool)
     throw InputError(opt.metrics + ": labels are " + dtype_name(labels.dtype) + ", expected uint8 or bool (1 = ground)");
-  const auto& o = opt.ransac;
+  const auto& o = opt.ground;
   for (int region = 0; region < 2; ++region) {
     std::int64_t tp = 0, fp = 0, fn = 0;
     for (std::size_t i = 0; i < cloud.size(); ++i) {
@@ -59,28 +58,12 @@ int run_data_ground(DataGroundOptions opt) {
   if (!geometry::ground_segmenters().contains(opt.ground.method))
     throw InputError("--method: unknown ground segmenter '" + opt.ground.method + "' (one of: " +
                      join(geometry::ground_segmenters().names(), ", ") + ")");
-  // The flags are the data.ground keys: the same rules (ranges, finite numbers) as in a config.
-  try {
-    config::check_rules(opt.ground, "data.ground");
-  } catch (const InputError& e) {
-    std::string key = std::string(e.what()).substr(std::strlen("data.ground."));
-    key = key.substr(0, key.find(':'));
-    std::string flag = key;
-    if (flag.size() > 4 && flag.compare(flag.size() - 4, 4, "_deg") == 0) flag.resize(flag.size() - 4);
-    std::replace(flag.begin(), flag.end(), '_', '-');
-    throw InputError("--" + flag + " (" + e.what() + ")");
-  }
+  check_flags(opt.ground, "data.ground");  // the flags are the data.ground keys: the same rules as in a config
   check_output_file(opt.out, "--out");
-  {
-    config::DataConfig d;
-    d.ground = opt.ground;
-    opt.ransac = data::ground_options_for(d);
-    opt.ransac.seed = opt.seed;
-  }
   const data::PointCloud cloud =
       data::read_pcd_bin(opt.points, opt.fields > 0 ? opt.fields : data::point_fields_of(opt.points));
   const auto r =
-      geometry::segment(cloud.xyz.data(), cloud.size(), opt.ransac, ThreadBudget::resolve(opt.threads).total);
+      geometry::segment(cloud.xyz.data(), cloud.size(), opt.ground, ThreadBudget::resolve(opt.threads).total);
   if (!opt.metrics.empty()) print_ground_metrics(opt, cloud, r.mask);  // before writing: a bad label file writes nothing
   NpyArray mask = NpyArray::zeros(DType::kUInt8, {std::int64_t(cloud.size())});
   std::copy(r.mask.begin(), r.mask.end(), mask.data.begin());
@@ -89,7 +72,7 @@ int run_data_ground(DataGroundOptions opt) {
   std::snprintf(plane, sizeof plane, "%.4f x + %.4f y + %.4f z + %.4f = 0", r.plane[0], r.plane[1], r.plane[2],
                 r.plane[3]);
   std::cout << opt.points << ": " << cloud.size() << " points, " << r.candidates << " candidates (z < "
-            << opt.ransac.candidate_max_z << " m)\n";
+            << opt.ground.candidate_max_z << " m)\n";
   if (r.found) {
     std::cout << "plane: " << plane << " (tilt " << std::acos(r.plane[2]) * 180.0 / M_PI << " deg, height "
               << r.plane[3] << " m below the sensor), " << r.inliers << " candidate inliers\n";
@@ -217,18 +200,8 @@ void add_data_command(CLI::App& app, Action& action) {
   auto* g = d->add_subcommand("ground", "RANSAC ground of one sweep in its own sensor frame: uint8 per point, 1 = ground");
   g->add_option("--points", o->points, "A .pcd.bin sweep (x, y, z, intensity, ring float32)")->required();
   g->add_option("--out", o->out, "MASK.npy to write")->required();
-  g->add_option("--iterations", o->ground.iterations, "RANSAC iterations")->capture_default_str();
-  g->add_option("--distance", o->ground.distance, "Inlier distance to the plane (m)")->capture_default_str();
-  g->add_option("--candidate-max-z", o->ground.candidate_max_z, "Candidates lie below this height (m)")->capture_default_str();
-  g->add_option("--max-angle", o->ground.max_angle_deg, "Max tilt of the plane (degrees)")->capture_default_str();
-  g->add_option("--seed", o->seed, "RNG seed")->check(integer_in(0, 9007199254740992.0))->capture_default_str();
-  g->add_option("--method", o->ground.method, "Segmenter (motionlab list ground)")->capture_default_str();
-  g->add_option("--zone-distance", o->ground.zone_distance, "zones: inlier distance to a bin's plane (m)")->capture_default_str();
-  g->add_option("--zone-seed", o->ground.zone_seed, "zones: seed band above the lowest points (m)")->capture_default_str();
-  g->add_option("--zone-max-tilt", o->ground.zone_max_tilt_deg, "zones: largest tilt of a bin's plane (degrees)")->capture_default_str();
-  g->add_option("--zone-max-elevation", o->ground.zone_max_elevation, "zones: largest height of a bin's plane off the prior (m)")->capture_default_str();
-  g->add_option("--refit", o->ground.refit, "Least-squares refits of the best plane (0 = none)")->capture_default_str();
-  g->add_flag("--crop", o->ground.crop, "Leave points outside the fit box non-ground");
+  add_schema_flags(g, o->ground);  // every data.ground key: --method, --distance, --max-angle, --fit-x-range, ...
+  g->add_option("--seed", o->ground.seed, "RNG seed")->check(integer_in(0, 9007199254740992.0))->capture_default_str();
   g->add_option("--fields", o->fields, "float32 per point: 5 (.pcd.bin) or 4 (KITTI .bin); default from the name")->check(integer_in(4, 5));
   g->add_option("--metrics", o->metrics, "LABELS.npy (uint8, 1 = ground per point): print IoU, precision, recall");
   g->add_option("--threads", o->threads, "Threads (0 = the budget)")->capture_default_str()->check(integer_in(0, 4096));

@@ -1,4 +1,4 @@
-// `motionlab list`: every registry and its names.
+// `motionlab list`: every registry and its names (the torch-free catalogues: no network is built).
 #include <CLI/CLI.hpp>
 #include <iostream>
 
@@ -6,9 +6,9 @@
 #include "core/profiles.hpp"
 #include "core/registry.hpp"
 #include "data/synth/synth.hpp"
-#include "loss/registries.hpp"
-#include "model/networks.hpp"
-#include "core/config/methods.hpp"
+#include "config/loss_options.hpp"
+#include "config/methods.hpp"
+#include "config/models.hpp"
 #include "geometry/ground.hpp"
 
 namespace motionlab::cli {
@@ -20,8 +20,9 @@ struct ListOptions {
 int run_list(const ListOptions& opt) {
   // Make sure the built-in registries are registered.
   profiles();
-  loss::ensure_registries();
-  model::models();
+  loss::penalty_catalog();
+  loss::loss_presets();
+  config::model_catalog();
   config::method_catalog();
   geometry::ground_segmenters();
   data::synth::synth_profiles();

@@ -7,7 +7,7 @@
 #include "cli/cli.hpp"
 #include "core/signals.hpp"
 #include "cli/validators.hpp"
-#include "core/config/experiment.hpp"
+#include "config/experiment.hpp"
 #include "core/error.hpp"
 #include "core/resources.hpp"
 #include "core/strings.hpp"
@@ -38,7 +38,7 @@ int run_sweep_run(const sweep::RunnerOptions& o) {
 }
 
 struct ReportCmd {
-  std::string db = "results/motionlab.sqlite", sweep, formats = "md,tex,html", out = "report", compare;
+  std::string db = "results/motionlab.sqlite", sweep, formats = "md,tex,html", out = "results/report", compare;
   bool no_figures = false, fail_on_regression = false, allow_mixed = false;
 };
 
@@ -70,7 +70,7 @@ int run_report(const ReportCmd& o) {
 
 struct DemoCmd {
   int jobs = 1;  // one 2-thread job at a time, as report/demo.md was trained (docs/reference.md, Threads)
-  std::string out = "report", db = "results/motionlab.sqlite", spec;
+  std::string out = "results/report", db = "results/motionlab.sqlite", spec;
 };
 
 int run_demo(const DemoCmd& o) {

@@ -10,13 +10,14 @@
 #include "cli/cli.hpp"
 #include "core/signals.hpp"
 #include "cli/validators.hpp"
-#include "core/config/experiment.hpp"
+#include "config/experiment.hpp"
 #include "core/error.hpp"
 #include "cli/launch.hpp"
 #include "core/fs.hpp"
 #include "core/threads.hpp"
 #include "train/context.hpp"
 #include "train/distributed.hpp"
+#include "train/evaluate.hpp"
 #include "train/trainer.hpp"
 
 namespace motionlab::cli {

@@ -35,20 +35,25 @@ BevGrid grid_of(const config::DataConfig& d) {
   return g;
 }
 
-geometry::GroundOptions ground_options_for(const config::DataConfig& d) {
-  const auto& g = d.ground;
-  geometry::GroundOptions o;
-  o.method = g.method;
-  o.distance = g.distance, o.iterations = g.iterations, o.candidate_max_z = g.candidate_max_z;
-  o.max_angle_deg = g.max_angle_deg, o.refit = g.refit;
-  o.x_range = g.fit_x_range, o.y_range = g.fit_y_range, o.z_range = g.fit_z_range, o.crop = g.crop;
-  o.zone_distance = g.zone_distance, o.zone_seed = g.zone_seed, o.zone_max_tilt_deg = g.zone_max_tilt_deg;
-  o.zone_max_elevation = g.zone_max_elevation, o.zone_min_points = g.zone_min_points;
-  return o;
+// The ground options in the cache key, from their one declaration (geometry/ground_options.hpp). The keys
+// cache format 1 hashed are always present, under the names it used (the fit box as x/y/z_range); a key
+// declared since then enters only off its default, so that adding an option keeps every existing cache.
+json ground_cache_json(const geometry::GroundOptions& g) {
+  static const std::vector<std::string> kFormat1 = {
+      "method", "iterations", "candidate_max_z", "distance", "max_angle_deg", "close", "fit_x_range", "fit_y_range",
+      "fit_z_range", "crop", "refit", "zone_distance", "zone_seed", "zone_max_tilt_deg", "zone_max_elevation",
+      "zone_min_points"};
+  const json all = config::to_json(g, false), changed = config::to_json(g, true);
+  json out = json::object();
+  for (const auto& [key, value] : all.items()) {
+    const bool format1 = std::find(kFormat1.begin(), kFormat1.end(), key) != kFormat1.end();
+    if (!format1 && !changed.contains(key)) continue;
+    out[key.rfind("fit_", 0) == 0 ? key.substr(4) : key] = value;
+  }
+  return out;
 }
 
 std::string data_config_hash(const config::DataConfig& d, const fs::path& root, const std::string& version) {
-  const auto g = ground_options_for(d);
   json j{{"cache_format", kCacheFormatVersion},
          {"x_range", d.x_range},
          {"y_range", d.y_range},
@@ -59,12 +64,7 @@ std::string data_config_hash(const config::DataConfig& d, const fs::path& root, 
          {"future_sweeps", d.future_sweeps},
          {"legacy_close_removal", d.legacy_close_removal},
          {"annotation_seed", d.annotation_seed},
-         {"ground", {{"method", g.method}, {"iterations", g.iterations}, {"candidate_max_z", g.candidate_max_z},
-                     {"distance", g.distance}, {"max_angle_deg", g.max_angle_deg}, {"close", g.close},
-                     {"x_range", g.x_range}, {"y_range", g.y_range}, {"z_range", g.z_range}, {"crop", g.crop},
-                     {"refit", g.refit}, {"zone_distance", g.zone_distance}, {"zone_seed", g.zone_seed},
-                     {"zone_max_tilt_deg", g.zone_max_tilt_deg}, {"zone_max_elevation", g.zone_max_elevation},
-                     {"zone_min_points", g.zone_min_points}}},
+         {"ground", ground_cache_json(d.ground)},
          {"version", version}};
   // Dataset fingerprint: the scene table's bytes and the sizes of the big tables (moving the folder keeps it).
   const fs::path tables = root / version;
@@ -240,7 +240,7 @@ CacheWriter build_sample(const nuscenes::Tables& t, const SampleSpec& spec, cons
       if (c.index >= 0) cats.emplace_back(c.name, c.index);
     if (!cats.empty()) fgbg = fgbg_lookup(cats, (t.root / t.version / "category.json").string()), have_fgbg = true;
   }
-  const auto gopt = ground_options_for(d);
+  const auto& gopt = d.ground;
   for (std::size_t slot = 0; slot < 3; ++slot) {
     const std::string& token = frames[slot];
     SampleFrame& fr = rec.frames[slot];

@@ -8,7 +8,7 @@
 #include <string>
 #include <vector>
 
-#include "core/config/experiment.hpp"
+#include "config/experiment.hpp"
 #include "data/bev_grid.hpp"
 #include "data/cache.hpp"
 #include "data/gt.hpp"
@@ -42,7 +42,8 @@ std::vector<SampleSpec> select_samples(const nuscenes::Tables& t, const Splits& 
 // The hash that identifies a cache: the data config fields that change its content, the ground options,
 // the cache format version and a fingerprint of the dataset's tables.
 std::string data_config_hash(const config::DataConfig& d, const std::filesystem::path& root, const std::string& version);
-geometry::GroundOptions ground_options_for(const config::DataConfig& d);
+// The data.ground part of that hash (from the options' schema).
+nlohmann::json ground_cache_json(const geometry::GroundOptions& g);
 
 // Sweep `sweep` in the frame of sweep `reference`, MotionNet's way: the float64 chain, float32 points,
 // close points removed after the transform, then the strict crop. raw_index: file position of each point.

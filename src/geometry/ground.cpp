@@ -17,6 +17,8 @@ const Registry<GroundSegmenter>& ground_segmenters() {
   return *reg;
 }
 
+std::vector<std::string> ground_segmenter_names() { return ground_segmenters().names(); }
+
 GroundResult segment(const float* xyz, std::size_t n, const GroundOptions& options, int threads) {
   return ground_segmenters().get(options.method).run(xyz, n, options, threads);
 }

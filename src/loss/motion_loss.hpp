@@ -12,7 +12,7 @@
 #include "core/config/schema.hpp"
 #include "core/registry.hpp"
 #include "data/bev_grid.hpp"
-#include "loss/options.hpp"
+#include "config/loss_options.hpp"
 #include "loss/penalty.hpp"
 
 namespace motionlab::loss {

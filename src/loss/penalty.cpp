@@ -32,6 +32,9 @@ torch::Tensor geman_mcclure(const torch::Tensor& r, const PenaltyOptions& o) {
 // line in penalties() are all it takes.
 torch::Tensor cauchy(const torch::Tensor& r, const PenaltyOptions& o) { return torch::log1p(0.5 * scaled_sq(r, o.scale)); }
 
+// min(||eps||_1, truncation) (of eps / c): L1's constant gradient up to the cap, none beyond it.
+torch::Tensor truncated_l1(const torch::Tensor& r, const PenaltyOptions& o) { return (r.abs().sum(1) / o.scale).clamp_max(o.truncation); }
+
 // Barron, "A General and Adaptive Robust Loss Function" (CVPR 2019), on x = ||eps||_2:
 //   rho(x, a, c) = |a - 2| / a * (((x / c)^2 / |a - 2| + 1)^(a / 2) - 1), with its limits at a = 2, 0, -inf.
 // Special cases: a = 2: 0.5 (x/c)^2 (L2); a = 1: sqrt((x/c)^2 + 1) - 1 (Charbonnier); a = 0: log(0.5 (x/c)^2 + 1)
@@ -51,13 +54,14 @@ torch::Tensor barron(const torch::Tensor& r, const PenaltyOptions& o) {
 const Registry<Penalty>& penalties() {
   static const Registry<Penalty>* reg = [] {
     auto* r = new Registry<Penalty>("penalty");
-    r->add("l2", "||e||^2 (plain Chamfer; Table 6 row a)", {l2});
-    r->add("l1", "||e||_1 (the CVPR CCD; row b)", {l1});
-    r->add("welsch_leclerc", "1 - exp(-||e||^2 / 2) (row c)", {welsch_leclerc});
-    r->add("geman_mcclure", "||e||^2 / (||e||^2 + 1), the RCCD default (rows d-i)", {geman_mcclure});
-    r->add("barron", "Barron's general robust penalty, shape alpha and scale c", {barron});
-    r->add("cauchy", "log(1 + ||e||^2 / 2), Cauchy / Lorentzian (not in the paper)", {cauchy});
-    register_listing("penalty", [r] { return r->listing(); });
+    // The names and descriptions are the catalogue's (config/loss_options.cpp): one line there, one here.
+    r->add("l2", "", {l2});
+    r->add("l1", "", {l1});
+    r->add("welsch_leclerc", "", {welsch_leclerc});
+    r->add("geman_mcclure", "", {geman_mcclure});
+    r->add("barron", "", {barron});
+    r->add("cauchy", "", {cauchy});
+    r->add("truncated_l1", "", {truncated_l1});
     return r;
   }();
   return *reg;
@@ -67,16 +71,4 @@ torch::Tensor apply_penalty(const torch::Tensor& residual, const PenaltyOptions&
   return penalties().get(options.name).fn(residual, options);
 }
 
-}  // namespace motionlab::loss
-
-#include "loss/motion_loss.hpp"
-#include "loss/registries.hpp"
-#include "model/networks.hpp"
-
-namespace motionlab::loss {
-void ensure_registries() {
-  penalties();
-  loss_presets();
-  model::models();
-}
 }  // namespace motionlab::loss

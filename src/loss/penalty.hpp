@@ -1,5 +1,5 @@
 // Robust penalties rho(eps) on 3-D residuals, in a registry. Adding one is a function and one line in
-// penalties(); see the README section "Add a loss variant".
+// penalties(), and its line in the catalogue (config/loss_options.cpp); docs/extending.md has the diff.
 #pragma once
 
 #include <torch/types.h>
@@ -8,7 +8,7 @@
 #include <string>
 
 #include "core/registry.hpp"
-#include "loss/options.hpp"
+#include "config/loss_options.hpp"
 
 namespace motionlab::loss {
 

@@ -303,16 +303,11 @@ NetOutput MotionNetImpl::forward(const torch::Tensor& bev) {
 
 const Registry<ModelEntry>& models() {
   static const Registry<ModelEntry>* reg = [] {
-    auto* r = new Registry<ModelEntry>("model");
-    r->add("presegnet", "STPN_Seg + FG/BG head, single frame (stage 1 of WeakMotion-FB)",
-           {[](const ModelOptions& o) -> Network { return std::make_shared<PreSegNetImpl>(o); }, false});
-    r->add("weakmotionnet", "STPN + motion head + FG/BG head (WeakMotion-FB, WeakMotion-NG)",
-           {[](const ModelOptions& o) -> Network { return std::make_shared<WeakMotionNetImpl>(o); }, true});
-    r->add("selfmotionnet", "STPN + motion head (SelfMotion-NG)",
-           {[](const ModelOptions& o) -> Network { return std::make_shared<SelfMotionNetImpl>(o); }, true});
-    r->add("motionnet", "STPN + cell class, motion state and 20-step motion heads (fully supervised MotionNet)",
-           {[](const ModelOptions& o) -> Network { return std::make_shared<MotionNetImpl>(o); }, true});
-    register_listing("model", [r] { return r->listing(); });
+    auto* r = new Registry<ModelEntry>("model");  // names and descriptions: config/models.cpp
+    r->add("presegnet", "", {[](const ModelOptions& o) -> Network { return std::make_shared<PreSegNetImpl>(o); }, false});
+    r->add("weakmotionnet", "", {[](const ModelOptions& o) -> Network { return std::make_shared<WeakMotionNetImpl>(o); }, true});
+    r->add("selfmotionnet", "", {[](const ModelOptions& o) -> Network { return std::make_shared<SelfMotionNetImpl>(o); }, true});
+    r->add("motionnet", "", {[](const ModelOptions& o) -> Network { return std::make_shared<MotionNetImpl>(o); }, true});
     return r;
   }();
   return *reg;

@@ -59,6 +59,18 @@ void plan(const RunnerOptions& o, std::ostream& out) {
     out << line;
   }
   out << done << " of " << jobs.size() << " done\n";
+  // The caches the jobs read (their folder names carry the data hash), and whether each is built.
+  std::map<fs::path, std::pair<int, const config::DataConfig*>> caches;
+  for (const auto& j : jobs) {
+    const auto& d = j.experiment.config.data;
+    auto& c = caches[data::default_cache_dir(j.experiment.config.runtime.cache_dir, d)];
+    ++c.first, c.second = &d;
+  }
+  for (const auto& [dir, c] : caches) {
+    const auto& d = *c.second;
+    const bool ready = data::cache_ready(dir, data::data_config_hash(d, d.dataset, d.version));
+    out << "cache " << dir.string() << ": " << c.first << " job(s), " << (ready ? "built" : "to prepare") << "\n";
+  }
 }
 
 void status(const RunnerOptions& o, std::ostream& out) {

@@ -9,7 +9,7 @@
 #include <string>
 #include <vector>
 
-#include "core/config/experiment.hpp"
+#include "config/experiment.hpp"
 
 namespace motionlab::sweep {
 

@@ -15,7 +15,6 @@
 #include "data/sample_record.hpp"
 #include "train/distributed.hpp"
 #include "train/method.hpp"
-#include "train/trainer.hpp"
 
 namespace motionlab::train {
 

@@ -10,7 +10,7 @@
 #include <string>
 #include <vector>
 
-#include "core/config/experiment.hpp"
+#include "config/experiment.hpp"
 #include "data/bev_grid.hpp"
 #include "data/prepare.hpp"
 #include "model/networks.hpp"

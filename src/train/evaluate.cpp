@@ -8,7 +8,6 @@
 #include "eval/figure.hpp"
 #include "eval/metrics.hpp"
 #include "model/checkpoint.hpp"
-#include "train/trainer.hpp"
 
 namespace fs = std::filesystem;
 using nlohmann::json;

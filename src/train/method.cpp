@@ -4,9 +4,10 @@
 
 #include <chrono>
 
-#include "core/config/methods.hpp"
+#include "config/methods.hpp"
 #include "core/error.hpp"
 #include "core/strings.hpp"
+#include "loss/penalty.hpp"
 #include "train/supervision.hpp"
 
 namespace motionlab::train {
@@ -71,6 +72,18 @@ EvalOutput Method::eval_output(const Context&, const model::NetOutput& out, std:
   e.disp = out.disp[n].contiguous();
   if (out.fgbg.defined()) e.fgbg = out.fgbg[n].contiguous();
   return e;
+}
+
+void check_experiment(const config::ResolvedExperiment& exp) {
+  // The config has checked the penalty's name against the catalogue; this finds its implementation (a
+  // test keeps the two equal).
+  try {
+    (void)loss::penalties().get(exp.config.loss.shape.penalty.name);
+  } catch (const InputError& e) {
+    throw InputError(std::string("loss.penalty.name: ") + e.what());
+  }
+  (void)method(exp.config.method).network(exp.config);
+  (void)resolve_device(exp.config.runtime.device);
 }
 
 }  // namespace motionlab::train

@@ -1,7 +1,7 @@
 // A training method as a component: which points supervise its motion and static terms, how a batch is
 // built, its loss, the stages it runs before the motion network (PreSegNet), and what its network's outputs
 // mean to the evaluation. One file per method in src/train/methods/, registered by name in
-// src/train/methods/registry.cpp; its name, description and config traits are in core/config/methods.cpp.
+// src/train/methods/registry.cpp; its name, description and config traits are in config/methods.cpp.
 #pragma once
 
 #include <torch/types.h>
@@ -77,5 +77,9 @@ class Method {
 // The methods by name (the names of config::method_catalog()).
 const Method& method(const std::string& name);
 std::vector<std::string> method_names();
+
+// Checks, before any work, what needs the torch side: the penalty's implementation, a network the method
+// can train, the device; InputError naming the key otherwise. train_run calls it first.
+void check_experiment(const config::ResolvedExperiment& exp);
 
 }  // namespace motionlab::train

@@ -118,7 +118,7 @@ std::string zero_motion_warning(const loss::MotionLossOptions& loss, int epoch, 
   std::snprintf(len, sizeof len, "%.4f", it->second);
   std::string w = "motion epoch " + std::to_string(epoch) + ": the supervised points' predicted motion averages " + len +
                   " m per 0.5 s, the network sits at zero motion (it will score as the zero predictor unless it leaves)";
-  const bool bounded = loss.penalty.name != "l1" && loss.penalty.name != "l2";
+  const bool bounded = loss::penalty_catalog().get(loss.penalty.name).bounded(loss.penalty);
   if (bounded && loss.penalty_warmup_epochs == 0)
     w += "; a bounded penalty (" + loss.penalty.name +
          ") has almost no gradient for metre-long residuals there: loss.penalty_warmup_epochs: 2 starts on L1 "

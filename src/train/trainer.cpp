@@ -13,7 +13,6 @@
 #include "core/provenance.hpp"
 #include "core/threads.hpp"
 #include "core/torch_compat.hpp"
-#include "loss/registries.hpp"
 #include "model/checkpoint.hpp"
 #include "train/distributed.hpp"
 #include "train/evaluate.hpp"
@@ -23,18 +22,6 @@ namespace fs = std::filesystem;
 using nlohmann::json;
 
 namespace motionlab::train {
-
-void check_experiment(const config::ResolvedExperiment& exp) {
-  loss::ensure_registries();
-  // The penalty registry holds torch functions, so the config layer cannot check the name.
-  try {
-    (void)loss::penalties().get(exp.config.loss.shape.penalty.name);
-  } catch (const InputError& e) {
-    throw InputError(std::string("loss.penalty.name: ") + e.what());
-  }
-  (void)method(exp.config.method).network(exp.config);
-  (void)resolve_device(exp.config.runtime.device);
-}
 
 namespace {
 

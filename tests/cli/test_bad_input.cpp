@@ -84,11 +84,14 @@ class BadInput : public ::testing::Test {
     d.write("missing_base.yaml", "base: nowhere/else.yaml\n");
     d.write("bad_method.yaml", "base: " + tiny + "\nmethod: weakmotion_xx\n");
     d.write("bad_ground.yaml", "base: " + tiny + "\ndata: {ground: {distance: -1}}\n");
+    d.write("bad_penalty.yaml", "base: " + tiny + "\nloss:\n  penalty: {name: geman_mcclur}\n");
+    d.write("bad_model.yaml", "base: " + tiny + "\nmodel: {name: weakmotionet}\n");
     fs::create_directories(t / "a_folder.yaml");
     // Sweep specs.
     const std::string spec_base = "base: " + (t / "good.yaml").string() + "\n";
     d.write("spec_unknown_key.yaml", "name: s\n" + spec_base + "seeds: [0]\nsedes: [1]\n");
     d.write("spec_bad_axis.yaml", "name: s\n" + spec_base + "axes:\n  - grid: {train.epochz: [1, 2]}\n");
+    d.write("spec_bad_penalty.yaml", "name: s\n" + spec_base + "axes:\n  - grid: {loss.penalty.name: [l1, welsh_leclerc]}\n");
     d.write("spec_no_name.yaml", spec_base + "seeds: [0]\n");
     d.write("spec_axes_map.yaml", "name: s\n" + spec_base + "axes: {grid: {train.epochs: [1, 2]}}\n");
     d.write("spec_seeds.yaml", "name: s\n" + spec_base + "seeds: zero\n");
@@ -314,6 +317,10 @@ std::vector<Case> catalogue() {
       {"missing base", {"config", "show", "{T}/missing_base.yaml"}, 2, {"nowhere/else.yaml"}},
       {"unknown method", {"config", "show", "{T}/bad_method.yaml"}, 2, {"method", "weakmotion_xx"}},
       {"bad ground key", {"config", "show", "{T}/bad_ground.yaml"}, 2, {"data.ground.distance"}},
+      // Names from the torch-free catalogues, refused before any training with the closest name.
+      {"misspelled penalty", {"config", "show", "{T}/bad_penalty.yaml"}, 2,
+       {"bad_penalty.yaml:3", "loss.penalty.name", "did you mean 'geman_mcclure'?"}},
+      {"misspelled model", {"config", "show", "{T}/bad_model.yaml"}, 2, {"bad_model.yaml:2", "model.name", "did you mean 'weakmotionnet'?"}},
       {"override of the wrong type", {"config", "show", "{T}/good.yaml", "train.epochs=abc"}, 2, {"train.epochs", "abc"}},
       {"override of an unknown key", {"config", "show", "{T}/good.yaml", "train.epochz=3"}, 2, {"train.epochz"}},
       {"override without =", {"config", "show", "{T}/good.yaml", "train.epochs"}, 2, {"train.epochs"}},
@@ -321,6 +328,8 @@ std::vector<Case> catalogue() {
       {"missing sweep spec", {"sweep", "plan", "{T}/none.yaml"}, 2, {"none.yaml"}},
       {"sweep spec with an unknown key", {"sweep", "plan", "{T}/spec_unknown_key.yaml"}, 2, {"spec_unknown_key.yaml", "sedes"}},
       {"sweep axis over an unknown key", {"sweep", "plan", "{T}/spec_bad_axis.yaml"}, 2, {"spec_bad_axis.yaml", "train.epochz"}},
+      {"sweep axis over a misspelled penalty", {"sweep", "plan", "{T}/spec_bad_penalty.yaml"}, 2,
+       {"loss.penalty.name", "did you mean 'welsch_leclerc'?"}},
       {"sweep axes not a list", {"sweep", "plan", "{T}/spec_axes_map.yaml"}, 2, {"spec_axes_map.yaml", "axes"}},
       {"sweep seeds not a list", {"sweep", "plan", "{T}/spec_seeds.yaml"}, 2, {"spec_seeds.yaml", "seeds"}},
       {"sweep spec with a missing base", {"sweep", "run", "{T}/spec_missing_base.yaml"}, 2, {"nowhere.yaml"}},

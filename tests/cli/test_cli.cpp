@@ -1,6 +1,9 @@
 // The motionlab executable as a user runs it: help, version, list, config show, and bad input.
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <sstream>
+
 #include <cstring>
 
 #include <fstream>
@@ -51,6 +54,26 @@ TEST(Cli, ListPrintsRegistries) {
   const auto bad = run_motionlab({"list", "nonsense"});
   EXPECT_EQ(bad.exit_code, 2);
   EXPECT_EQ(bad.err_lines().size(), 1u);
+}
+
+// `data ground` takes the data.ground keys as its flags, from their one declaration: every key `config
+// keys` lists under data.ground has its flag (max_angle_deg -> --max-angle), and a flag takes what the key takes.
+TEST(Cli, DataGroundTakesEveryGroundKeyAsAFlag) {
+  const auto keys = run_motionlab({"config", "keys"});
+  ASSERT_EQ(keys.exit_code, 0) << keys.err;
+  const auto help = run_motionlab({"data", "ground", "--help"});
+  ASSERT_EQ(help.exit_code, 0) << help.err;
+  std::istringstream in(keys.out);
+  int n = 0;
+  for (std::string line; std::getline(in, line);) {
+    if (line.rfind("data.ground.", 0) != 0) continue;
+    std::string key = line.substr(12, line.find_first_of(" \t") - 12);
+    if (key.size() > 4 && key.compare(key.size() - 4, 4, "_deg") == 0) key.resize(key.size() - 4);
+    std::replace(key.begin(), key.end(), '_', '-');
+    EXPECT_NE(help.out.find("--" + key + " "), std::string::npos) << "--" << key << "\n" << help.out;
+    ++n;
+  }
+  EXPECT_GE(n, 17);
 }
 
 TEST(Cli, NoSubcommandIsUsageError) {

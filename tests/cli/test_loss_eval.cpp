@@ -52,6 +52,32 @@ TEST(CliLossEval, SegLossAndOptions) {
   EXPECT_EQ(jb["options"]["penalty"]["name"], "barron");
 }
 
+// The penalty added as docs/extending.md's worked example (truncated_l1, a bounded penalty with its own
+// parameter: three lines in two files and its function) is everywhere a penalty is: `motionlab list`,
+// `config keys`, `loss eval` with its parameter, and a sweep axis over it and its parameter.
+TEST(CliLossEval, ANewPenaltyAndItsParameterAreEverywhereAPenaltyIs) {
+  TempDir d;
+  EXPECT_NE(run_motionlab({"list", "penalty"}).out.find("truncated_l1"), std::string::npos);
+  EXPECT_NE(run_motionlab({"config", "keys"}).out.find("loss.penalty.truncation"), std::string::npos);
+  double loss[2];
+  for (int i = 0; i < 2; ++i) {
+    const auto out = d / ("t" + std::to_string(i) + ".json");
+    const auto r = run_motionlab({"loss", "eval", "--loss", "rccd_smooth", "--inputs", golden_dir(), "--out", out.string(),
+                                  "penalty.name=truncated_l1", "penalty.truncation=" + std::string(i ? "0.05" : "3")});
+    ASSERT_EQ(r.exit_code, 0) << r.err;
+    const auto j = nlohmann::json::parse(read_file(out));
+    EXPECT_EQ(j["options"]["penalty"]["name"], "truncated_l1");
+    loss[i] = j["loss"].get<double>();
+  }
+  EXPECT_LT(loss[1], loss[0]);  // a lower cap, a smaller loss
+  d.write("s.yaml", "name: trunc\nbase: " + (source_dir() / "experiments/tiny/selfmotion_ng.yaml").string() +
+                        "\nseeds: [0]\naxes:\n  - grid: {loss.penalty.name: [truncated_l1], loss.penalty.truncation: [2.0, 3.0]}\n");
+  const auto plan = run_motionlab({"sweep", "plan", (d / "s.yaml").string(), "--db", (d / "db.sqlite").string()});
+  ASSERT_EQ(plan.exit_code, 0) << plan.err;
+  EXPECT_NE(plan.out.find("trunc: 2 jobs"), std::string::npos) << plan.out;
+  EXPECT_NE(plan.out.find("loss.penalty.truncation=2"), std::string::npos) << plan.out;
+}
+
 TEST(CliLossEval, BadInputIsOneLineExitTwoNothingWritten) {
   TempDir d;
   d.write("partial/pc_current.npy", "not npy");
@@ -59,7 +85,7 @@ TEST(CliLossEval, BadInputIsOneLineExitTwoNothingWritten) {
       {{"--loss", "rccd_smoth", "--inputs", golden_dir()}, "unknown loss 'rccd_smoth' (did you mean 'rccd_smooth'?)"},
       {{"--loss", "rccd", "--inputs", golden_dir(), "epoch=0"}, "epoch: expected an integer in [1, 100000]"},
       {{"--loss", "rccd", "--inputs", golden_dir(), "penalty.nme=l1"}, "did you mean 'penalty.name'?"},
-      {{"--loss", "rccd", "--inputs", golden_dir(), "penalty.name=l3"}, "unknown penalty 'l3'"},
+      {{"--loss", "rccd", "--inputs", golden_dir(), "penalty.name=l3"}, "penalty.name: expected one of barron, cauchy"},
       {{"--loss", "rccd", "--inputs", (d / "nowhere").string()}, "--inputs must be a folder"},
       {{"--loss", "rccd", "--inputs", (d / "partial").string()}, "pc_current.npy: not a supported .npy file"},
   };

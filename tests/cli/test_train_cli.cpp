@@ -453,11 +453,14 @@ TEST(CliTrain, BadInputIsRefusedBeforeTraining) {
   r = run_motionlab(tiny_args(d, "selfmotion_ng", {"model.name=weakmotionnet"}));
   EXPECT_EQ(r.exit_code, 2);
   EXPECT_NE(r.err.find("trains selfmotionnet"), std::string::npos) << r.err;
-  // A penalty no registry knows: the config file and the key are named, nothing is written.
+  // A penalty the catalogue does not know: the config file, the override and the key are named with the
+  // closest name, before any training; nothing is written.
   r = run_motionlab(tiny_args(d, "selfmotion_ng", {"loss.penalty.name=cauchyy"}));
   EXPECT_EQ(r.exit_code, 2);
   EXPECT_EQ(r.err_lines().size(), 1u) << r.err;
-  EXPECT_NE(r.err.find(experiment("selfmotion_ng") + ": loss.penalty.name: unknown penalty 'cauchyy'"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find(experiment("selfmotion_ng") + ": override 'loss.penalty.name=cauchyy': loss.penalty.name: expected one of"),
+            std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("got 'cauchyy' (did you mean 'cauchy'?)"), std::string::npos) << r.err;
   EXPECT_FALSE(fs::exists(d / "runs"));
   // A cache with only the training split: the missing val split is named before training starts.
   auto p = run_motionlab({"data", "prepare", "--profile", "tiny", "--dataset", synth_fixture().string(), "--split", "train",

@@ -1,6 +1,6 @@
 // Experiment configs: YAML text -> the typed config (every key checked) -> run and group ids, and a
 // key=value override (the part after the first newline of the input's first line, when there is one).
-#include "core/config/experiment.hpp"
+#include "config/experiment.hpp"
 #include "core/config/node.hpp"
 #include "core/config/schema.hpp"
 #include "fuzz_util.hpp"

@@ -18,12 +18,9 @@ MAX_FILE_LINES = 500
 MAX_FUNCTION_LINES = 80
 FUNCTION_DIRS = ["src/train", "src/sweep", "src/report"]
 # Bottom first: each module may include the ones before it.
-LAYERS = ["core", "geometry", "data", "eval", "store", "report", "sweep", "model", "loss", "train", "cli"]
-# The configuration holds the ground and loss options (issue 43: a config layer above them removes these).
-KNOWN = {
-    ("src/core/config/experiment.hpp", "geometry"),
-    ("src/core/config/experiment.hpp", "loss"),
-}
+LAYERS = ["core", "geometry", "config", "data", "eval", "store", "report", "sweep", "model", "loss", "train", "cli"]
+# Upward includes still to remove, each with its file (none left).
+KNOWN = set()
 
 DEFINITION = re.compile(r"^[A-Za-z_].*\)\s*(const)?\s*(noexcept)?\s*(->\s*[\w:<>]+\s*)?\{\s*$")
 INCLUDE = re.compile(r'^\s*#\s*include\s+"([a-z_]+)/')

@@ -4,12 +4,12 @@
 #include <cmath>
 #include <set>
 
-#include "core/config/experiment.hpp"
-#include "core/config/reindex.hpp"
+#include "config/experiment.hpp"
+#include "config/reindex.hpp"
 #include "core/fs.hpp"
 #include "core/profiles.hpp"
 #include "data/bev_grid.hpp"
-#include "loss/options.hpp"
+#include "config/loss_options.hpp"
 #include "support/testing.hpp"
 
 using namespace motionlab;
@@ -45,7 +45,7 @@ TEST(ConfigChain, MergesBasesInOrderThenTheFile) {
   EXPECT_DOUBLE_EQ(c.data.annotation_ratio, 0.01);
   // loss: !replace drops common.yaml's phi: it returns to the default.
   EXPECT_EQ(c.loss.preset, "rccd");
-  EXPECT_DOUBLE_EQ(c.loss.phi, LossConfig{}.phi);
+  EXPECT_DOUBLE_EQ(c.loss.schedule.static_weight, LossConfig{}.schedule.static_weight);
   // Defaults fill whatever no file sets.
   EXPECT_EQ(c.data.num_frames, 5);
   EXPECT_EQ(c.train.milestones, (std::vector<int>{10, 20, 30, 40}));
@@ -137,8 +137,8 @@ TEST(ConfigLoss, ThePresetSuppliesTheOptionsAndExplicitKeysOverrideThem) {
   EXPECT_EQ(l2_past.config.loss.shape.penalty.name, "l2");  // the rest stays the preset's
   // The trainer's options: the shape with phi and the warmup of the config.
   const auto o = l2_past.config.loss.options();
-  EXPECT_EQ(o.static_weight, l2_past.config.loss.phi);
-  EXPECT_EQ(o.conf_warmup_epochs, l2_past.config.loss.conf_warmup_epochs);
+  EXPECT_EQ(o.static_weight, l2_past.config.loss.schedule.static_weight);
+  EXPECT_EQ(o.conf_warmup_epochs, l2_past.config.loss.schedule.conf_warmup_epochs);
   EXPECT_TRUE(o.past_term);
   // A key set in the file wins over the preset named by an override, too.
   TempDir d;

@@ -17,7 +17,7 @@
 
 #include "core/config/node.hpp"
 #include "core/config/schema.hpp"
-#include "core/config/experiment.hpp"
+#include "config/experiment.hpp"
 #include "core/config/yaml_guard.hpp"
 #include "core/fs.hpp"
 #include "core/strings.hpp"

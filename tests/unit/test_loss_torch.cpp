@@ -180,6 +180,12 @@ TEST(Penalties, DefinitionsAndBarronSpecialCases) {
   EXPECT_TRUE(same(pen("geman_mcclure"), s / (s + 1)));
   EXPECT_TRUE(same(pen("cauchy"), torch::log(0.5 * s + 1)));
   EXPECT_TRUE(same(pen("cauchy", 2.0), torch::log(0.5 * s / 4 + 1)));
+  // Truncated L1: L1 up to the cap (3 units of c by default), the cap beyond; its cap is an option.
+  EXPECT_TRUE(same(pen("truncated_l1"), torch::clamp_max(r.abs().sum(1), 3.0)));
+  EXPECT_GT((r.abs().sum(1) > 3.0).sum().item<int>(), 0);  // the residuals reach past the cap
+  PenaltyOptions capped;
+  capped.name = "truncated_l1", capped.scale = 0.5, capped.truncation = 1.5;
+  EXPECT_TRUE(same(apply_penalty(r, capped), torch::clamp_max(r.abs().sum(1) / 0.5, 1.5)));
   // Barron's family, up to the constant factors of its parameterisation.
   EXPECT_TRUE(same(pen("barron", 1.0, 2.0), 0.5 * pen("l2")));                  // L2
   EXPECT_TRUE(same(pen("barron", 1.0, 1.0), torch::sqrt(s + 1) - 1));           // Charbonnier

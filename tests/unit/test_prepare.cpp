@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include <functional>
+#include <type_traits>
 
 #include <cmath>
 
@@ -332,6 +333,53 @@ TEST(Prepare, CacheIsIncrementalChecksummedAndTiedToItsConfig) {
   }
   EXPECT_NE(test::input_error_of([&] { open_cache(d / "nothing", ""); }).find("run: motionlab data prepare"), std::string::npos);
   EXPECT_NE(test::input_error_of([&] { (void)idx.split("nope"); }).find("no samples for split 'nope'"), std::string::npos);
+}
+
+namespace {
+// Changes the field number `target` of an options struct (the order of its visit), whatever its type.
+struct Nudge {
+  int target, index = 0;
+  std::string key;
+  template <class T>
+  Nudge& operator()(const char* name, T& v, const config::Rule& = config::Rule()) {
+    if (index++ != target) return *this;
+    key = name;
+    if constexpr (std::is_same_v<T, bool>) v = !v;
+    else if constexpr (std::is_arithmetic_v<T>) v = T(v + 1);
+    else if constexpr (std::is_same_v<T, std::string>) v += "x";
+    else v[0] -= 1;  // a list of numbers
+    return *this;
+  }
+};
+}  // namespace
+
+// The cache key takes the ground options from their one declaration: each key moves it (so a new option
+// cannot reuse another option's cache), and the options of cache format 1 keep their names and form, so
+// the caches built before the options had one declaration stay valid.
+TEST(Prepare, EveryGroundOptionIsInTheCacheKeyAndTheFirstFormatStays) {
+  const geometry::GroundOptions base;
+  EXPECT_EQ(ground_cache_json(base).dump(),
+            R"({"candidate_max_z":-1.0,"close":1.0,"crop":false,"distance":0.4,"iterations":2000,"max_angle_deg":10.0,)"
+            R"("method":"ransac","refit":3,"x_range":[-32.0,32.0],"y_range":[-32.0,32.0],"z_range":[-3.0,2.0],)"
+            R"("zone_distance":0.125,"zone_max_elevation":0.6,"zone_max_tilt_deg":30.0,"zone_min_points":10,"zone_seed":0.3})");
+  const auto keys = config::list_keys<geometry::GroundOptions>();
+  ASSERT_GE(keys.size(), 17u);
+  config::DataConfig d;
+  const auto root = test::synth_fixture();
+  const std::string h0 = data_config_hash(d, root, "v1.0-synth");
+  for (int i = 0; i < int(keys.size()); ++i) {
+    geometry::GroundOptions g;
+    Nudge n{i};
+    g.visit(n);
+    EXPECT_NE(ground_cache_json(g), ground_cache_json(base)) << n.key;
+    d.ground = g;
+    EXPECT_NE(data_config_hash(d, root, "v1.0-synth"), h0) << n.key;
+  }
+  // A key declared after format 1 (max_candidates) is in the key only off its default.
+  EXPECT_FALSE(ground_cache_json(base).contains("max_candidates"));
+  geometry::GroundOptions thin;
+  thin.max_candidates = 4096;
+  EXPECT_EQ(ground_cache_json(thin)["max_candidates"], 4096);
 }
 
 TEST(Prepare, BadPointFileIsNamedAndLeavesNoEntry) {

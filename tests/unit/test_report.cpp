@@ -9,7 +9,7 @@
 #include <map>
 #include <set>
 
-#include "core/config/experiment.hpp"
+#include "config/experiment.hpp"
 #include "core/error.hpp"
 #include "core/fs.hpp"
 #include "report/claims.hpp"

@@ -5,8 +5,11 @@
 
 #include <cmath>
 
-#include "core/config/experiment.hpp"
-#include "core/config/methods.hpp"
+#include "config/experiment.hpp"
+#include "config/methods.hpp"
+#include "config/models.hpp"
+#include "loss/penalty.hpp"
+#include "model/networks.hpp"
 #include "data/labels.hpp"
 #include "train/method.hpp"
 #include "train/stage.hpp"
@@ -28,6 +31,33 @@ TEST(MethodRegistry, TheCatalogueAndTheImplementationsHoldTheSameMethods) {
   }
   EXPECT_FALSE(config::method_has_presegnet_stage("no_such_method"));
   EXPECT_THROW((void)method("no_such_method"), InputError);
+}
+
+// Penalties and networks the same way: the names a config may give (checked torch-free) are the names
+// that have an implementation, and back; the zero-motion warning reads each penalty's `bounded`.
+TEST(MethodRegistry, ThePenaltyAndModelCataloguesHoldTheirImplementations) {
+  EXPECT_EQ(loss::penalty_catalog().names(), loss::penalties().names());
+  EXPECT_EQ(config::model_catalog().names(), model::models().names());
+  ASSERT_GE(loss::penalty_catalog().names().size(), 6u);
+  ASSERT_GE(config::model_catalog().names().size(), 4u);
+  const auto bounded = [](const std::string& name, double alpha) {
+    loss::PenaltyOptions o;
+    o.name = name, o.alpha = alpha;
+    return loss::penalty_catalog().get(name).bounded(o);
+  };
+  EXPECT_FALSE(bounded("l1", -2));
+  EXPECT_FALSE(bounded("l2", -2));
+  EXPECT_TRUE(bounded("geman_mcclure", -2));
+  EXPECT_TRUE(bounded("welsch_leclerc", -2));
+  EXPECT_TRUE(bounded("barron", -2));   // Geman-McClure's shape
+  EXPECT_FALSE(bounded("barron", 1));   // Charbonnier
+  EXPECT_FALSE(bounded("cauchy", -2));  // log(1 + s / 2) grows without bound
+  // The warning names the L1 start for a bounded penalty only.
+  loss::MotionLossOptions o;
+  const train::Terms stuck{{"motion_length", 0.001}};
+  EXPECT_NE(train::zero_motion_warning(o, 3, stuck).find("penalty_warmup_epochs: 2"), std::string::npos);
+  o.penalty.name = "cauchy";
+  EXPECT_EQ(train::zero_motion_warning(o, 3, stuck).find("penalty_warmup_epochs"), std::string::npos);
 }
 
 TEST(MethodRegistry, EachMethodTrainsItsNetworksAndRefusesOthers) {

@@ -298,7 +298,13 @@ class RuleChecker {
         RuleChecker sub(prefix_);
         Rule element = r;
         element.size.reset();
+        element.increasing = false;
         sub(key, e, element);
+      }
+      if constexpr (std::is_arithmetic_v<typename T::value_type>) {
+        if (r.increasing)
+          for (std::size_t i = 1; i < value.size(); ++i)
+            if (!(value[i - 1] < value[i])) throw ConfigError(full + ": expected strictly increasing values");
       }
     } else if constexpr (std::is_arithmetic_v<T> && !std::is_same_v<T, bool>) {
       const double d = static_cast<double>(value);

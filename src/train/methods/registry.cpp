@@ -1,8 +1,8 @@
 // The methods by name. A new method: its file in this folder, its factory in methods.hpp, one line here and
-// its catalogue entry (name, description, networks) in core/config/methods.cpp.
+// its catalogue entry (name, description, networks) in config/methods.cpp.
 #include <map>
 
-#include "core/config/methods.hpp"
+#include "config/methods.hpp"
 #include "core/error.hpp"
 #include "train/methods/methods.hpp"
 
