@@ -87,6 +87,7 @@ int run_cli(const std::vector<std::string>& args) {
   add_eval_command(app, action);
   add_train_command(app, action);
   add_sweep_commands(app, action);
+  add_results_command(app, action);
 
   try {
     std::vector<std::string> rev(args.rbegin(), args.rend() - 1);

@@ -28,5 +28,6 @@ void add_eval_command(CLI::App& app, Action& action);
 void add_eval_run_options(CLI::App& eval, Action& action);
 void add_train_command(CLI::App& app, Action& action);
 void add_sweep_commands(CLI::App& app, Action& action);
+void add_results_command(CLI::App& app, Action& action);
 
 }  // namespace motionlab::cli

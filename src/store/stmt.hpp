@@ -61,6 +61,12 @@ class Stmt {
   }
   double real(int c) const { return sqlite3_column_double(s_, c); }
   int integer(int c) const { return sqlite3_column_int(s_, c); }
+  long long integer64(int c) const { return sqlite3_column_int64(s_, c); }
+  int columns() const { return sqlite3_column_count(s_); }
+  std::string column_name(int c) const { return sqlite3_column_name(s_, c); }
+  bool is_null(int c) const { return sqlite3_column_type(s_, c) == SQLITE_NULL; }
+  bool is_integer(int c) const { return sqlite3_column_type(s_, c) == SQLITE_INTEGER; }
+  bool is_real(int c) const { return sqlite3_column_type(s_, c) == SQLITE_FLOAT; }
 
  private:
   sqlite3* db_;

@@ -6,6 +6,7 @@
 
 #include <filesystem>
 #include <functional>
+#include <iosfwd>
 #include <nlohmann/json.hpp>
 #include <optional>
 #include <string>
@@ -91,10 +92,17 @@ class Store {
   // `sweep run --until-decided`.
   void set_sweep_spec(const std::string& name, const nlohmann::json& spec);
   std::vector<std::string> sweeps();
+  // The view `results_wide` (one row per sweep, run and split; the config keys that vary between the runs
+  // and every metric as columns; docs/results.md), written anew; import_run calls it.
+  void refresh_results_view();
+  // That view's rows as CSV (a header line) or JSON lines, of one sweep and one split when named; the row count.
+  std::size_t export_results(std::ostream& out, const std::string& format, const std::string& sweep = "",
+                             const std::string& split = "");
   sqlite3* handle() { return db_; }
 
  private:
   void exec(const std::string& sql);
+  std::vector<std::string> varying_config_keys();
   void migrate();
   sqlite3* db_ = nullptr;
   std::filesystem::path path_;

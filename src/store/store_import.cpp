@@ -113,7 +113,7 @@ void Store::import_run(const std::string& run_id, const fs::path& dir) {
         .bind(5, prov.value("git_sha", "")).bind(6, prov.value("git_dirty", false) ? 1 : 0)
         .bind(7, prov.value("git_diff_sha256", "")).bind(8, prov.value("libtorch", "")).bind(9, precision)
         .bind(10, prov.value("host", "")).bind(11, metrics.value("data_hash", "")).bind(12, prov.dump()).bind(13, threads).step();
-  });
+  });  refresh_results_view();
 }
 
 std::string result_version(const json& provenance) {

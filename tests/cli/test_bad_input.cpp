@@ -337,6 +337,8 @@ std::vector<Case> catalogue() {
       // Results databases and reports.
       {"report of a sweep that does not exist", {"report", "--sweep", "nope"}, 2, {"motionlab.sqlite", "nope"}},
       {"report without a database", {"report", "--db", "{T}/none.sqlite"}, 2, {"none.sqlite"}},
+      {"results export without a database", {"results", "export", "--db", "{T}/none.sqlite"}, 2, {"none.sqlite", "no results database"}},
+      {"results export of an unknown format", {"results", "export", "--format", "xml"}, 2, {"--format", "xml"}},
       {"report of a newer schema", {"report", "--db", "{T}/newer.sqlite"}, 2, {"newer.sqlite", "schema"}},
       {"report of a file that is not SQLite", {"report", "--db", "{T}/garbage.sqlite"}, 2, {"garbage.sqlite"}},
       {"report in an unknown format", {"report", "--sweep", "recorded", "--format", "pdf"}, 2, {"--format", "pdf"}},

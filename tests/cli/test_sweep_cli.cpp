@@ -15,6 +15,7 @@
 #include <nlohmann/json.hpp>
 
 #include "core/fs.hpp"
+#include "core/strings.hpp"
 #include "store/store.hpp"
 #include "support/testing.hpp"
 
@@ -98,6 +99,22 @@ TEST(CliSweep, PlanRunSkipAndReport) {
   EXPECT_NE(md.find("0.5240"), std::string::npos);  // the paper's number beside ours
   EXPECT_TRUE(fs::exists(d / "report/tiny.html"));
   EXPECT_TRUE(fs::exists(d / "report/tiny.tex"));
+  // The same runs as one table (docs/results.md): a header, one line per run and split, the row labels and
+  // the metrics as columns.
+  const auto csv = run_motionlab({"results", "export", "--db", (d / "r.sqlite").string(), "--sweep", "tiny", "--split", "test"});
+  ASSERT_EQ(csv.exit_code, 0) << csv.err;
+  const auto lines = [](const std::string& text) {
+    std::size_t n = 0;
+    for (const auto& l : split(text, '\n')) n += !l.empty();
+    return n;
+  };
+  EXPECT_EQ(lines(csv.out), 4u) << csv.out;
+  EXPECT_EQ(csv.out.rfind("sweep,row,label,seed,run_id,state,version,split,", 0), 0u) << csv.out;
+  EXPECT_NE(csv.out.find(",slow.mean,"), std::string::npos) << csv.out;
+  EXPECT_NE(csv.out.find("\ntiny,0,(a) Chamfer-L2,"), std::string::npos) << csv.out;
+  const auto jl = run_motionlab({"results", "export", "--db", (d / "r.sqlite").string(), "--format", "jsonl", "--out", (d / "r.jsonl").string()});
+  ASSERT_EQ(jl.exit_code, 0) << jl.err;
+  EXPECT_EQ(lines(read_file(d / "r.jsonl")), 3u * 2u);  // 3 runs x (val, test)
   // A finished run re-scored in its folder (as `eval RUN_DIR` does) reaches the store on `collect`; with
   // no SLURM submission, collect does not ask squeue.
   const fs::path one = fs::directory_iterator(d / "runs")->path();

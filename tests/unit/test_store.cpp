@@ -9,6 +9,7 @@
 #include <cstdlib>
 #include <map>
 #include <set>
+#include <sstream>
 
 #include "config/experiment.hpp"
 #include "core/error.hpp"
@@ -203,3 +204,62 @@ TEST(Store, ResultsOfTwoCodeVersionsAreBothKeptAndCompared) {
   EXPECT_NE(test::input_error_of([&] { report::compare_versions(db, "s", "AB"); }).find("expected OLD..NEW"), std::string::npos);
 }
 
+
+// The wide view for analysis tools: one row per sweep, run and split, the config keys that differ between
+// runs as columns (a key left at its default is absent from the canonical config: NULL), every metric a
+// column, and the same rows through export_results as CSV and JSON lines. Plain SQL: a connection without
+// motionlab's functions (as pandas opens the file) reads it.
+TEST(Store, TheResultsViewHasOneRowPerRunAndSplitWithItsAxesAndMetrics) {
+  test::TempDir d;
+  const fs::path db = d / "r.sqlite";
+  store::Store a(db);
+  a.upsert_sweep("s", nlohmann::json{{"name", "s"}});
+  const nlohmann::json c0 = {{"method", "weakmotion_fb"}, {"loss", {{"phi", 0.005}}}, {"seed", 0}, {"train", {{"milestones", {1, 2}}}}};
+  nlohmann::json c1 = c0;
+  c1["loss"]["phi"] = 0.02, c1["loss"]["penalty_warmup_epochs"] = 2, c1["seed"] = 1;
+  a.add_sweep_run("s", "runA", "gA", 0, "paper", 0, c0);
+  a.add_sweep_run("s", "runB", "gB", 1, "L1, start", 1, c1);
+  a.add_sweep_run("s", "runC", "gC", 2, "pending row", 0, c1);  // never finished: no row
+  for (const auto& [id, slow] : {std::pair<std::string, double>{"runA", 0.5}, {"runB", 0.25}}) {
+    d.write(id + "/metrics.json", R"({"split": "test", "static": {"count": 5, "mean": 0.1, "median": 0.0},
+      "slow": {"count": 2, "mean": )" + std::to_string(slow) + R"(, "median": 0.4}, "fast": {"count": 1, "mean": 2.0, "median": 2.0},
+      "val": {"static": {"count": 1, "mean": 0.2, "median": 0.2}}})");
+    d.write(id + "/status.json", R"({"state": "done"})");
+    a.import_run(id, d / id);
+  }
+  sqlite3* raw = nullptr;
+  ASSERT_EQ(sqlite3_open_v2(db.c_str(), &raw, SQLITE_OPEN_READONLY, nullptr), SQLITE_OK);
+  sqlite3_stmt* s = nullptr;
+  ASSERT_EQ(sqlite3_prepare_v2(raw, R"(SELECT run_id, split, label, "loss.phi", "loss.penalty_warmup_epochs", "slow.mean", "static.mean"
+                                      FROM results_wide ORDER BY run_id, split)", -1, &s, nullptr), SQLITE_OK)
+      << sqlite3_errmsg(raw);
+  std::vector<std::string> rows;
+  while (sqlite3_step(s) == SQLITE_ROW) {
+    std::string r;
+    for (int c = 0; c < 7; ++c) {
+      const auto* t = sqlite3_column_text(s, c);
+      r += (c ? "|" : "") + std::string(t ? reinterpret_cast<const char*>(t) : "NULL");
+    }
+    rows.push_back(r);
+  }
+  sqlite3_finalize(s);
+  sqlite3_close(raw);
+  EXPECT_EQ(rows, (std::vector<std::string>{"runA|test|paper|0.005|NULL|0.5|0.1", "runA|val|paper|0.005|NULL|NULL|0.2",
+                                             "runB|test|L1, start|0.02|2|0.25|0.1", "runB|val|L1, start|0.02|2|NULL|0.2"}));
+  // Keys equal in every run (method, train.milestones) are no columns.
+  std::ostringstream csv, jsonl;
+  EXPECT_EQ(a.export_results(csv, "csv", "s", "test"), 2u);
+  std::istringstream lines(csv.str());
+  std::string header, first, second;
+  std::getline(lines, header), std::getline(lines, first), std::getline(lines, second);
+  EXPECT_EQ(header.rfind("sweep,row,label,seed,run_id,state,version,split,loss.penalty_warmup_epochs,loss.phi,", 0), 0u) << header;
+  EXPECT_EQ(header.find("method"), std::string::npos) << header;
+  EXPECT_NE(second.find(",\"L1, start\",1,runB,done,"), std::string::npos) << second;  // a comma in a label is quoted
+  EXPECT_EQ(a.export_results(jsonl, "jsonl", "", "val"), 2u);
+  const auto j = nlohmann::json::parse(jsonl.str().substr(0, jsonl.str().find('\n')));
+  EXPECT_EQ(j["run_id"], "runA");
+  EXPECT_TRUE(j["loss.penalty_warmup_epochs"].is_null());
+  EXPECT_DOUBLE_EQ(j["static.mean"].get<double>(), 0.2);
+  EXPECT_NE(test::input_error_of([&] { a.export_results(csv, "csv", "nope"); }).find("no sweep 'nope' (sweeps: s)"), std::string::npos);
+  EXPECT_NE(test::input_error_of([&] { a.export_results(csv, "xml"); }).find("csv or jsonl"), std::string::npos);
+}

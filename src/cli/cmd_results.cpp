@@ -1,0 +1,47 @@
+// `motionlab results export`: the store's results as one table (docs/results.md) for users without SQL:
+// CSV with a header line, or JSON lines; one row per sweep, run and split.
+#include <CLI/CLI.hpp>
+
+#include <iostream>
+#include <sstream>
+
+#include "cli/cli.hpp"
+#include "core/error.hpp"
+#include "core/fs.hpp"
+#include "store/store.hpp"
+
+namespace motionlab::cli {
+
+struct ResultsExportOptions {
+  std::string db = "results/motionlab.sqlite", format = "csv", sweep, split, out;
+};
+
+int run_results_export(const ResultsExportOptions& o) {
+  if (!std::filesystem::exists(o.db)) throw InputError(o.db + ": no results database");  // never creates one
+  if (!o.out.empty()) check_output_file(o.out, "--out");
+  store::Store db(o.db);
+  std::ostringstream text;
+  const std::size_t rows = db.export_results(text, o.format, o.sweep, o.split);
+  if (o.out.empty()) {
+    std::cout << text.str();
+  } else {
+    write_file_atomic(o.out, text.str());  // whole or not at all
+    std::cerr << o.out << ": " << rows << " rows\n";
+  }
+  return 0;
+}
+
+void add_results_command(CLI::App& app, Action& action) {
+  auto* r = app.add_subcommand("results", "The results store as a table: one row per sweep, run and split");
+  r->require_subcommand(1);
+  auto o = std::make_shared<ResultsExportOptions>();
+  auto* e = r->add_subcommand("export", "Every finished run's config axes and metrics as CSV or JSON lines (docs/results.md)");
+  e->add_option("--format", o->format, "csv or jsonl")->capture_default_str()->check(CLI::IsMember({"csv", "jsonl"}));
+  e->add_option("--sweep", o->sweep, "Only this sweep");
+  e->add_option("--split", o->split, "Only this split (val, test)")->check(CLI::IsMember({"val", "test"}));
+  e->add_option("--out", o->out, "File to write (default: standard output)");
+  e->add_option("--db", o->db, "Results database")->capture_default_str();
+  e->callback([&action, o] { action = [o] { return run_results_export(*o); }; });
+}
+
+}  // namespace motionlab::cli

@@ -1,0 +1,158 @@
+// The store's wide view for analysis tools (`results`): one row per sweep, run and split, the config keys
+// that vary between the store's runs and every metric as columns. SQLite cannot pivot by itself, so the
+// view is written anew from the store's contents after every import (and by `results export`); it uses no
+// function of motionlab's own, so pandas, R and the sqlite3 shell read it as it is.
+#include <algorithm>
+#include <map>
+#include <ostream>
+#include <set>
+
+#include "core/error.hpp"
+#include "core/strings.hpp"
+#include "store/stmt.hpp"
+#include "store/store.hpp"
+
+namespace motionlab::store {
+
+using detail::Stmt;
+using nlohmann::json;
+
+namespace {
+
+std::string quote_id(const std::string& s) {
+  std::string out = "\"";
+  for (char c : s) out += c == '"' ? std::string("\"\"") : std::string(1, c);
+  return out + "\"";
+}
+
+std::string quote_text(const std::string& s) {
+  std::string out = "'";
+  for (char c : s) out += c == '\'' ? std::string("''") : std::string(1, c);
+  return out + "'";
+}
+
+// Dotted key -> value of every leaf of a canonical config (lists are one value).
+void flatten(const json& j, const std::string& prefix, std::map<std::string, std::string>& out) {
+  for (const auto& [k, v] : j.items()) {
+    const std::string key = prefix.empty() ? k : prefix + "." + k;
+    if (v.is_object()) flatten(v, key, out);
+    else out[key] = v.dump();
+  }
+}
+
+}  // namespace
+
+std::vector<std::string> Store::varying_config_keys() {
+  std::vector<std::map<std::string, std::string>> configs;
+  Stmt s(db_, "SELECT config_json FROM runs WHERE run_id IN (SELECT run_id FROM metrics)");
+  while (s.step()) {
+    configs.emplace_back();
+    try {
+      flatten(json::parse(s.text(0)), "", configs.back());
+    } catch (const json::exception&) {
+      configs.pop_back();  // a config the store did not write: left out of the columns
+    }
+  }
+  std::map<std::string, std::set<std::string>> values;
+  for (const auto& c : configs)
+    for (const auto& [k, v] : c) values[k].insert(v);
+  std::vector<std::string> keys;
+  for (const auto& [k, vals] : values) {
+    if (k == "seed") continue;  // a column of its own
+    std::size_t present = 0;
+    for (const auto& c : configs) present += c.count(k);
+    if (vals.size() > 1 || present < configs.size()) keys.push_back(k);  // absent somewhere: at its default there
+  }
+  return keys;
+}
+
+void Store::refresh_results_view() {
+  std::vector<std::string> metrics;
+  {
+    Stmt s(db_, "SELECT DISTINCT name FROM metrics ORDER BY name");
+    while (s.step()) metrics.push_back(s.text(0));
+  }
+  const auto keys = varying_config_keys();
+  std::string sql =
+      "CREATE VIEW results_wide AS SELECT sr.sweep AS sweep, sr.row AS row, sr.label AS label, sr.seed AS seed, "
+      "r.run_id AS run_id, r.state AS state, m.version AS version, m.split AS split";
+  std::set<std::string> taken = {"sweep", "row", "label", "seed", "run_id", "state", "version", "split"};
+  for (const auto& k : keys) {
+    if (!taken.insert(k).second) continue;
+    sql += ", json_extract(r.config_json, " + quote_text("$." + k) + ") AS " + quote_id(k);
+  }
+  for (const auto& name : metrics) {
+    if (!taken.insert(name).second) continue;
+    sql += ", MAX(CASE WHEN m.name = " + quote_text(name) + " THEN m.value END) AS " + quote_id(name);
+  }
+  sql += " FROM sweep_runs sr JOIN runs r ON r.run_id = sr.run_id JOIN metrics m ON m.run_id = r.run_id AND m.version = r.version"
+         " GROUP BY sr.sweep, r.run_id, m.split";
+  transaction([&] {
+    exec("DROP VIEW IF EXISTS results_wide");
+    exec(sql);
+  });
+}
+
+namespace {
+
+std::string csv_field(const std::string& v) {
+  if (v.find_first_of(",\"\n\r") == std::string::npos) return v;
+  std::string out = "\"";
+  for (char c : v) out += c == '"' ? std::string("\"\"") : std::string(1, c);
+  return out + "\"";
+}
+
+}  // namespace
+
+std::size_t Store::export_results(std::ostream& out, const std::string& format, const std::string& sweep,
+                                  const std::string& split) {
+  if (format != "csv" && format != "jsonl") throw InputError("--format: expected csv or jsonl, got '" + format + "'");
+  if (!sweep.empty() && !find_sweep_spec(sweep)) {
+    const auto names = sweeps();
+    throw InputError(path_.string() + ": no sweep '" + sweep + "'" +
+                     (names.empty() ? std::string(" (no sweeps recorded yet)") : " (sweeps: " + join(names, ", ") + ")"));
+  }
+  refresh_results_view();
+  Stmt s(db_, "SELECT * FROM results_wide WHERE (?1 = '' OR sweep = ?1) AND (?2 = '' OR split = ?2) ORDER BY sweep, row, seed, split");
+  s.bind(1, sweep).bind(2, split);
+  std::vector<std::string> names;
+  std::size_t rows = 0;
+  while (s.step()) {
+    const int n = s.columns();
+    if (names.empty()) {
+      for (int c = 0; c < n; ++c) names.push_back(s.column_name(c));
+      if (format == "csv") {
+        for (int c = 0; c < n; ++c) out << (c ? "," : "") << csv_field(names[std::size_t(c)]);
+        out << "\n";
+      }
+    }
+    if (format == "csv") {
+      for (int c = 0; c < n; ++c) out << (c ? "," : "") << (s.is_null(c) ? std::string() : csv_field(s.text(c)));
+      out << "\n";
+    } else {
+      json row = json::object();
+      for (int c = 0; c < n; ++c) {
+        const std::string& key = names[std::size_t(c)];
+        if (s.is_null(c)) row[key] = nullptr;
+        else if (s.is_integer(c)) row[key] = s.integer64(c);
+        else if (s.is_real(c)) row[key] = s.real(c);
+        else {
+          // json_extract returns a list (a config key like train.milestones) as its JSON text.
+          const std::string t = s.text(c);
+          row[key] = t;
+          if (!t.empty() && t.front() == '[') {
+            try {
+              row[key] = json::parse(t);
+            } catch (const json::exception&) {
+            }
+          }
+        }
+      }
+      out << row.dump() << "\n";
+    }
+    ++rows;
+  }
+  return rows;
+}
+
+}  // namespace motionlab::store
