@@ -2,8 +2,10 @@
 
 namespace motionlab::config {
 
-const Registry<MethodTraits>& method_catalog() {
-  static const Registry<MethodTraits>* reg = [] {
+namespace {
+
+Registry<MethodTraits>& catalog() {
+  static Registry<MethodTraits>* reg = [] {
     auto* r = new Registry<MethodTraits>("method");
     r->add("weakmotion_fb",
            "WeakMotion-FB: PreSegNet FG masks (GT masks at 100%) supervise RCCD; FG/BG head (selfmotionnet: without it)",
@@ -22,6 +24,14 @@ const Registry<MethodTraits>& method_catalog() {
     return r;
   }();
   return *reg;
+}
+
+}  // namespace
+
+const Registry<MethodTraits>& method_catalog() { return catalog(); }
+
+void add_method_to_catalog(const std::string& name, const std::string& description, const MethodTraits& traits) {
+  catalog().add(name, description, traits);
 }
 
 }  // namespace motionlab::config

@@ -17,5 +17,8 @@ struct MethodTraits {
   bool presegnet_stage = false;       // reads train.stage1_* and train.presegnet_bn_train_mode
 };
 const Registry<MethodTraits>& method_catalog();
+// A method added from outside the tree (train::register_method): its catalogue entry. logic_error for a
+// name in use.
+void add_method_to_catalog(const std::string& name, const std::string& description, const MethodTraits& traits);
 
 }  // namespace motionlab::config

@@ -18,6 +18,7 @@
 #include "loss/motion_loss.hpp"
 #include "loss/seg_loss.hpp"
 #include "model/networks.hpp"
+#include "config/methods.hpp"
 #include "train/context.hpp"
 #include "train/sample.hpp"
 
@@ -77,6 +78,11 @@ class Method {
 // The methods by name (the names of config::method_catalog()).
 const Method& method(const std::string& name);
 std::vector<std::string> method_names();
+// Adds a method from outside the tree (a program that links motionlab_lib), before any training starts:
+// its catalogue entry (what `method:` is checked against, `motionlab list method`) and its implementation,
+// under one name. logic_error for a name in use.
+void register_method(const std::string& name, const std::string& description, const config::MethodTraits& traits,
+                     std::shared_ptr<const Method> implementation);
 
 // Checks, before any work, what needs the torch side: the penalty's implementation, a network the method
 // can train, the device; InputError naming the key otherwise. train_run calls it first.

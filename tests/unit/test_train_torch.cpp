@@ -11,12 +11,16 @@
 #include "loss/penalty.hpp"
 #include "model/networks.hpp"
 #include "data/labels.hpp"
+#include "support/testing.hpp"
 #include "train/method.hpp"
+#include "train/methods/methods.hpp"
+#include "train/trainer.hpp"
 #include "train/stage.hpp"
 #include "train/supervision.hpp"
 
 using namespace motionlab;
 using train::method;
+namespace fs = std::filesystem;
 
 // config::identify() leaves the PreSegNet schedule out of the run id of methods without that stage, and the
 // config's method choices come from the catalogue: every catalogue name has an implementation and back.
@@ -264,4 +268,45 @@ TEST(ZeroMotionWarning, WarnsForANetworkAtZeroMotionAndNamesTheCureWhereThereIsO
   const std::string l1 = train::zero_motion_warning(o, 3, stuck);
   EXPECT_FALSE(l1.empty());
   EXPECT_EQ(l1.find("penalty_warmup_epochs"), std::string::npos) << l1;
+}
+
+namespace {
+// The throwaway method of the extension test: WeakMotion-NG's points at half the motion weight.
+class HalfWeightNonGround : public train::methods::NonGround {
+ public:
+  double motion_weight(const train::Context&) const override { return 0.5; }
+};
+}  // namespace
+
+// A method added from outside the tree (docs/extending.md, "What a change touches"): register_method puts it
+// in the catalogue the config checks and beside the built-in implementations, so a config names it, its run
+// id is its own, `check_experiment` passes, and it trains and is evaluated through the same run folder as a
+// built-in method.
+TEST(MethodRegistry, AMethodRegisteredFromOutsideTheTreeTrainsLikeABuiltInOne) {
+  const config::MethodTraits traits{{"selfmotionnet"}, false};
+  train::register_method("throwaway_ng", "a test's method: non-ground points at half the motion weight", traits,
+                         std::make_shared<HalfWeightNonGround>());
+  EXPECT_THROW(train::register_method("throwaway_ng", "again", traits, std::make_shared<HalfWeightNonGround>()), std::logic_error);
+  EXPECT_EQ(config::method_catalog().names(), train::method_names());
+  test::TempDir d;
+  ASSERT_EQ(test::prepare_tiny_cache(d / "cache").exit_code, 0);
+  const auto base = test::source_dir() / "experiments/tiny/selfmotion_ng.yaml";
+  const std::vector<std::string> where{"data.dataset=" + test::synth_fixture().string(), "runtime.cache_dir=" + (d / "cache").string(),
+                                       "runtime.runs_dir=" + (d / "runs").string(), "runtime.threads=2", "train.epochs=1"};
+  auto args = where;
+  args.push_back("method=throwaway_ng");
+  const auto exp = config::resolve_experiment(base, args);
+  EXPECT_EQ(exp.config.method, "throwaway_ng");
+  EXPECT_NE(exp.run_id, config::resolve_experiment(base, where).run_id);
+  EXPECT_NO_THROW(train::check_experiment(exp));
+  train::TrainOptions o;
+  o.progress = false;
+  const auto r = train::train_run(exp, o);
+  EXPECT_EQ(r.state, "done");
+  EXPECT_TRUE(r.metrics.contains("slow")) << r.metrics.dump();
+  EXPECT_TRUE(fs::exists(d / "runs" / exp.run_id / "metrics.json"));
+  // A misspelling of it is refused by the config layer with the closest name.
+  args.back() = "method=throwaway_nq";
+  EXPECT_NE(test::input_error_of([&] { (void)config::resolve_experiment(base, args); }).find("did you mean 'throwaway_ng'?"),
+            std::string::npos);
 }

@@ -10,8 +10,8 @@ namespace motionlab::train {
 
 namespace {
 
-const std::map<std::string, std::shared_ptr<const Method>>& implementations() {
-  static const auto* impl = new std::map<std::string, std::shared_ptr<const Method>>{
+std::map<std::string, std::shared_ptr<const Method>>& implementations() {
+  static auto* impl = new std::map<std::string, std::shared_ptr<const Method>>{
       {"weakmotion_fb", methods::weakmotion_fb()},   {"weakmotion_cvpr", methods::weakmotion_cvpr()},
       {"weakmotion_ng", methods::weakmotion_ng()},   {"selfmotion_ng", methods::selfmotion_ng()},
       {"raw_points", methods::raw_points()},         {"motionnet", methods::motionnet()},
@@ -33,6 +33,13 @@ std::vector<std::string> method_names() {
   std::vector<std::string> names;
   for (const auto& [k, v] : implementations()) names.push_back(k);
   return names;
+}
+
+void register_method(const std::string& name, const std::string& description, const config::MethodTraits& traits,
+                     std::shared_ptr<const Method> implementation) {
+  if (implementations().count(name)) throw std::logic_error("method registry: duplicate name '" + name + "'");
+  config::add_method_to_catalog(name, description, traits);
+  implementations().emplace(name, std::move(implementation));
 }
 
 }  // namespace motionlab::train
