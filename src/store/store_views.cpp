@@ -87,6 +87,11 @@ void Store::refresh_results_view() {
   }
   sql += " FROM sweep_runs sr JOIN runs r ON r.run_id = sr.run_id JOIN metrics m ON m.run_id = r.run_id AND m.version = r.version"
          " GROUP BY sr.sweep, r.run_id, m.split";
+  // Most imports add no metric name and no varying key: the view stands as it is, and no write is needed.
+  {
+    Stmt cur(db_, "SELECT sql FROM sqlite_master WHERE type = 'view' AND name = 'results_wide'");
+    if (cur.step() && cur.text(0) == sql) return;
+  }
   transaction([&] {
     exec("DROP VIEW IF EXISTS results_wide");
     exec(sql);
