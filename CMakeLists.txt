@@ -49,6 +49,7 @@ find_package(simdjson REQUIRED)
 find_package(Eigen3 REQUIRED NO_MODULE)
 find_package(SQLite3 REQUIRED)
 find_package(nanoflann REQUIRED)
+find_package(ZLIB REQUIRED)  # Waymo range images (src/data/waymo)
 if(MOTIONLAB_WITH_TORCH)
   find_package(Torch REQUIRED)
   # at::parallel_for is an inline template around `#pragma omp parallel`: code that calls it must be built
@@ -87,7 +88,7 @@ include(GNUInstallDirs)
 file(RELATIVE_PATH MOTIONLAB_RESOURCE_REL "${CMAKE_INSTALL_FULL_BINDIR}" "${CMAKE_INSTALL_FULL_DATADIR}/motionlab")
 set_source_files_properties(src/core/resources.cpp PROPERTIES COMPILE_DEFINITIONS "MOTIONLAB_RESOURCE_REL=\"${MOTIONLAB_RESOURCE_REL}\"")
 target_link_libraries(motionlab_core PUBLIC yaml-cpp fmt::fmt spdlog::spdlog nlohmann_json::nlohmann_json
-                      Threads::Threads simdjson::simdjson Eigen3::Eigen SQLite::SQLite3 nanoflann::nanoflann)
+                      Threads::Threads simdjson::simdjson Eigen3::Eigen SQLite::SQLite3 nanoflann::nanoflann ZLIB::ZLIB)
 if(MOTIONLAB_WITH_TORCH)
   # provenance.cpp reads the LibTorch version macro (torch/version.h only, no torch library).
   target_compile_definitions(motionlab_core PRIVATE MOTIONLAB_WITH_TORCH=1)

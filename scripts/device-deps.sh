@@ -10,7 +10,7 @@ cd "$dir"
 PACKAGES=(
   libyaml-cpp-dev libyaml-cpp0.7 libfmt-dev libfmt9 libspdlog-dev libspdlog1.10 libcli11-dev
   libsqlite3-dev libsqlite3-0 libsimdjson-dev libsimdjson14 nlohmann-json3-dev libeigen3-dev
-  libnanoflann-dev libgtest-dev libbenchmark-dev libbenchmark1debian
+  libnanoflann-dev libgtest-dev libbenchmark-dev libbenchmark1debian zlib1g-dev zlib1g
 )
 apt-get download "${PACKAGES[@]}" 2>&1 | grep -v "^W: Download is performed unsandboxed" || true
 n=$(ls ./*.deb | wc -l)

@@ -10,6 +10,7 @@ PACKAGES=(
   libnanoflann-dev      # KD-tree nearest neighbours for the Chamfer losses
   libyaml-cpp-dev       # configs and sweep specs
   libsqlite3-dev        # results store
+  zlib1g-dev            # Waymo range images (zlib-compressed matrices)
   libfmt-dev libspdlog-dev
   nlohmann-json3-dev    # JSON for configs, metrics and small tables (sorted keys -> canonical hashes)
   libsimdjson-dev       # on-demand parsing of the large nuScenes tables (hundreds of MB)

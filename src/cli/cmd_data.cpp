@@ -19,6 +19,7 @@
 #include "data/prepare.hpp"
 #include "data/pointcloud.hpp"
 #include "data/synth/synth.hpp"
+#include "data/waymo/segment.hpp"
 #include "geometry/ground.hpp"
 #include "cli/schema_flags.hpp"
 
@@ -119,6 +120,16 @@ int run_data_check(const DataCheckOptions& o) {
   return 2;
 }
 
+struct DataWaymoOptions {
+  std::vector<std::string> files;
+  bool points = false;
+};
+
+int run_data_waymo(const DataWaymoOptions& o) {
+  for (const auto& f : o.files) std::cout << data::waymo::describe_segment(f, o.points);
+  return 0;
+}
+
 struct DataPrepareOptions {
   std::string dataset, out, profile = "cpu", config, version, splits = "train,val,test";
   std::vector<std::string> overrides;
@@ -197,6 +208,13 @@ void add_data_command(CLI::App& app, Action& action) {
     c->callback([&action, co] { action = [co] { return run_data_check(*co); }; });
   }
   auto o = std::make_shared<DataGroundOptions>();
+  {
+    auto wo = std::make_shared<DataWaymoOptions>();
+    auto* w = d->add_subcommand("waymo", "Read Waymo Open Dataset v1 segments (.tfrecord) and describe each frame");
+    w->add_option("files", wo->files, "segment-*.tfrecord files")->required();
+    w->add_flag("--points", wo->points, "Decode the range images and count the points of each lidar");
+    w->callback([wo, &action] { action = [wo] { return run_data_waymo(*wo); }; });
+  }
   auto* g = d->add_subcommand("ground", "RANSAC ground of one sweep in its own sensor frame: uint8 per point, 1 = ground");
   g->add_option("--points", o->points, "A .pcd.bin sweep (x, y, z, intensity, ring float32)")->required();
   g->add_option("--out", o->out, "MASK.npy to write")->required();

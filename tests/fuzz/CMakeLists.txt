@@ -2,7 +2,7 @@
 # entry is a short smoke run from the seed corpus; a long run is
 #   build/fuzz/tests/fuzz/fuzz_npy -runs=1000000 -timeout=1 build/fuzz/corpus/npy tests/fuzz/corpus/npy
 set(MOTIONLAB_FUZZ_SECONDS 8 CACHE STRING "Seconds of each fuzz target's CTest smoke run")
-set(MOTIONLAB_FUZZ_TARGETS pcd_bin npy torch_zip config_yaml sweep_spec cache_entry nuscenes_tables eval_export)
+set(MOTIONLAB_FUZZ_TARGETS pcd_bin npy torch_zip config_yaml sweep_spec cache_entry nuscenes_tables eval_export waymo_frame)
 foreach(t IN LISTS MOTIONLAB_FUZZ_TARGETS)
   add_executable(fuzz_${t} fuzz_${t}.cpp)
   target_include_directories(fuzz_${t} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
