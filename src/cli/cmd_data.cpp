@@ -88,9 +88,15 @@ int run_data_ground(DataGroundOptions opt) {
 int run_data_synth(const data::synth::SynthOptions& opt) {
   install_stop_handlers();  // SIGTERM / SIGINT: stop at the next safe point (docs/reliability.md, Signals)
   const auto s = data::synth::generate_dataset(opt);
-  std::printf("%s: %d scenes, %d sweeps (%d keyframes), %d boxes, %.0f points per sweep, %.1f MB, %.1f s (%.1f sweeps/s)\n",
-              opt.out.string().c_str(), s.scenes, s.sweeps, s.keyframes, s.annotations,
-              double(s.points) / std::max(1, s.sweeps), double(s.bytes) / 1e6, s.seconds, s.sweeps / std::max(1e-9, s.seconds));
+  if (opt.format == "waymo") {
+    std::printf("%s: %d Waymo segments, %d frames, %d labels, %.0f points per frame, %.1f MB, %.1f s (%.1f frames/s)\n",
+                opt.out.string().c_str(), s.scenes, s.sweeps, s.annotations, double(s.points) / std::max(1, s.sweeps),
+                double(s.bytes) / 1e6, s.seconds, s.sweeps / std::max(1e-9, s.seconds));
+  } else {
+    std::printf("%s: %d scenes, %d sweeps (%d keyframes), %d boxes, %.0f points per sweep, %.1f MB, %.1f s (%.1f sweeps/s)\n",
+                opt.out.string().c_str(), s.scenes, s.sweeps, s.keyframes, s.annotations,
+                double(s.points) / std::max(1, s.sweeps), double(s.bytes) / 1e6, s.seconds, s.sweeps / std::max(1e-9, s.seconds));
+  }
   std::printf("splits: train %zu, val %zu, test %zu scenes (splits.txt)\n", s.split_train.size(), s.split_val.size(),
               s.split_test.size());
   return 0;
@@ -172,7 +178,7 @@ void add_data_command(CLI::App& app, Action& action) {
   d->require_subcommand(1);
   {
     auto so = std::make_shared<data::synth::SynthOptions>();
-    auto* s = d->add_subcommand("synth", "Generate a synthetic driving dataset in the nuScenes layout");
+    auto* s = d->add_subcommand("synth", "Generate a synthetic driving dataset (nuScenes layout, or Waymo v1 segments with --format waymo)");
     s->add_option("--out", so->out, "Output dataroot (created; must be empty unless --overwrite)")->required();
     s->add_option("--profile", so->profile, "Size profile: tiny, cpu, paper")->capture_default_str();
     s->add_option("--scenes", so->scenes, "Number of scenes (0 = the profile's)")->check(integer_in(0, 5000))->capture_default_str();
@@ -180,6 +186,8 @@ void add_data_command(CLI::App& app, Action& action) {
     s->add_option("--version", so->version, "Table folder name")->capture_default_str();
     s->add_option("--threads", so->threads, "Threads (0 = the budget)")->capture_default_str()->check(integer_in(0, 4096));
     s->add_flag("--overwrite", so->overwrite, "Replace an existing non-empty output folder");
+    s->add_option("--format", so->format, "nuscenes (v1.0 tables, .pcd.bin sweeps at 20 Hz) or waymo (v1 segments, 64-beam range images at 10 Hz)")
+        ->capture_default_str();
     s->callback([&action, so] { action = [so] { return run_data_synth(*so); }; });
   }
   {

@@ -87,6 +87,11 @@ class BadInput : public ::testing::Test {
     d.write("bad_penalty.yaml", "base: " + tiny + "\nloss:\n  penalty: {name: geman_mcclur}\n");
     d.write("bad_model.yaml", "base: " + tiny + "\nmodel: {name: weakmotionet}\n");
     fs::create_directories(t / "a_folder.yaml");
+    // Waymo segments: the real fixture with one data byte flipped, and cut inside its record.
+    std::string seg = read_file(test_data_dir() / "real/mmdet3d-waymo/waymo_format/validation/val.tfrecord");
+    d.write("cut.tfrecord", seg.substr(0, 4000));
+    seg[500] ^= 0x20;
+    d.write("bad_crc.tfrecord", seg);
     // Sweep specs.
     const std::string spec_base = "base: " + (t / "good.yaml").string() + "\n";
     d.write("spec_unknown_key.yaml", "name: s\n" + spec_base + "seeds: [0]\nsedes: [1]\n");
@@ -347,6 +352,12 @@ std::vector<Case> catalogue() {
        {"newer.sqlite", "schema"}},
       {"sweep run on a file that is not SQLite", {"sweep", "run", "{T}/spec_ok.yaml", "--db", "{T}/garbage.sqlite"}, 2,
        {"garbage.sqlite"}},
+      // Waymo segments.
+      {"Waymo segment with a bad CRC", {"data", "waymo", "{T}/bad_crc.tfrecord"}, 2,
+       {"bad_crc.tfrecord: record 0 (byte 0): data CRC mismatch (stored 0x21D6D483"}},
+      {"Waymo segment cut inside a record", {"data", "waymo", "{T}/cut.tfrecord"}, 2, {"cut.tfrecord: record 0", "truncated record"}},
+      {"missing Waymo segment", {"data", "waymo", "{T}/none.tfrecord"}, 2, {"none.tfrecord"}},
+      {"folder for a Waymo segment", {"data", "waymo", "{T}/a_folder.yaml"}, 2, {"a_folder.yaml"}},
       // Point files and label arrays.
       {"empty sweep file", {"data", "ground", "--points", "{T}/empty.pcd.bin", "--out", "{T}/m.npy"}, 2, {"empty.pcd.bin"}},
       {"point file cut inside a point", {"data", "ground", "--points", "{T}/cut.pcd.bin", "--out", "{T}/m.npy"}, 2,

@@ -15,6 +15,9 @@
 #include "core/error.hpp"
 #include "core/fs.hpp"
 #include "data/bev.hpp"
+#include "data/synth/lidar.hpp"
+#include "data/synth/synth.hpp"
+#include "data/synth/waymo_synth.hpp"
 #include "data/waymo/frame.hpp"
 #include "data/waymo/labels.hpp"
 #include "data/waymo/range_image.hpp"
@@ -486,6 +489,69 @@ TEST(Waymo, AMalformedRangeImageIsOneErrorNamingTheLidarAndField) {
   // A zlib bomb stops at the limit.
   EXPECT_NE(error_of([] { zlib_inflate(zlib_deflate(std::string(1 << 20, '\0')), "b", 1000); }).find("b: inflates past 1000 bytes"),
             std::string::npos);
+}
+
+}  // namespace
+}  // namespace motionlab::data::waymo
+
+// ---- the synthetic world in Waymo's format ----
+
+namespace motionlab::data::waymo {
+namespace {
+
+TEST(WaymoSynth, DecodedPointsLieOnTheWorldAndInsideTheirLabels) {
+  using namespace synth;
+  SynthOptions opt;
+  opt.profile = "tiny";
+  const SynthProfile& prof = synth_profiles().get("tiny");
+  SceneOptions so = prof.scene;
+  so.duration_s = prof.duration_s;
+  const World world(scene_seed(opt.seed, 0), so);
+  const WaymoLidarSpec lidar;
+  const int i = 12;
+  std::uint64_t pixels = 0;
+  const Frame written = waymo_frame(world, opt, prof, 0, i, lidar, &pixels);
+  const Frame f = parse_frame(split_tfrecords(join_tfrecords({serialize_frame(written)}), "s")[0], "s: record 0");
+  const WaymoPoints p = frame_points(f, "s: record 0");
+  ASSERT_EQ(p.size(), pixels);
+  ASSERT_GT(p.size(), 40000u);
+
+  // Each decoded point, taken back to the global frame, is where the world's first hit along its ray is
+  // (within the lidar's range noise, 1.2 cm sigma): the range image, inclinations, azimuths, extrinsic and
+  // pixel poses agree with the caster.
+  const EgoPose ego = world.ego_pose(i * 0.1);
+  const Eigen::Matrix4d ext = lidar.extrinsic();
+  SensorPose sensor;
+  sensor.R = ego.rotation * ext.topLeftCorner<3, 3>();
+  sensor.t = ego.rotation * ext.topRightCorner<3, 1>() + ego.translation;
+  LidarSpec spec = prof.lidar;
+  spec.azimuth_steps = lidar.columns;
+  spec.max_range = lidar.max_range;
+  const Caster caster(world, i * 0.1, sensor, spec);
+  std::size_t checked = 0, off = 0;
+  for (std::size_t k = 0; k < p.size(); k += 13) {
+    const Eigen::Vector3d g = ego.rotation * Eigen::Vector3d(p.xyz[k * 3], p.xyz[k * 3 + 1], p.xyz[k * 3 + 2]) + ego.translation;
+    const Eigen::Vector3d d = g - sensor.t;
+    const Hit hit = caster.cast(d.normalized());
+    ++checked;
+    if (!(hit.range > 0) || std::abs(hit.range - d.norm()) > 0.08) ++off;
+  }
+  EXPECT_GT(checked, 3000u);
+  EXPECT_LT(double(off) / double(checked), 0.005) << off << " of " << checked;
+
+  // The labels are in the vehicle frame: an agent's points fall inside its box.
+  std::size_t labelled = 0;
+  for (const auto& l : f.laser_labels) {
+    if (l.num_lidar_points_in_box < 30) continue;
+    const GtBox box = gt_box(l.box);
+    int inside = 0;
+    for (std::size_t k = 0; k < p.size(); ++k)
+      inside += box_contains(box, Eigen::Vector3d(p.xyz[k * 3], p.xyz[k * 3 + 1], p.xyz[k * 3 + 2])) ? 1 : 0;
+    EXPECT_GE(inside, 0.9 * l.num_lidar_points_in_box) << l.id;
+    EXPECT_LE(inside, 1.3 * l.num_lidar_points_in_box + 5) << l.id;
+    ++labelled;
+  }
+  EXPECT_GE(labelled, 3u);
 }
 
 }  // namespace

@@ -133,6 +133,33 @@ Hit Caster::cast_brute_force(const Eigen::Vector3d& d) const {
   return hit;
 }
 
+RayReturn simulate_ray(const Caster& caster, const LidarSpec& spec, const Eigen::Vector3d& ds, std::uint64_t& rng) {
+  Hit hit = caster.cast(caster.sensor().R * ds);
+  const double u_drop = uniform(rng), noise = normal(rng), u_int = uniform(rng);
+  RayReturn out;
+  out.u_intensity = u_int;
+  // The roof is nearer than anything in the world (agents never enter the ego's box).
+  bool roof = false;
+  if (spec.ego_roof && ds.z() < 0) {
+    const double t_roof = spec.roof_drop / -ds.z();
+    if (std::abs(t_roof * ds.x()) < spec.roof_half_x && std::abs(t_roof * ds.y()) < spec.roof_half_y) {
+      hit.range = t_roof, hit.label = cls::kEgo, hit.agent = -1, roof = true;
+    }
+  }
+  const double frac = hit.range / spec.max_range;
+  if (hit.range < 0 || (!roof && u_drop < spec.dropout + 0.1 * frac * frac)) return out;  // no return
+  out.range = std::max(0.05, hit.range + spec.range_noise * noise);
+  const float refl = roof                             ? 8.0f
+                     : hit.agent >= 0                 ? 40.0f
+                     : hit.label == cls::kVegetation ? 10.0f
+                     : hit.label == cls::kManmade    ? 30.0f
+                                                      : 6.0f;
+  out.intensity = std::round(float(refl * (0.5 + u_int)));
+  out.label = hit.label;
+  out.agent = hit.agent;
+  return out;
+}
+
 Sweep simulate_sweep(const World& world, double t, const SensorPose& sensor, const LidarSpec& spec, std::uint64_t seed) {
   const Caster caster(world, t, sensor, spec);
   Sweep out;
@@ -141,21 +168,11 @@ Sweep simulate_sweep(const World& world, double t, const SensorPose& sensor, con
   for (int a = 0; a < spec.azimuth_steps; ++a) {
     for (int b = 0; b < spec.beams; ++b) {
       const Eigen::Vector3d ds = beam_direction(spec, b, a);
-      Hit hit = caster.cast(sensor.R * ds);
-      const double u_drop = uniform(rng), noise = normal(rng), u_int = uniform(rng);
-      // The roof is nearer than anything in the world (agents never enter the ego's box).
-      bool roof = false;
-      if (spec.ego_roof && ds.z() < 0) {
-        const double t_roof = spec.roof_drop / -ds.z();
-        if (std::abs(t_roof * ds.x()) < spec.roof_half_x && std::abs(t_roof * ds.y()) < spec.roof_half_y) {
-          hit.range = t_roof, hit.label = cls::kEgo, hit.agent = -1, roof = true;
-        }
-      }
-      const double frac = hit.range / spec.max_range;
-      if (hit.range < 0 || (!roof && u_drop < spec.dropout + 0.1 * frac * frac)) {
+      const RayReturn ret = simulate_ray(caster, spec, ds, rng);
+      if (ret.range < 0) {
         if (!spec.no_return_points) continue;
         // No return: a point on the ray's azimuth in the sensor's horizontal plane, 0.05-0.95 m out.
-        const double h = std::max(1e-9, std::hypot(ds.x(), ds.y())), r0 = 0.05 + 0.9 * u_int;
+        const double h = std::max(1e-9, std::hypot(ds.x(), ds.y())), r0 = 0.05 + 0.9 * ret.u_intensity;
         out.points.push_back(float(r0 * ds.x() / h));
         out.points.push_back(float(r0 * ds.y() / h));
         out.points.push_back(0.0f);
@@ -165,19 +182,14 @@ Sweep simulate_sweep(const World& world, double t, const SensorPose& sensor, con
         out.agents.push_back(-1);
         continue;
       }
-      const double r = std::max(0.05, hit.range + spec.range_noise * noise);
-      const float refl = roof                             ? 8.0f
-                         : hit.agent >= 0                 ? 40.0f
-                         : hit.label == cls::kVegetation ? 10.0f
-                         : hit.label == cls::kManmade    ? 30.0f
-                                                          : 6.0f;
+      const double r = ret.range;
       out.points.push_back(float(r * ds.x()));
       out.points.push_back(float(r * ds.y()));
       out.points.push_back(float(r * ds.z()));
-      out.points.push_back(std::round(float(refl * (0.5 + u_int))));
+      out.points.push_back(ret.intensity);
       out.points.push_back(float(b));
-      out.labels.push_back(hit.label);
-      out.agents.push_back(hit.agent);
+      out.labels.push_back(ret.label);
+      out.agents.push_back(ret.agent);
     }
   }
   return out;

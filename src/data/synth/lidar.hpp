@@ -76,6 +76,17 @@ struct Sweep {
   std::size_t size() const { return labels.size(); }
 };
 
+// One ray of a turn, noise and dropout drawn from `rng` (3 draws per ray, returned or not): the range
+// (< 0: no return), intensity, class and agent. `ds` is the unit ray in the sensor frame.
+struct RayReturn {
+  double range = -1;
+  float intensity = 0;
+  std::uint8_t label = 0;
+  std::int32_t agent = -1;
+  double u_intensity = 0;  // the third draw (the no-return points of simulate_sweep use it)
+};
+RayReturn simulate_ray(const Caster& caster, const LidarSpec& spec, const Eigen::Vector3d& ds, std::uint64_t& rng);
+
 // One full turn at time t (all rays at the same instant: no rolling-shutter distortion). World hits carry
 // their class and agent; roof and no-return points are labelled cls::kEgo with agent -1.
 Sweep simulate_sweep(const World& world, double t, const SensorPose& sensor, const LidarSpec& spec, std::uint64_t seed);

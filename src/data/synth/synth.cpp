@@ -18,6 +18,7 @@
 #include "core/progress.hpp"
 #include "core/sha256.hpp"
 #include "core/threads.hpp"
+#include "data/synth/waymo_synth.hpp"
 #include "geometry/transform.hpp"
 
 namespace fs = std::filesystem;
@@ -280,25 +281,36 @@ void write_table(const fs::path& dir, const std::string& name, const ojson& rows
 
 }  // namespace
 
-SynthSummary generate_dataset(const SynthOptions& opt) {
-  const auto start = std::chrono::steady_clock::now();
-  const SynthProfile& prof = synth_profiles().get(opt.profile);
+int scene_count(const SynthOptions& opt, const SynthProfile& prof) {
   const int scenes = opt.scenes > 0 ? opt.scenes : prof.scenes;
   if (opt.scenes < 0 || scenes > 5000) {
     throw InputError("--scenes: " + std::to_string(opt.scenes) + " is out of range (1..5000)");
   }
   if (scenes < 3) throw InputError("--scenes: at least 3 scenes are needed (one each for train, val and test)");
-  check_name("--version", opt.version);  // a folder name inside the dataset
-  const fs::path out = fs::absolute(opt.out).lexically_normal();
-  if (out.filename().empty()) throw InputError("--out: not a folder name: " + opt.out.string());
+  return scenes;
+}
+
+SplitCounts split_counts(const SynthProfile& prof, int scenes) {
+  const bool fixed = scenes == prof.scenes && prof.val_scenes > 0 && prof.test_scenes > 0;
+  SplitCounts c;
+  c.test = fixed ? prof.test_scenes : std::max(1, int(std::lround(0.25 * scenes)));
+  c.val = fixed ? prof.val_scenes : std::max(1, int(std::lround(0.1 * scenes)));
+  c.train = scenes - c.test - c.val;
+  return c;
+}
+
+StagedFolder::StagedFolder(const fs::path& requested, bool overwrite) {
+  out_ = fs::absolute(requested).lexically_normal();
+  const fs::path& out = out_;
+  if (out.filename().empty()) throw InputError("--out: not a folder name: " + requested.string());
   std::error_code ec;
   if (fs::exists(out, ec)) {
     if (!fs::is_directory(out)) throw InputError(out.string() + ": exists and is not a folder");
-    if (!fs::is_empty(out) && !opt.overwrite) {
+    if (!fs::is_empty(out) && !overwrite) {
       throw InputError(out.string() + ": folder is not empty (use --overwrite to replace it)");
     }
   }
-  const fs::path tmp = out.parent_path() / ("." + out.filename().string() + ".tmp-" + std::to_string(::getpid()));
+  tmp_ = out.parent_path() / ("." + out.filename().string() + ".tmp-" + std::to_string(::getpid()));
   fs::create_directories(out.parent_path(), ec);
   // Partial datasets of a killed synth of the same folder (".<name>.tmp-<pid>", the pid gone) go first.
   for (const auto& e : fs::directory_iterator(out.parent_path(), ec)) {
@@ -311,18 +323,36 @@ SynthSummary generate_dataset(const SynthOptions& opt) {
       spdlog::info("{}: removed the partial dataset of a killed synth", e.path().string());
     }
   }
-  fs::remove_all(tmp, ec);
-  if (!fs::create_directories(tmp, ec) || ec) {
+  fs::remove_all(tmp_, ec);
+  if (!fs::create_directories(tmp_, ec) || ec) {
     throw InputError(out.parent_path().string() + ": cannot create the output folder here (" + ec.message() + ")");
   }
-  struct Cleanup {
-    fs::path p;
-    bool armed = true;
-    ~Cleanup() {
-      std::error_code e;
-      if (armed) fs::remove_all(p, e);
-    }
-  } cleanup{tmp};
+}
+
+StagedFolder::~StagedFolder() {
+  std::error_code e;
+  if (!committed_ && !tmp_.empty()) fs::remove_all(tmp_, e);
+}
+
+void StagedFolder::commit() {
+  // Swap into place: an old folder is moved aside first and deleted only once the new one is there.
+  const fs::path old = out_.parent_path() / ("." + out_.filename().string() + ".old-" + std::to_string(::getpid()));
+  if (fs::exists(out_)) fs::rename(out_, old);
+  fs::rename(tmp_, out_);
+  committed_ = true;
+  std::error_code ec;
+  fs::remove_all(old, ec);
+}
+
+SynthSummary generate_dataset(const SynthOptions& opt) {
+  if (opt.format == "waymo") return generate_waymo_dataset(opt);
+  if (opt.format != "nuscenes") throw InputError("--format: '" + opt.format + "' is not a dataset format (nuscenes, waymo)");
+  const auto start = std::chrono::steady_clock::now();
+  const SynthProfile& prof = synth_profiles().get(opt.profile);
+  const int scenes = scene_count(opt, prof);
+  check_name("--version", opt.version);  // a folder name inside the dataset
+  StagedFolder staged(opt.out, opt.overwrite);
+  const fs::path out = staged.target(), tmp = staged.path();
 
   for (const char* d : {"samples/LIDAR_TOP", "sweeps/LIDAR_TOP"}) fs::create_directories(tmp / d);
   fs::create_directories(tmp / "lidarseg" / opt.version);
@@ -397,12 +427,10 @@ SynthSummary generate_dataset(const SynthOptions& opt) {
   write_table(tables, "map", ojson::array());
 
   // Splits by scene index (the position in scene.json), in the format of the MotionNet split file.
-  const bool fixed = scenes == prof.scenes && prof.val_scenes > 0 && prof.test_scenes > 0;
-  const int n_test = fixed ? prof.test_scenes : std::max(1, int(std::lround(0.25 * scenes)));
-  const int n_val = fixed ? prof.val_scenes : std::max(1, int(std::lround(0.1 * scenes)));
-  const int n_train = scenes - n_test - n_val;
+  const SplitCounts counts = split_counts(prof, scenes);
+  const int n_train = counts.train, n_val = counts.val;
   std::string split = "# synthetic split: indices into scene.json. train " + std::to_string(n_train) + ", val " +
-                      std::to_string(n_val) + ", test " + std::to_string(n_test) + ".\n";
+                      std::to_string(n_val) + ", test " + std::to_string(counts.test) + ".\n";
   auto line = [&](const char* name, int from, int to, std::vector<std::string>& names) {
     split += std::string(name) + ":";
     for (int i = from; i < to; ++i) {
@@ -422,12 +450,7 @@ SynthSummary generate_dataset(const SynthOptions& opt) {
                    {"ego_roof", prof.lidar.ego_roof},       {"no_return_points", prof.lidar.no_return_points}};
   write_file_atomic(tmp / "synth.json", info.dump(2) + "\n");
 
-  // Swap into place: an old folder is moved aside first and deleted only once the new one is there.
-  const fs::path old = out.parent_path() / ("." + out.filename().string() + ".old-" + std::to_string(::getpid()));
-  if (fs::exists(out)) fs::rename(out, old);
-  fs::rename(tmp, out);
-  cleanup.armed = false;
-  fs::remove_all(old, ec);
+  staged.commit();
   sum.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   return sum;
 }

@@ -35,8 +35,37 @@ struct SynthOptions {
   bool overwrite = false;
   int threads = 0;
   std::string version = "v1.0-synth";
+  std::string format = "nuscenes";  // nuscenes (v1.0 tables and .pcd.bin files) or waymo (v1 segments)
   bool progress = true;
 };
+
+// A generator's output folder, staged under a temporary name beside it (".<name>.tmp-<pid>"): the checks
+// (a folder name; an existing non-empty folder only with overwrite), the partial folders of killed runs
+// removed, the temporary folder removed unless commit() swapped it into place.
+class StagedFolder {
+ public:
+  StagedFolder(const std::filesystem::path& out, bool overwrite);
+  ~StagedFolder();
+  StagedFolder(const StagedFolder&) = delete;
+  StagedFolder& operator=(const StagedFolder&) = delete;
+  const std::filesystem::path& path() const { return tmp_; }
+  const std::filesystem::path& target() const { return out_; }
+  void commit();
+
+ private:
+  std::filesystem::path out_, tmp_;
+  bool committed_ = false;
+};
+
+// The number of scenes to generate (--scenes or the profile's); InputError outside 3..5000.
+int scene_count(const SynthOptions& options, const SynthProfile& profile);
+
+// Scenes per split: the profile's fixed counts at its own scene count, else 10 % val and 25 % test; the
+// scenes are assigned train, val, test in index order.
+struct SplitCounts {
+  int train = 0, val = 0, test = 0;
+};
+SplitCounts split_counts(const SynthProfile& profile, int scenes);
 
 struct SynthSummary {
   int scenes = 0, sweeps = 0, keyframes = 0, annotations = 0;

@@ -113,6 +113,7 @@ void WireReader::append(std::vector<double>& out) {
   }
   const auto run = bytes();
   if (run.size() % 8 != 0) fail(fmt::format("packed doubles: {} bytes is not a multiple of 8", run.size()));
+  if (run.empty()) return;
   const std::size_t n0 = out.size();
   out.resize(n0 + run.size() / 8);
   std::memcpy(out.data() + n0, run.data(), run.size());  // little-endian host (x86-64, aarch64)
@@ -125,6 +126,7 @@ void WireReader::append(std::vector<float>& out) {
   }
   const auto run = bytes();
   if (run.size() % 4 != 0) fail(fmt::format("packed floats: {} bytes is not a multiple of 4", run.size()));
+  if (run.empty()) return;
   const std::size_t n0 = out.size();
   out.resize(n0 + run.size() / 4);
   std::memcpy(out.data() + n0, run.data(), run.size());
