@@ -22,7 +22,7 @@ int run_eval_metrics(const EvalMetricsOptions& o) {
   check_output_file(o.out, "--out");
   // --fgbg-from: another export's FG/BG head zeroes this one's motion (the same samples, in the same order).
   const eval::ExportInputs in = eval::read_export(o.inputs, o.fgbg_from);
-  eval::Evaluator ev;
+  eval::Evaluator ev(in.options);  // the bounds of the run that exported it (a Waymo run: 0.02 m, [5, 40))
   for (std::int64_t n = 0; n < in.N; ++n) ev.add(in.sample(n));
   auto m = ev.result().to_json();
   if (!o.fgbg_from.empty()) m["fgbg_from"] = o.fgbg_from;

@@ -18,7 +18,8 @@ namespace motionlab::config {
 
 // BEV grid and frames (spec sections 1-2; defaults = the paper's nuScenes settings).
 struct DataConfig {
-  std::string dataset = "results/data/synth-cpu";  // nuScenes-format dataroot
+  std::string dataset = "results/data/synth-cpu";  // nuScenes-format dataroot, or a Waymo v1 folder
+  std::string format = "nuscenes";
   std::string version = "v1.0-synth";
   std::array<double, 2> x_range{-32.0, 32.0};
   std::array<double, 2> y_range{-32.0, 32.0};
@@ -37,7 +38,9 @@ struct DataConfig {
 
   template <class V>
   void visit(V& v) {
-    v("dataset", dataset, Rule().doc("nuScenes-format dataroot (real or synthetic)"));
+    v("dataset", dataset, Rule().doc("dataroot: nuScenes-format (tables, samples/, sweeps/) or Waymo v1 (training/, validation/ *.tfrecord)"));
+    v("format", format, Rule().one_of({"nuscenes", "waymo"}).added_later(std::string("nuscenes"))
+                            .doc("the dataset's format: nuscenes, or waymo (v1 segments, 10 Hz; docs/waymo.md)"));
     v("version", version, Rule().doc("table folder name, e.g. v1.0-trainval, v1.0-mini, v1.0-synth"));
     v("x_range", x_range, Rule().between(-1000, 1000).strictly_increasing().doc("BEV crop along x, metres (strict bounds)"));
     v("y_range", y_range, Rule().between(-1000, 1000).strictly_increasing().doc("BEV crop along y, metres (strict bounds)"));
@@ -170,6 +173,22 @@ struct RuntimeConfig {
   }
 };
 
+// The evaluation protocol's bounds that differ between datasets (the rest is fixed: eval/metrics.hpp).
+struct EvalConfig {
+  double static_threshold = 0.01;
+  double fast_to = 20.0;
+
+  template <class V>
+  void visit(V& v) {
+    v("static_threshold", static_threshold,
+      Rule().greater_than(0).at_most(1).added_later(0.01)
+          .doc("a cell is static when its GT motion stays within this at every future sweep, m (nuScenes 0.01 "
+               "= 0.2 m / 20 sweeps; the waymo profiles 0.02 = 0.2 m / 10 frames, UNCERTAIN: docs/reference.md)"));
+    v("fast_to", fast_to, Rule().greater_than(5).at_most(1000).added_later(20.0)
+                              .doc("the fast group is [5, fast_to) m over 1 s (nuScenes 20, Waymo 40)"));
+  }
+};
+
 struct ExperimentConfig {
   std::string method = "weakmotion_fb";
   std::string profile = "paper";
@@ -178,6 +197,7 @@ struct ExperimentConfig {
   ModelConfig model;
   LossConfig loss;
   TrainConfig train;
+  EvalConfig eval;
   RuntimeConfig runtime;
 
   template <class V>
@@ -192,6 +212,7 @@ struct ExperimentConfig {
     v("model", model);
     v("loss", loss);
     v("train", train);
+    v("eval", eval, Rule().added_later(nlohmann::json::object()).doc("evaluation protocol bounds"));
     v("runtime", runtime, Rule().runtime_only());
   }
 };

@@ -20,6 +20,7 @@
 #include "data/labels.hpp"
 #include "data/pointcloud.hpp"
 #include "data/sample_record.hpp"
+#include "data/waymo/prepare_waymo.hpp"
 #include "geometry/ground.hpp"
 #include "geometry/transform.hpp"
 
@@ -66,6 +67,11 @@ std::string data_config_hash(const config::DataConfig& d, const fs::path& root, 
          {"annotation_seed", d.annotation_seed},
          {"ground", ground_cache_json(d.ground)},
          {"version", version}};
+  if (d.format == "waymo") {  // a key added later: in the hash only off its default, so old caches keep theirs
+    j["format"] = d.format;
+    j["dataset"] = waymo::waymo_fingerprint(root);
+    return sha256_hex(j.dump());
+  }
   // Dataset fingerprint: the scene table's bytes and the sizes of the big tables (moving the folder keeps it).
   const fs::path tables = root / version;
   std::error_code ec;
@@ -290,7 +296,7 @@ CacheWriter build_sample(const nuscenes::Tables& t, const SampleSpec& spec, cons
 namespace {
 
 json manifest_json(const std::string& hash, const config::DataConfig& d, const PrepareOptions& o, const std::string& state,
-                   const std::map<std::string, std::vector<SampleSpec>>& specs) {
+                   const std::map<std::string, std::vector<SampleJob>>& specs) {
   json splits = json::object();
   for (const auto& [name, list] : specs) {
     json rows = json::array();
@@ -305,13 +311,10 @@ json manifest_json(const std::string& hash, const config::DataConfig& d, const P
 
 }  // namespace
 
-PrepareSummary prepare_cache(const PrepareOptions& opt) {
+PrepareSummary run_prepare(const PrepareOptions& opt, const std::string& hash,
+                           const std::map<std::string, std::vector<SampleJob>>& specs, const BuildSample& build) {
   const auto start = std::chrono::steady_clock::now();
   PrepareSummary sum;
-  const std::string version = opt.version.empty() ? opt.data.version : opt.version;
-  PrepareOptions o = opt;
-  o.version = version;
-  const std::string hash = data_config_hash(opt.data, opt.dataset, version);
   sum.hash = hash;
   const fs::path manifest = opt.out / "manifest.json";
   if (fs::exists(manifest)) {
@@ -329,13 +332,8 @@ PrepareSummary prepare_cache(const PrepareOptions& opt) {
   } else if (fs::exists(opt.out) && !fs::is_empty(opt.out)) {
     throw InputError(opt.out.string() + ": not empty and not a motionlab cache (no manifest.json)");
   }
-  const auto tables = nuscenes::load_tables(opt.dataset, version);
-  const auto splits = read_splits(splits_file_for(opt.dataset, version));
-  std::map<std::string, std::vector<SampleSpec>> specs;
-  std::vector<const SampleSpec*> all;
-  for (const auto& s : opt.splits) specs[s] = select_samples(tables, splits, s);
+  std::vector<const SampleJob*> all;
   for (const auto& [name, list] : specs) {
-    if (list.empty()) throw InputError(splits.source.string() + ": split '" + name + "' yields no samples");
     sum.per_split[name] = list.size();
     for (const auto& s : list) all.push_back(&s);
   }
@@ -344,7 +342,7 @@ PrepareSummary prepare_cache(const PrepareOptions& opt) {
   // running beside this one keeps its own).
   if (const int n = remove_stale_temp_files(opt.out / "samples", true) + remove_stale_temp_files(opt.out, true))
     spdlog::info("{}: removed {} temp file(s) of a killed prepare", opt.out.string(), n);
-  write_file_atomic(manifest, manifest_json(hash, opt.data, o, "building", specs).dump(1));
+  write_file_atomic(manifest, manifest_json(hash, opt.data, opt, "building", specs).dump(1));
 
   std::unique_ptr<Progress> progress;
   if (opt.progress) {
@@ -358,7 +356,7 @@ PrepareSummary prepare_cache(const PrepareOptions& opt) {
     // and the next prepare builds the rest.
     throw_if_stopped("data prepare: " + std::to_string(built + reused) + " of " + std::to_string(all.size()) +
                      " samples ready in " + opt.out.string() + "; run it again to build the rest");
-    const SampleSpec& s = *all[i];
+    const SampleJob& s = *all[i];
     const fs::path file = opt.out / "samples" / (s.name + ".mlc");
     bool ok = false;
     if (fs::exists(file)) {
@@ -373,7 +371,7 @@ PrepareSummary prepare_cache(const PrepareOptions& opt) {
       ++reused;
     } else {
       json meta;
-      const CacheWriter w = build_sample(tables, s, opt.data, &meta);
+      const CacheWriter w = build(s, &meta);
       w.write(file, hash, meta);
       overlap_kept += meta.value("gt_overlap_kept", std::size_t(0));
       ++built;
@@ -381,11 +379,31 @@ PrepareSummary prepare_cache(const PrepareOptions& opt) {
     if (progress) progress->advance();
   });
   if (progress) progress->finish();
-  write_file_atomic(manifest, manifest_json(hash, opt.data, o, "complete", specs).dump(1));
+  write_file_atomic(manifest, manifest_json(hash, opt.data, opt, "complete", specs).dump(1));
   sum.samples = all.size();
   sum.built = built, sum.reused = reused, sum.overlap_kept = overlap_kept;
   sum.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   return sum;
+}
+
+PrepareSummary prepare_cache(const PrepareOptions& opt) {
+  PrepareOptions o = opt;
+  o.version = opt.version.empty() ? opt.data.version : opt.version;
+  if (opt.data.format == "waymo") return waymo::prepare_waymo_cache(o);
+  const std::string hash = data_config_hash(opt.data, opt.dataset, o.version);
+  const auto tables = nuscenes::load_tables(opt.dataset, o.version);
+  const auto splits = read_splits(splits_file_for(opt.dataset, o.version));
+  std::map<std::string, std::vector<SampleSpec>> specs;
+  std::map<std::string, std::vector<SampleJob>> jobs;
+  std::map<std::string, const SampleSpec*> by_name;
+  for (const auto& s : opt.splits) specs[s] = select_samples(tables, splits, s);
+  for (const auto& [name, list] : specs) {
+    if (list.empty()) throw InputError(splits.source.string() + ": split '" + name + "' yields no samples");
+    for (const auto& s : list) jobs[name].push_back(s), by_name[s.name] = &s;
+  }
+  return run_prepare(o, hash, jobs, [&](const SampleJob& job, json* meta) {
+    return build_sample(tables, *by_name.at(job.name), opt.data, meta);
+  });
 }
 
 const std::vector<CacheEntry>& CacheIndex::split(const std::string& name) const {

@@ -5,6 +5,8 @@
 #pragma once
 
 #include <filesystem>
+#include <functional>
+#include <map>
 #include <string>
 #include <vector>
 
@@ -29,10 +31,14 @@ struct SplitRule {
   static SplitRule of(const std::string& split);  // train: 30/20/1 paired, val and test: 25/20/2
 };
 
-struct SampleSpec {
-  std::string name;   // "<sceneIdx>_<k>"
+// One sample of a cache: its name ("<sceneIdx>_<k>"), split, scene (or segment) index and position in it.
+struct SampleJob {
+  std::string name;
   std::string split;
   int scene = 0, k = 0;
+};
+
+struct SampleSpec : SampleJob {
   int sample = -1;                 // keyframe sample index in the tables
   std::vector<int> back, forward;  // sample_data indices: back[0] = r, back[j] = j sweeps earlier; forward[s] = s + 1 later
 };
@@ -75,6 +81,13 @@ struct PrepareSummary {
   double seconds = 0;
   std::string hash;
 };
+
+// The driver of every dataset format: checks the folder against the manifest, writes the manifest
+// ("building", then "complete"), keeps the valid entries of this hash and builds the others with
+// `build(job, meta)` in parallel, stoppable between samples.
+using BuildSample = std::function<CacheWriter(const SampleJob& job, nlohmann::json* meta)>;
+PrepareSummary run_prepare(const PrepareOptions& options, const std::string& hash,
+                           const std::map<std::string, std::vector<SampleJob>>& jobs, const BuildSample& build);
 
 // Incremental: valid entries of this config are kept, others rebuilt; a cache folder of another data
 // config is refused (InputError naming both hashes). The manifest is written at the start ("building")

@@ -58,7 +58,7 @@ void ExportArrays::add(const EvalSample& s, const std::string& name) {
 }
 
 void write_export(const fs::path& dir, const ExportArrays& a, const nlohmann::json& metrics, const std::string& run_id,
-                  const std::string& split) {
+                  const std::string& split, const EvalOptions& options) {
   const std::int64_t N = a.size(), S = std::max<std::int64_t>(a.steps, 0), H = a.H, W = a.W;
   const fs::path tmp = dir.parent_path() / (dir.filename().string() + ".partial-" + std::to_string(::getpid()));
   fs::remove_all(tmp);
@@ -73,7 +73,9 @@ void write_export(const fs::path& dir, const ExportArrays& a, const nlohmann::js
     if (a.has_fgbg) npy(kFgbg, a.fgbg, {N, 2, H, W});
     npy(kCategory, a.category, {N, H, W, 5});
     npy(kNonEmpty, a.non_empty, {N, H, W});
-    write_file_atomic(tmp / kSamples, nlohmann::json{{"run_id", run_id}, {"split", split}, {"samples", a.names}}.dump(2) + "\n");
+    const nlohmann::json protocol{{"static_threshold", options.static_threshold}, {"fast_to", options.fast_to}};
+    write_file_atomic(tmp / kSamples, nlohmann::json{{"run_id", run_id}, {"split", split}, {"samples", a.names},
+                                                     {"protocol", protocol}}.dump(2) + "\n");
     write_file_atomic(tmp / "metrics.json", metrics.dump(2) + "\n");
     if (fs::exists(dir)) fs::remove(dir);  // empty (the caller checked before evaluating)
     fs::rename(tmp, dir);
@@ -82,6 +84,30 @@ void write_export(const fs::path& dir, const ExportArrays& a, const nlohmann::js
     fs::remove_all(tmp, ec);
     throw;
   }
+}
+
+EvalOptions export_protocol(const fs::path& dir) {
+  EvalOptions o;
+  const auto p = dir / kSamples;
+  if (!fs::exists(p)) return o;
+  nlohmann::json j;
+  try {
+    j = nlohmann::json::parse(read_file(p));
+  } catch (const std::exception& e) {
+    throw InputError(p.string() + ": not valid JSON (" + e.what() + ")");
+  }
+  if (!j.is_object() || !j.contains("protocol")) return o;  // an export of an earlier version: the nuScenes bounds
+  const auto& q = j["protocol"];
+  const auto number = [&](const char* key, double& out, double lo, double hi) {
+    if (!q.is_object() || !q.contains(key)) return;
+    if (!q[key].is_number() || !(q[key].get<double>() > lo && q[key].get<double>() <= hi))
+      throw InputError(p.string() + ": protocol." + key + ": expected a number in (" + std::to_string(lo) + ", " +
+                       std::to_string(hi) + "]");
+    out = q[key].get<double>();
+  };
+  number("static_threshold", o.static_threshold, 0, 1);
+  number("fast_to", o.fast_to, 5, 1000);
+  return o;
 }
 
 std::vector<std::string> export_sample_names(const fs::path& dir) {
@@ -113,6 +139,7 @@ ExportInputs read_export(const fs::path& dir, const fs::path& fgbg_dir) {
     }
   }
   ExportInputs in;
+  in.options = export_protocol(dir);
   in.gt = load_f32(dir, kGtDisp, true), in.valid = load_f32(dir, kValid, true), in.pred = load_f32(dir, kPred, true);
   in.fgbg = load_f32(head_dir, kFgbg, other_head);
   in.category = load_f32(dir, kCategory, false), in.non_empty = load_f32(dir, kNonEmpty, false);

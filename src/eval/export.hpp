@@ -27,11 +27,12 @@ struct ExportArrays {
 
 // Writes `a` into a sibling temp folder, then renames it to `dir` (which must be absent or empty).
 void write_export(const std::filesystem::path& dir, const ExportArrays& a, const nlohmann::json& metrics,
-                  const std::string& run_id, const std::string& split);
+                  const std::string& run_id, const std::string& split, const EvalOptions& options = {});
 
 // What `eval metrics` reads: one sample (steps, H, W, 2) as the golden data has it, or a batch.
 struct ExportInputs {
   NpyArray gt, valid, pred, fgbg, category, non_empty;
+  EvalOptions options;  // the protocol bounds of the run that wrote it (eval_samples.json "protocol"; else the defaults)
   std::int64_t N = 1, S = 0, H = 0, W = 0;
   EvalSample sample(std::int64_t n) const;  // views into the arrays
 };
@@ -39,6 +40,9 @@ struct ExportInputs {
 // must then hold them). InputError naming the file and the field for a missing array, a wrong dtype or
 // shape, or sample lists that differ.
 ExportInputs read_export(const std::filesystem::path& dir, const std::filesystem::path& fgbg_dir = {});
+
+// The protocol bounds an export was evaluated with (eval_samples.json "protocol"), the defaults without.
+EvalOptions export_protocol(const std::filesystem::path& dir);
 
 // The sample names of an export (eval_samples.json), empty when the folder has none.
 std::vector<std::string> export_sample_names(const std::filesystem::path& dir);

@@ -14,11 +14,18 @@ using nlohmann::json;
 
 namespace motionlab::train {
 
+eval::EvalOptions eval_options(const config::ExperimentConfig& cfg) {
+  eval::EvalOptions o;
+  o.static_threshold = cfg.eval.static_threshold;
+  o.fast_to = cfg.eval.fast_to;
+  return o;
+}
+
 json evaluate(const Context& c, model::NetworkImpl& net, const std::vector<data::CacheEntry>& entries, json* figure,
               eval::ExportArrays* exported) {
   net.eval();
   torch::NoGradGuard ng;
-  eval::Evaluator ev;
+  eval::Evaluator ev(eval_options(c.cfg));
   const std::int64_t H = c.grid.size_x(), W = c.grid.size_y();
   std::size_t best_moving = 0;
   for (const auto& e : entries) {
@@ -72,7 +79,7 @@ json evaluate_run(const fs::path& run_dir, const std::string& split, int threads
   if (!figure.is_null() && split == "test") write_file_atomic(run_dir / "bev_figure.json", figure.dump() + "\n");
   m["split"] = split;
   if (subset) m["subset_of_split"] = true;
-  if (!exported.dir.empty()) eval::write_export(exported.dir, arrays, m, exp.run_id, split);
+  if (!exported.dir.empty()) eval::write_export(exported.dir, arrays, m, exp.run_id, split, eval_options(exp.config));
   return m;
 }
 

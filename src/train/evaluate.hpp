@@ -12,6 +12,9 @@
 
 namespace motionlab::train {
 
+// The evaluator's options of an experiment (its eval.* keys).
+eval::EvalOptions eval_options(const config::ExperimentConfig& cfg);
+
 // Metrics JSON of `entries` (plus "samples"); `figure` gets the BEV figure data, `exported` every
 // sample's arrays (in entry order).
 nlohmann::json evaluate(const Context& c, model::NetworkImpl& net, const std::vector<data::CacheEntry>& entries,

@@ -14,6 +14,7 @@
 #include <fstream>
 
 #include "core/error.hpp"
+#include "train/evaluate.hpp"
 #include "core/fs.hpp"
 #include "core/provenance.hpp"
 #include "core/sha256.hpp"
@@ -33,7 +34,7 @@ namespace {
 eval::Metrics val_accuracy(const Context& c, model::NetworkImpl& net, const std::vector<data::CacheEntry>& entries) {
   net.eval();
   torch::NoGradGuard ng;
-  eval::Evaluator ev;
+  eval::Evaluator ev(eval_options(c.cfg));
   const std::int64_t H = c.grid.size_x(), W = c.grid.size_y();
   std::vector<float> zeros(std::size_t(2 * H * W), 0.0f);
   for (const auto& e : entries) {

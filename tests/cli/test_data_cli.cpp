@@ -89,7 +89,7 @@ TEST(CliData, SynthWritesWaymoSegmentsThatTheReaderDecodes) {
   const auto test_segment = out / "validation/segment-2_0003_synth_with_camera_labels.tfrecord";
   ASSERT_TRUE(fs::exists(out / "training/segment-2_0001_synth_with_camera_labels.tfrecord"));
   ASSERT_TRUE(fs::exists(test_segment));
-  EXPECT_NE(read_file(out / "splits.txt").find("test: segment-2_0003_synth_with_camera_labels\n"), std::string::npos);
+  EXPECT_NE(read_file(out / "splits.txt").find("\ntrain: 0\nval: 1\ntest: 2\n"), std::string::npos);
   r = run_motionlab({"data", "waymo", "--points", test_segment.string()});
   ASSERT_EQ(r.exit_code, 0) << r.err;
   EXPECT_NE(r.out.find(": 51 frames\ncontext 2_0003_synth: lidars TOP (64 beams)\nframe 0: t +0.000 s"), std::string::npos) << r.out;

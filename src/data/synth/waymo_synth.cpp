@@ -215,14 +215,14 @@ SynthSummary generate_waymo_dataset(const SynthOptions& opt) {
 
   SynthSummary sum;
   sum.scenes = scenes;
-  std::string split = "# synthetic Waymo split: segment names. train " + std::to_string(counts.train) + ", val " +
-                      std::to_string(counts.val) + ", test " + std::to_string(counts.test) +
-                      " (the test segments are in validation/, as the paper tests on WOD validation).\n";
+  std::string split = "# synthetic Waymo split: indices into the segments sorted by folder (training/, then validation/) and\n"
+                      "# name. train " + std::to_string(counts.train) + ", val " + std::to_string(counts.val) + ", test " +
+                      std::to_string(counts.test) + " (the test segments are in validation/, as the paper tests on WOD validation).\n";
   const auto line = [&](const char* name, int from, int to, std::vector<std::string>& names) {
     split += std::string(name) + ":";
     for (int i = from; i < to; ++i) {
       names.push_back(waymo_segment_name(opt.seed, i));
-      split += " " + names.back();
+      split += " " + std::to_string(i);
     }
     split += "\n";
   };

@@ -32,6 +32,12 @@ class TfRecordReader {
   // The next record's data into `out`; false at the end of the file.
   bool next(std::string& out);
   std::size_t index() const { return index_; }  // records read so far
+  std::uint64_t offset() const { return at_; }    // the byte offset of the next record
+  // Continue at a record's offset (one offset() gave), as record number `index`.
+  void seek(std::uint64_t offset, std::size_t index) {
+    at_ = offset;
+    index_ = index;
+  }
   // "FILE: record N" of the record last read (for the errors of its parser).
   std::string where() const;
 

@@ -17,8 +17,7 @@ constexpr double kBgWeight = 0.005;      // displacement and class loss weight o
 constexpr double kStaticWeight = 0.005;  // state loss weight of static cells
 
 // Moving cells of a batch's GT: |D_t| above the protocol's static threshold at some future sweep.
-torch::Tensor moving_cells(const torch::Tensor& gt_disp) {  // (B, S, H, W, 2) -> (B, H, W) bool
-  const double t = eval::EvalOptions{}.static_threshold;
+torch::Tensor moving_cells(const torch::Tensor& gt_disp, double t) {  // (B, S, H, W, 2) -> (B, H, W) bool
   return (gt_disp.pow(2).sum(-1) > t * t).any(1);
 }
 
@@ -57,7 +56,7 @@ class MotionNet : public Method {
     return b;
   }
 
-  torch::Tensor loss(const Context&, const model::NetOutput& out, const Batch& host, int, Terms& terms) const override {
+  torch::Tensor loss(const Context& c, const model::NetOutput& out, const Batch& host, int, Terms& terms) const override {
     // The dense GT on the network's device.
     const torch::Device dev = out.offsets.device();
     struct {
@@ -79,7 +78,7 @@ class MotionNet : public Method {
     const double n_cells = std::max(1.0, b.non_empty.sum().item<double>());
     const torch::Tensor cat = b.gt_category.permute({0, 3, 1, 2});  // (B, 5, H, W)
     const torch::Tensor l_cls = (-(cat * torch::log_softmax(out.cell_class, 1)).sum(1) * w * b.non_empty).sum() / n_cells;
-    const torch::Tensor moving = moving_cells(b.gt_disp);
+    const torch::Tensor moving = moving_cells(b.gt_disp, c.cfg.eval.static_threshold);
     const torch::Tensor logp = torch::log_softmax(out.state, 1);
     const torch::Tensor nll = -torch::where(moving, logp.select(1, 1), logp.select(1, 0));
     const torch::Tensor ws = torch::where(moving, torch::ones_like(b.non_empty), torch::full_like(b.non_empty, kStaticWeight));
