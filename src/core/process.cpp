@@ -1,10 +1,17 @@
 #include "core/process.hpp"
 
 #include <fcntl.h>
+#include <cstdlib>
 #include <malloc.h>
 #include <unistd.h>
 
 namespace motionlab {
+
+void reexec_with_passive_openmp(char** argv) {
+  if (std::getenv("OMP_WAIT_POLICY") || std::getenv("MOTIONLAB_NO_REEXEC")) return;
+  ::setenv("OMP_WAIT_POLICY", "PASSIVE", 1);
+  ::execv("/proc/self/exe", argv);  // returns only on failure: go on with the default policy
+}
 
 void tune_allocator() {
   static bool done = false;

@@ -113,7 +113,10 @@ GtBox to_reference(const GtBox& g, const geometry::Rigid& cs, const geometry::Ri
   return out;
 }
 
-std::uint64_t token_seed(const std::string& token) {
+
+}  // namespace
+
+std::uint64_t ground_seed(const std::string& token) {
   const auto d = [&] {
     Sha256 h;
     h.update("ground/" + token);
@@ -124,7 +127,19 @@ std::uint64_t token_seed(const std::string& token) {
   return s;
 }
 
-}  // namespace
+void append_frame_voxels(SampleRecord& rec, const std::vector<float>& kept, const BevGrid& grid) {
+  const auto occ = voxelize(kept.data(), kept.size() / 3, grid);
+  const std::int64_t H = grid.size_x(), W = grid.size_y(), C = grid.size_z();
+  std::int32_t count = 0;
+  for (std::int64_t i = 0; i < H; ++i)
+    for (std::int64_t j = 0; j < W; ++j)
+      for (std::int64_t k = 0; k < C; ++k)
+        if (occ[std::size_t((i * W + j) * C + k)]) {
+          rec.voxels.insert(rec.voxels.end(), {std::uint16_t(i), std::uint16_t(j), std::uint16_t(k)});
+          ++count;
+        }
+  rec.voxel_counts.push_back(count);
+}
 
 std::vector<float> synced_points(const nuscenes::Tables& t, int sweep, int reference, const BevGrid& grid,
                                  std::vector<std::uint32_t>* raw_index) {
@@ -210,17 +225,7 @@ CacheWriter build_sample(const nuscenes::Tables& t, const SampleSpec& spec, cons
     const int b = (d.num_frames - 1 - f) * d.frame_stride;
     if (b >= int(spec.back.size())) throw InputError("data.num_frames x data.frame_stride reaches past the selected back sweeps");
     std::vector<float> kept = synced_points(t, spec.back[std::size_t(b)], spec.back[0], grid, nullptr);
-    const auto occ = voxelize(kept.data(), kept.size() / 3, grid);
-    const std::int64_t H = grid.size_x(), W = grid.size_y(), C = grid.size_z();
-    std::int32_t count = 0;
-    for (std::int64_t i = 0; i < H; ++i)
-      for (std::int64_t j = 0; j < W; ++j)
-        for (std::int64_t k = 0; k < C; ++k)
-          if (occ[std::size_t((i * W + j) * C + k)]) {
-            rec.voxels.insert(rec.voxels.end(), {std::uint16_t(i), std::uint16_t(j), std::uint16_t(k)});
-            ++count;
-          }
-    rec.voxel_counts.push_back(count);
+    append_frame_voxels(rec, kept, grid);
     if (f == d.num_frames - 1) current = std::move(kept);
   }
 
@@ -264,7 +269,7 @@ CacheWriter build_sample(const nuscenes::Tables& t, const SampleSpec& spec, cons
       }
       const auto ranks = annotation_ranks(n, sd.token, std::uint64_t(d.annotation_seed));
       auto g = gopt;
-      g.seed = token_seed(sd.token);
+      g.seed = ground_seed(sd.token);
       const auto gr = geometry::segment(c.xyz.data(), n, g, 1);
       std::vector<char> own_close(n);
       for (std::size_t i = 0; i < n; ++i) own_close[i] = is_close_point(c.xyz[3 * i], c.xyz[3 * i + 1]);

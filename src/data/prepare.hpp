@@ -15,6 +15,7 @@
 #include "data/cache.hpp"
 #include "data/gt.hpp"
 #include "data/nuscenes/tables.hpp"
+#include "data/sample_record.hpp"
 #include "data/splits.hpp"
 #include "geometry/ransac.hpp"
 
@@ -50,6 +51,12 @@ std::vector<SampleSpec> select_samples(const nuscenes::Tables& t, const Splits& 
 std::string data_config_hash(const config::DataConfig& d, const std::filesystem::path& root, const std::string& version);
 // The data.ground part of that hash (from the options' schema).
 nlohmann::json ground_cache_json(const geometry::GroundOptions& g);
+
+// The RANSAC seed of a keyframe's ground mask, from its token (the same mask at every rebuild).
+std::uint64_t ground_seed(const std::string& token);
+
+// One input frame's occupied voxels (i, j, k), appended to the record with their count.
+void append_frame_voxels(SampleRecord& rec, const std::vector<float>& kept, const BevGrid& grid);
 
 // Sweep `sweep` in the frame of sweep `reference`, MotionNet's way: the float64 chain, float32 points,
 // close points removed after the transform, then the strict crop. raw_index: file position of each point.

@@ -9,6 +9,7 @@
 #include <filesystem>
 #include <fstream>
 
+#include "calibration.hpp"
 #include "core/process.hpp"
 #include "data/nuscenes/tables.hpp"
 #include "data/bev.hpp"
@@ -166,7 +167,8 @@ BENCHMARK(BM_EvaluateSample256)->Unit(benchmark::kMillisecond);
 }  // namespace
 
 int main(int argc, char** argv) {
-  tune_allocator();
+  motionlab::reexec_with_passive_openmp(argv);  // as the CLI computes (core/process.hpp)
+  motionlab::tune_allocator();
   benchmark::Initialize(&argc, argv);
   if (benchmark::ReportUnrecognizedArguments(argc, argv)) return 1;
   benchmark::RunSpecifiedBenchmarks();

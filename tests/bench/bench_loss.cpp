@@ -3,6 +3,7 @@
 #include <benchmark/benchmark.h>
 #include <torch/torch.h>
 
+#include "calibration.hpp"
 #include "core/process.hpp"
 #include "loss/motion_loss.hpp"
 #include "loss/nn.hpp"
@@ -76,6 +77,7 @@ BENCHMARK(BM_NearestDense)->Arg(12000)->Unit(benchmark::kMillisecond)->UseRealTi
 }  // namespace
 
 int main(int argc, char** argv) {
+  motionlab::reexec_with_passive_openmp(argv);  // as the CLI computes (core/process.hpp)
   motionlab::tune_allocator();
   benchmark::Initialize(&argc, argv);
   if (benchmark::ReportUnrecognizedArguments(argc, argv)) return 1;

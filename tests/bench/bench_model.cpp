@@ -25,6 +25,7 @@
 #include <future>
 #include <iostream>
 
+#include "calibration.hpp"
 #include "core/process.hpp"
 #include "loss/motion_loss.hpp"
 #include "model/networks.hpp"
@@ -217,11 +218,11 @@ void train_step_cuda(benchmark::State& state, bool bf16) {
 
 enum class Variant { kFp32, kBf16, kFast };
 
-void inference(benchmark::State& state, Variant v, model::FastPath fast = {}) {
-  auto net = paper_net();
+void inference(benchmark::State& state, Variant v, model::FastPath fast = {}, bool cpu_profile = false) {
+  auto net = cpu_profile ? cpu_net() : paper_net();
   net->set_fast_path({false, false, false});  // the reference computation first
   net->eval();
-  torch::Tensor x = paper_input();
+  torch::Tensor x = cpu_profile ? cpu_input() : paper_input();
   // Non-trivial BatchNorm statistics, so that folding has something to fold.
   for (auto& b : net->named_buffers())
     if (b.key().find("running_var") != std::string::npos) b.value().uniform_(0.5, 2.0);
@@ -259,7 +260,8 @@ void conv_step(benchmark::State& state, bool cl, bool bf16, bool input_grad, int
 }  // namespace
 
 int main(int argc, char** argv) {
-  tune_allocator();
+  motionlab::reexec_with_passive_openmp(argv);  // as the CLI computes (core/process.hpp)
+  motionlab::tune_allocator();
   if (std::getenv("MOTIONLAB_BENCH_RANK")) return ddp_worker();
   at::set_num_threads(2);
   benchmark::RegisterBenchmark("BM_TrainStep/paper_reference", [](benchmark::State& s) {
@@ -285,6 +287,11 @@ int main(int argc, char** argv) {
   benchmark::RegisterBenchmark("BM_Inference/paper", [](benchmark::State& s) { inference(s, Variant::kFast); })
       ->Unit(benchmark::kMillisecond)->Iterations(6);
   benchmark::RegisterBenchmark("BM_Inference/paper_bf16", [](benchmark::State& s) { inference(s, Variant::kBf16); })
+      ->Unit(benchmark::kMillisecond)->Iterations(6);
+  // The cpu profile's input (batch 4, half width), as `train` evaluates it.
+  benchmark::RegisterBenchmark("BM_Inference/cpu", [](benchmark::State& s) { inference(s, Variant::kFast, {}, true); })
+      ->Unit(benchmark::kMillisecond)->Iterations(6);
+  benchmark::RegisterBenchmark("BM_Inference/cpu_bf16", [](benchmark::State& s) { inference(s, Variant::kBf16, {}, true); })
       ->Unit(benchmark::kMillisecond)->Iterations(6);
   const std::vector<std::pair<std::string, model::FastPath>> fast = {
       {"channels_last", {false, true, false}},

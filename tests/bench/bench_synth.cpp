@@ -49,7 +49,8 @@ BENCHMARK(BM_SimulateSweep)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseR
 }  // namespace
 
 int main(int argc, char** argv) {
-  tune_allocator();
+  motionlab::reexec_with_passive_openmp(argv);  // as the CLI computes (core/process.hpp)
+  motionlab::tune_allocator();
   benchmark::Initialize(&argc, argv);
   benchmark::RunSpecifiedBenchmarks();
   benchmark::Shutdown();

@@ -22,8 +22,8 @@ TEST(Registry, UnknownNameListsValidOnesAndSuggests) {
 }
 
 TEST(Registry, ProfilesAreListed) {
-  EXPECT_EQ(profiles().names(), (std::vector<std::string>{"cpu", "paper", "tiny", "waymo", "waymo_tiny"}));
+  EXPECT_EQ(profiles().names(), (std::vector<std::string>{"cpu", "paper", "tiny", "waymo", "waymo_cpu", "waymo_tiny"}));
   bool found = false;
-  for (const auto& l : all_listings()) found |= l.kind == "profile" && l.entries.size() == 5;
+  for (const auto& l : all_listings()) found |= l.kind == "profile" && l.entries.size() == 6;
   EXPECT_TRUE(found);
 }

@@ -96,31 +96,6 @@ GtBox box_in(const Box& b, const Eigen::Matrix4d& T) {
   return gt_box(moved);
 }
 
-std::uint64_t token_seed(const std::string& token) {
-  const auto d = [&] {
-    Sha256 h;
-    h.update("ground/" + token);
-    return h.digest();
-  }();
-  std::uint64_t s = 0;
-  for (int i = 0; i < 8; ++i) s = (s << 8) | d[std::size_t(i)];
-  return s;
-}
-
-void append_voxels(SampleRecord& rec, const std::vector<float>& kept, const BevGrid& grid) {
-  const auto occ = voxelize(kept.data(), kept.size() / 3, grid);
-  const std::int64_t H = grid.size_x(), W = grid.size_y(), C = grid.size_z();
-  std::int32_t count = 0;
-  for (std::int64_t i = 0; i < H; ++i)
-    for (std::int64_t j = 0; j < W; ++j)
-      for (std::int64_t k = 0; k < C; ++k)
-        if (occ[std::size_t((i * W + j) * C + k)]) {
-          rec.voxels.insert(rec.voxels.end(), {std::uint16_t(i), std::uint16_t(j), std::uint16_t(k)});
-          ++count;
-        }
-  rec.voxel_counts.push_back(count);
-}
-
 CacheWriter build_waymo_sample(const SegmentIndex& seg, const SampleJob& job, int i, const config::DataConfig& d, json* meta) {
   const BevGrid grid = grid_of(d);
   const Eigen::Matrix4d& pose_i = seg.poses[std::size_t(i)];
@@ -148,7 +123,7 @@ CacheWriter build_waymo_sample(const SegmentIndex& seg, const SampleJob& job, in
     for (std::size_t k = 0; k < xyz.size(); k += 3)
       if (!is_close_point(xyz[k], xyz[k + 1]) && grid.contains(xyz[k], xyz[k + 1], xyz[k + 2]))
         kept.insert(kept.end(), {xyz[k], xyz[k + 1], xyz[k + 2]});
-    append_voxels(rec, kept, grid);
+    append_frame_voxels(rec, kept, grid);
     if (t == d.num_frames - 1) current = std::move(kept);
   }
 
@@ -194,7 +169,7 @@ CacheWriter build_waymo_sample(const SegmentIndex& seg, const SampleJob& job, in
     const std::string token = fmt::format("{}_{:04d}", seg.stem, f);
     const auto ranks = annotation_ranks(n, token, std::uint64_t(d.annotation_seed));
     auto g = d.ground;
-    g.seed = token_seed(token);
+    g.seed = ground_seed(token);
     const auto gr = geometry::segment(xyz.data(), n, g, 1);
     std::vector<char> own_close(n);
     for (std::size_t k = 0; k < n; ++k) own_close[k] = is_close_point(xyz[k * 3], xyz[k * 3 + 1]);
@@ -279,6 +254,8 @@ Splits waymo_splits(const fs::path& root) {
 json waymo_fingerprint(const fs::path& root) {
   json segments = json::array();
   std::error_code ec;
+  // A folder that is not there (yet) has no segments: its hash says so, and `data prepare` names the folder.
+  if (!fs::is_directory(root, ec)) return json{{"segments", segments}};
   for (const auto& f : segment_files(root))
     segments.push_back({fs::relative(f, root).string(), fs::file_size(f, ec)});
   json j{{"segments", segments}};

@@ -26,7 +26,7 @@ std::vector<std::filesystem::path> segment_files(const std::filesystem::path& ro
 Splits waymo_splits(const std::filesystem::path& root);
 
 // What identifies the dataset in the cache key: the segments' relative paths and sizes, splits.txt and
-// synth.json.
+// synth.json (no segments for a folder that does not exist).
 nlohmann::json waymo_fingerprint(const std::filesystem::path& root);
 
 PrepareSummary prepare_waymo_cache(const PrepareOptions& options);
