@@ -20,6 +20,7 @@
 #include "data/synth/waymo_synth.hpp"
 #include "data/waymo/frame.hpp"
 #include "data/waymo/labels.hpp"
+#include "data/waymo/prepare_waymo.hpp"
 #include "data/waymo/range_image.hpp"
 #include "data/waymo/tfrecord.hpp"
 #include "data/waymo/wire.hpp"
@@ -552,6 +553,55 @@ TEST(WaymoSynth, DecodedPointsLieOnTheWorldAndInsideTheirLabels) {
     ++labelled;
   }
   EXPECT_GE(labelled, 3u);
+}
+
+}  // namespace
+}  // namespace motionlab::data::waymo
+
+// ---- the folder of a real Waymo download ----
+
+namespace motionlab::data::waymo {
+namespace {
+
+TEST(WaymoFolder, TrainingIsTrainValidationIsTestAndValNeedsASplitFile) {
+  test::TempDir d;
+  const std::string seg = read_file(fixture("waymo_format/validation/val.tfrecord"));
+  std::filesystem::create_directories(d.path() / "training");
+  std::filesystem::create_directories(d.path() / "validation");
+  d.write("training/segment-b_with_camera_labels.tfrecord", seg);
+  d.write("training/segment-a_with_camera_labels.tfrecord", seg);
+  d.write("validation/segment-c_with_camera_labels.tfrecord", seg);
+  d.write("training/notes.txt", "not a segment");
+  const auto files = segment_files(d.path());
+  ASSERT_EQ(files.size(), 3u);
+  EXPECT_EQ(files[0].filename(), "segment-a_with_camera_labels.tfrecord");
+  EXPECT_EQ(files[2].parent_path().filename(), "validation");
+  const Splits s = waymo_splits(d.path());
+  EXPECT_EQ(s.scenes.at("train"), (std::vector<int>{0, 1}));
+  EXPECT_EQ(s.scenes.at("test"), (std::vector<int>{2}));
+  EXPECT_EQ(s.scenes.count("val"), 0u);
+  // The fingerprint names each segment and its size; a folder that is not there has none.
+  const auto fp = waymo_fingerprint(d.path());
+  EXPECT_EQ(fp["segments"].size(), 3u);
+  EXPECT_EQ(waymo_fingerprint(d.path() / "none")["segments"].size(), 0u);
+  // A val split needs splits.txt; a one-frame segment yields no samples.
+  PrepareOptions o;
+  o.dataset = d.path();
+  o.out = d.path() / "cache";
+  o.data.format = "waymo";
+  o.progress = false;
+  o.splits = {"val"};
+  EXPECT_NE(error_of([&] { prepare_waymo_cache(o); }).find("no 'val' split (training/ is train, validation/ test; add splits.txt"),
+            std::string::npos);
+  o.splits = {"test"};
+  EXPECT_NE(error_of([&] { prepare_waymo_cache(o); }).find("split 'test' yields no samples"), std::string::npos);
+  EXPECT_FALSE(std::filesystem::exists(o.out)) << "a refused prepare writes nothing";
+  EXPECT_EQ(sample_frames(199), (std::vector<int>{10, 20, 30, 40, 50, 60, 70, 80, 90, 100, 110, 120, 130, 140, 150, 160, 170, 180}));
+  EXPECT_EQ(sample_frames(20), std::vector<int>{});
+  EXPECT_EQ(sample_frames(21), std::vector<int>{10});
+  EXPECT_NE(error_of([&] { segment_files(d.path() / "training/notes.txt"); }).find("no such dataset folder"), std::string::npos);
+  std::filesystem::create_directories(d.path() / "empty");
+  EXPECT_NE(error_of([&] { segment_files(d.path() / "empty"); }).find("no Waymo segments"), std::string::npos);
 }
 
 }  // namespace
