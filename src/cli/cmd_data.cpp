@@ -107,7 +107,33 @@ struct DataCheckOptions {
   std::string version;
 };
 
+// A Waymo folder: training/ or validation/ holding .tfrecord segments (or segments directly under it).
+bool is_waymo_folder(const std::filesystem::path& root) {
+  namespace fs = std::filesystem;
+  std::error_code ec;
+  for (const char* sub : {"", "training", "validation"}) {
+    if (!fs::is_directory(root / sub, ec)) continue;
+    for (const auto& e : fs::directory_iterator(root / sub, ec))
+      if (e.path().extension() == ".tfrecord") return true;
+  }
+  return false;
+}
+
+int run_data_check_waymo(const DataCheckOptions& o) {
+  const auto rep = data::waymo::check_waymo_folder(o.check.root, ThreadBudget::resolve(o.check.threads).total);
+  std::cout << rep.summary;
+  if (rep.ok()) {
+    std::cout << "ok: no problems found\n";
+    return 0;
+  }
+  for (const auto& p : rep.problems) std::cout << "problem: " << p << "\n";
+  if (rep.problem_count > rep.problems.size()) std::cout << "... and " << rep.problem_count - rep.problems.size() << " more\n";
+  std::cerr << "error: " << o.check.root.string() << ": " << rep.problem_count << " problem(s), the first: " << rep.problems.front() << "\n";
+  return 2;
+}
+
 int run_data_check(const DataCheckOptions& o) {
+  if (is_waymo_folder(o.check.root)) return run_data_check_waymo(o);
   auto opt = o.check;
   opt.version = o.version;
   const auto rep = data::nuscenes::check_dataset(opt);
@@ -205,7 +231,7 @@ void add_data_command(CLI::App& app, Action& action) {
   }
   {
     auto co = std::make_shared<DataCheckOptions>();
-    auto* c = d->add_subcommand("check", "Validate a nuScenes-format dataroot and print its statistics");
+    auto* c = d->add_subcommand("check", "Validate a dataroot (nuScenes format, or a Waymo v1 folder) and print its statistics");
     c->add_option("--dataset", co->check.root, "Dataroot (holds the version folder, samples/, sweeps/)")->required();
     c->add_option("--version", co->version, "Table folder (default: the only one under the dataroot)");
     c->add_option("--threads", co->check.threads, "Threads (0 = the budget)")->capture_default_str()->check(integer_in(0, 4096));

@@ -95,8 +95,23 @@ TEST(CliData, SynthWritesWaymoSegmentsThatTheReaderDecodes) {
   EXPECT_NE(r.out.find(": 51 frames\ncontext 2_0003_synth: lidars TOP (64 beams)\nframe 0: t +0.000 s"), std::string::npos) << r.out;
   EXPECT_NE(r.out.find("frame 50: t +5.000 s"), std::string::npos) << r.out;
   EXPECT_NE(r.out.find("  points: "), std::string::npos) << r.out;
+  // `data check` reads every record, frame and range image of the folder.
+  r = run_motionlab({"data", "check", "--dataset", out.string()});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.out.find("3 Waymo segments (training 2, validation 1), 153 frames, 12 samples"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("points per frame: "), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("ok: no problems found"), std::string::npos) << r.out;
   // Same seed, same bytes.
   r = run_motionlab({"data", "synth", "--format", "waymo", "--profile", "tiny", "--out", (d / "again").string(), "--seed", "2"});
   ASSERT_EQ(r.exit_code, 0) << r.err;
   EXPECT_EQ(read_file(d / "again/validation/segment-2_0003_synth_with_camera_labels.tfrecord"), read_file(test_segment));
+  // One flipped byte: a problem naming the file and record, exit 2.
+  std::string bytes = read_file(test_segment);
+  bytes[bytes.size() / 2] ^= 0x10;
+  write_file_atomic(test_segment, bytes);
+  r = run_motionlab({"data", "check", "--dataset", out.string()});
+  EXPECT_EQ(r.exit_code, 2);
+  ASSERT_EQ(r.err_lines().size(), 1u) << r.err;
+  EXPECT_NE(r.err.find("1 problem(s), the first: " + test_segment.string() + ": record "), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("data CRC mismatch"), std::string::npos) << r.err;
 }

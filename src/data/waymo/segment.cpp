@@ -2,9 +2,13 @@
 
 #include <cmath>
 #include <map>
+#include <mutex>
 
 #include <fmt/format.h>
 
+#include "core/error.hpp"
+#include "core/threads.hpp"
+#include "data/waymo/prepare_waymo.hpp"
 #include "data/waymo/tfrecord.hpp"
 
 namespace motionlab::data::waymo {
@@ -72,6 +76,57 @@ std::string describe_segment(const std::filesystem::path& file, bool decode_poin
     }
   });
   return fmt::format("{}: {} frames\n", file.string(), n) + out;
+}
+
+WaymoCheck check_waymo_folder(const std::filesystem::path& root, int threads) {
+  const auto files = segment_files(root);
+  struct Seg {
+    std::size_t frames = 0, points = 0;
+    std::map<int, std::size_t> per_lidar, types;
+    std::string problem;
+  };
+  std::vector<Seg> segs(files.size());
+  parallel_for(files.size(), threads, [&](std::size_t s) {
+    try {
+      segs[s].frames = for_each_frame(files[s], [&](const Frame& f, const std::string& where) {
+        for (const auto& l : f.laser_labels) ++segs[s].types[l.type];
+        const WaymoPoints p = frame_points(f, where);
+        segs[s].points += p.size();
+        for (const auto name : p.laser) ++segs[s].per_lidar[name];
+      });
+    } catch (const InputError& e) {
+      segs[s].problem = e.what();
+    }
+  });
+  WaymoCheck c;
+  c.segments = files.size();
+  std::map<std::string, std::size_t> per_folder;
+  std::map<int, std::size_t> per_lidar, types;
+  std::size_t points = 0;
+  for (std::size_t s = 0; s < files.size(); ++s) {
+    ++per_folder[files[s].parent_path() == root ? "." : files[s].parent_path().filename().string()];
+    if (!segs[s].problem.empty()) {
+      if (c.problems.size() < 20) c.problems.push_back(segs[s].problem);
+      ++c.problem_count;
+      continue;
+    }
+    c.frames += segs[s].frames;
+    c.samples += sample_frames(int(segs[s].frames)).size();
+    points += segs[s].points;
+    for (const auto& [k, v] : segs[s].per_lidar) per_lidar[k] += v;
+    for (const auto& [k, v] : segs[s].types) types[k] += v;
+  }
+  std::string folders, lidars, labels;
+  for (const auto& [k, v] : per_folder) folders += fmt::format("{}{} {}", folders.empty() ? "" : ", ", k, v);
+  const double frames = double(std::max<std::size_t>(1, c.frames));
+  for (const auto& [k, v] : per_lidar) lidars += fmt::format("{}{} {:.0f}", lidars.empty() ? "" : ", ", laser_name(k), double(v) / frames);
+  for (const auto& [k, v] : types) labels += fmt::format("{}{} {:.1f}", labels.empty() ? "" : ", ", type_name(k), double(v) / frames);
+  c.summary = fmt::format("{}: {} Waymo segments ({}), {} frames, {} samples (a sample every 10 frames)\n", root.string(),
+                          c.segments, folders, c.frames, c.samples);
+  c.summary += fmt::format("points per frame: {:.0f} (first returns, all lidars: {})\n", double(points) / frames,
+                           lidars.empty() ? "none" : lidars);
+  c.summary += fmt::format("labels per frame: {}\n", labels.empty() ? "none" : labels);
+  return c;
 }
 
 }  // namespace motionlab::data::waymo
