@@ -27,9 +27,9 @@ torch::Tensor objects(int n, double shift, std::uint64_t seed) {
   return centres.index_select(0, which) + shift * vel.index_select(0, which) + local;
 }
 
-void BM_RCCDSmooth(benchmark::State& state) {
+void rccd_smooth(benchmark::State& state, int threads) {
   const int n = int(state.range(0));
-  at::set_num_threads(2);
+  at::set_num_threads(threads);
   loss::MotionLossSample s;
   s.past = objects(n, -1.0, 1);
   s.current = objects(n, 0.0, 1);
@@ -44,8 +44,13 @@ void BM_RCCDSmooth(benchmark::State& state) {
     benchmark::DoNotOptimize(disp.grad().data_ptr());
   }
   state.SetItemsProcessed(state.iterations() * n);
+  at::set_num_threads(2);
 }
+void BM_RCCDSmooth(benchmark::State& state) { rccd_smooth(state, 2); }
 BENCHMARK(BM_RCCDSmooth)->Arg(6000)->Arg(12000)->Arg(48000)->Unit(benchmark::kMillisecond)->UseRealTime();
+// The same on one thread: what the loss costs a one-thread sweep job, and how much its second thread buys.
+void BM_RCCDSmooth_1thread(benchmark::State& state) { rccd_smooth(state, 1); }
+BENCHMARK(BM_RCCDSmooth_1thread)->Arg(12000)->Unit(benchmark::kMillisecond)->UseRealTime();
 
 // One Chamfer direction's neighbour search at N points per frame: the KD-tree (build + query, 2 threads)
 // against the dense brute force that the GPU path uses (on the CPU here; on a GPU in scripts/device-check.sh).
