@@ -127,6 +127,14 @@ std::uint64_t ground_seed(const std::string& token) {
   return s;
 }
 
+void store_gt(SampleRecord& rec, GtResult&& gt, int steps) {
+  rec.gt.steps = steps;
+  for (const auto& c : gt.cells) rec.gt.cells.insert(rec.gt.cells.end(), {c[0], c[1]});
+  rec.gt.disp = std::move(gt.disp);
+  rec.gt.valid = std::move(gt.valid);
+  rec.gt.category = std::move(gt.category);
+}
+
 void append_frame_voxels(SampleRecord& rec, const std::vector<float>& kept, const BevGrid& grid) {
   const auto occ = voxelize(kept.data(), kept.size() / 3, grid);
   const std::int64_t H = grid.size_x(), W = grid.size_y(), C = grid.size_z();
@@ -235,11 +243,7 @@ CacheWriter build_sample(const nuscenes::Tables& t, const SampleSpec& spec, cons
   const int steps = int(gin.future.size());
   GtResult gt = compute_gt(gin, grid);
   const std::size_t overlap_kept = gt.overlap_kept;
-  rec.gt.steps = steps;
-  for (const auto& c : gt.cells) rec.gt.cells.insert(rec.gt.cells.end(), {c[0], c[1]});
-  rec.gt.disp = std::move(gt.disp);
-  rec.gt.valid = std::move(gt.valid);
-  rec.gt.category = std::move(gt.category);
+  store_gt(rec, std::move(gt), steps);
 
   // 3. The weak frames: previous, current and next keyframe.
   const std::array<std::string, 3> frames{sample.prev, sample.token, sample.next};

@@ -55,6 +55,9 @@ nlohmann::json ground_cache_json(const geometry::GroundOptions& g);
 // The RANSAC seed of a keyframe's ground mask, from its token (the same mask at every rebuild).
 std::uint64_t ground_seed(const std::string& token);
 
+// A GT result over `steps` future sweeps, moved into the record.
+void store_gt(SampleRecord& rec, GtResult&& gt, int steps);
+
 // One input frame's occupied voxels (i, j, k), appended to the record with their count.
 void append_frame_voxels(SampleRecord& rec, const std::vector<float>& kept, const BevGrid& grid);
 

@@ -521,14 +521,8 @@ TEST(WaymoSynth, DecodedPointsLieOnTheWorldAndInsideTheirLabels) {
   // (within the lidar's range noise, 1.2 cm sigma): the range image, inclinations, azimuths, extrinsic and
   // pixel poses agree with the caster.
   const EgoPose ego = world.ego_pose(i * 0.1);
-  const Eigen::Matrix4d ext = lidar.extrinsic();
-  SensorPose sensor;
-  sensor.R = ego.rotation * ext.topLeftCorner<3, 3>();
-  sensor.t = ego.rotation * ext.topRightCorner<3, 1>() + ego.translation;
-  LidarSpec spec = prof.lidar;
-  spec.azimuth_steps = lidar.columns;
-  spec.max_range = lidar.max_range;
-  const Caster caster(world, i * 0.1, sensor, spec);
+  const SensorPose sensor = lidar.sensor(ego);
+  const Caster caster(world, i * 0.1, sensor, lidar.caster_spec(prof.lidar));
   std::size_t checked = 0, off = 0;
   for (std::size_t k = 0; k < p.size(); k += 13) {
     const Eigen::Vector3d g = ego.rotation * Eigen::Vector3d(p.xyz[k * 3], p.xyz[k * 3 + 1], p.xyz[k * 3 + 2]) + ego.translation;

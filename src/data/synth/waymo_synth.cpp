@@ -69,6 +69,22 @@ Eigen::Matrix4d WaymoLidarSpec::extrinsic() const {
   return e;
 }
 
+SensorPose WaymoLidarSpec::sensor(const EgoPose& ego) const {
+  const Eigen::Matrix4d e = extrinsic();
+  SensorPose s;
+  s.R = ego.rotation * e.topLeftCorner<3, 3>();
+  s.t = ego.rotation * e.topRightCorner<3, 1>() + ego.translation;
+  return s;
+}
+
+LidarSpec WaymoLidarSpec::caster_spec(const LidarSpec& profile) const {
+  LidarSpec spec = profile;
+  spec.azimuth_steps = columns;
+  spec.max_range = max_range;
+  spec.ego_roof = false;
+  return spec;
+}
+
 std::string waymo_context_name(std::uint64_t seed, int scene) { return fmt::format("{}_{:04d}_synth", seed, scene + 1); }
 
 std::string waymo_segment_name(std::uint64_t seed, int scene) {
@@ -96,14 +112,8 @@ waymo::Frame waymo_frame(const World& world, const SynthOptions& opt, const Synt
   f.laser_calibrations = {cal};
 
   // The TOP range image: every ray at the frame's instant, so every pixel's pose is the frame's pose.
-  SensorPose sensor;
-  sensor.R = ego.rotation * ext.topLeftCorner<3, 3>();
-  sensor.t = ego.rotation * ext.topRightCorner<3, 1>() + ego.translation;
-  LidarSpec spec = prof.lidar;
-  spec.azimuth_steps = lidar.columns;
-  spec.max_range = lidar.max_range;
-  spec.ego_roof = false;
-  const Caster caster(world, t, sensor, spec);
+  const LidarSpec spec = lidar.caster_spec(prof.lidar);
+  const Caster caster(world, t, lidar.sensor(ego), spec);
   const int H = lidar.beams, W = lidar.columns;
   const double az_corr = std::atan2(ext(1, 0), ext(0, 0));
   const std::vector<double>& inc = cal.beam_inclinations;

@@ -5,6 +5,7 @@
 
 #include <Eigen/Dense>
 
+#include "data/synth/lidar.hpp"
 #include "data/synth/synth.hpp"
 #include "data/waymo/frame.hpp"
 
@@ -21,6 +22,10 @@ struct WaymoLidarSpec {
   // The beam inclinations, ascending (what the calibration lists).
   std::vector<double> inclinations() const;
   Eigen::Matrix4d extrinsic() const;
+  // The TOP's pose in the global frame for an ego pose, and the ray caster's settings (noise and dropout
+  // of `profile`, this lidar's columns and range, no ego roof).
+  SensorPose sensor(const EgoPose& ego) const;
+  LidarSpec caster_spec(const LidarSpec& profile) const;
 };
 
 // The Waymo layout: <out>/training/*.tfrecord (train and val scenes), <out>/validation/*.tfrecord (test

@@ -150,11 +150,7 @@ CacheWriter build_waymo_sample(const SegmentIndex& seg, const SampleJob& job, in
   }
   GtResult gt = compute_gt(gin, grid);
   const std::size_t overlap_kept = gt.overlap_kept;
-  rec.gt.steps = steps;
-  for (const auto& c : gt.cells) rec.gt.cells.insert(rec.gt.cells.end(), {c[0], c[1]});
-  rec.gt.disp = std::move(gt.disp);
-  rec.gt.valid = std::move(gt.valid);
-  rec.gt.category = std::move(gt.category);
+  store_gt(rec, std::move(gt), steps);
 
   // 3. The weak frames i - 5, i, i + 5: FG / BG from their own boxes, ranks, ground, then into frame i.
   for (int slot = 0; slot < 3; ++slot) {
