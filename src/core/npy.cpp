@@ -1,5 +1,7 @@
 #include "core/npy.hpp"
 
+#include <cstdint>
+
 #include <cmath>
 #include <cstdio>
 #include <cstring>
@@ -47,8 +49,14 @@ const char* dtype_descr(DType t) {
 }
 
 std::int64_t NpyArray::numel() const {
+  // A zero dimension makes the array empty whatever the others are; otherwise the product saturates
+  // (a header's shape can overflow int64: a fuzzer found (19, 33, 9189, ..., 0, 36)), and the readers'
+  // size check then refuses it.
+  for (auto d : shape)
+    if (d == 0) return 0;
   std::int64_t n = 1;
-  for (auto d : shape) n *= d;
+  for (auto d : shape)
+    if (__builtin_mul_overflow(n, d, &n)) return INT64_MAX;
   return n;
 }
 
