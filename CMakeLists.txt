@@ -162,17 +162,42 @@ else()
   target_link_libraries(motionlab_lib INTERFACE motionlab_core)
 endif()
 
-# ---- the executable ----------------------------------------------------------------------------
+# ---- the executables ---------------------------------------------------------------------------
+# `motionlab` is torch-free: it parses every command (the parsers are torch-free files) and runs those that
+# need no tensors itself, in about a millisecond; a torch command (train, eval RUN_DIR, loss, model) runs in
+# motionlab-torch beside it by exec (src/cli/runtime_front.cpp). motionlab-torch is the whole CLI with
+# LibTorch and can be called directly. The files shared by both are one object library; the two
+# definitions of cli/runtime.hpp and cli/torch_commands.hpp are runtime_front.cpp and the *_torch.cpp files.
 if(MOTIONLAB_WITH_TORCH)
   file(GLOB MOTIONLAB_CLI_SOURCES CONFIGURE_DEPENDS src/cli/*.cpp)
-  add_executable(motionlab ${MOTIONLAB_CLI_SOURCES})
-  target_link_libraries(motionlab PRIVATE motionlab_lib CLI11::CLI11 motionlab_warnings)
-  target_precompile_headers(motionlab REUSE_FROM motionlab_lib)
-  # Subcommand files that do not touch torch (add to this list when writing one).
-  set(MOTIONLAB_CLI_NO_PCH src/cli/main.cpp src/cli/cli.cpp src/cli/cmd_config.cpp
-      src/cli/cmd_sweep.cpp src/cli/cmd_eval.cpp
-      src/cli/cmd_data.cpp)
-  set_source_files_properties(${MOTIONLAB_CLI_NO_PCH} PROPERTIES SKIP_PRECOMPILE_HEADERS ON)
+  set(MOTIONLAB_CLI_TORCH_SOURCES ${MOTIONLAB_CLI_SOURCES})
+  list(FILTER MOTIONLAB_CLI_TORCH_SOURCES INCLUDE REGEX ".*_torch\\.cpp$")
+  list(FILTER MOTIONLAB_CLI_SOURCES EXCLUDE REGEX ".*_(torch|front)\\.cpp$")
+  add_library(motionlab_cli OBJECT ${MOTIONLAB_CLI_SOURCES})
+  target_link_libraries(motionlab_cli PUBLIC motionlab_core CLI11::CLI11 PRIVATE motionlab_warnings)
+
+  add_executable(motionlab-torch ${MOTIONLAB_CLI_TORCH_SOURCES})
+  target_link_libraries(motionlab-torch PRIVATE motionlab_cli motionlab_lib motionlab_warnings)
+  target_precompile_headers(motionlab-torch REUSE_FROM motionlab_lib)
+
+  add_executable(motionlab src/cli/runtime_front.cpp)
+  target_link_libraries(motionlab PRIVATE motionlab_cli motionlab_warnings)
+  # What motionlab-torch would say in --version, known from the build where LibTorch has no CUDA.
+  set(build_cuda 0)
+  if(TORCH_CUDA_LIBRARIES OR EXISTS "${TORCH_INSTALL_PREFIX}/lib/libtorch_cuda.so")
+    set(build_cuda 1)
+  endif()
+  set(build_gloo 0)
+  if(MOTIONLAB_HAVE_GLOO_HEADERS)
+    set(build_gloo 1)
+  endif()
+  set(build_nccl 0)
+  if(MOTIONLAB_NCCL_WORKS)
+    set(build_nccl 1)
+  endif()
+  target_compile_definitions(motionlab PRIVATE MOTIONLAB_BUILD_CUDA=${build_cuda} MOTIONLAB_BUILD_GLOO=${build_gloo}
+                             MOTIONLAB_BUILD_NCCL=${build_nccl})
+  add_dependencies(motionlab motionlab-torch)  # a build of `motionlab` is a build of both
 endif()
 
 # ---- resources and install -----------------------------------------------------------------------
@@ -186,7 +211,7 @@ if(MOTIONLAB_WITH_TORCH)
     file(REMOVE "${stage}/${d}")
     file(CREATE_LINK "${CMAKE_SOURCE_DIR}/${d}" "${stage}/${d}" SYMBOLIC)
   endforeach()
-  install(TARGETS motionlab RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+  install(TARGETS motionlab motionlab-torch RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
   install(DIRECTORY experiments sweeps DESTINATION ${CMAKE_INSTALL_DATADIR}/motionlab)
   install(DIRECTORY data/splits DESTINATION ${CMAKE_INSTALL_DATADIR}/motionlab/data)
   install(FILES README.md DESTINATION ${CMAKE_INSTALL_DOCDIR})

@@ -1,7 +1,6 @@
 #include "cli/cli.hpp"
+#include "cli/runtime.hpp"
 #include "cli/validators.hpp"
-
-#include <c10/util/Exception.h>
 
 #include <CLI/CLI.hpp>
 #include <iostream>
@@ -13,7 +12,6 @@
 #include "core/provenance.hpp"
 #include "core/strings.hpp"
 #include "core/threads.hpp"
-#include "train/capabilities.hpp"
 
 namespace motionlab::cli {
 
@@ -67,7 +65,7 @@ int run_cli(const std::vector<std::string>& args) {
       "motionlab"};
   app.require_subcommand(1);
   app.set_version_flag(
-      "--version", [] { return version_line() + "\n" + train::capabilities_line() + "\ncpu: " + cpu_info().summary(); },
+      "--version", [] { return version_line() + "\n" + devices_line() + "\ncpu: " + cpu_info().summary(); },
       "Print the version (git sha, LibTorch) and what this build trains on, and exit");
   bool verbose = false;
   std::string log_level = "info";
@@ -115,23 +113,19 @@ int run_cli(const std::vector<std::string>& args) {
 
   try {
     init_logging(verbose ? "debug" : log_level);
-    forward_torch_warnings();
-    // LibTorch defaults to one thread here; every command starts from the explicit budget.
     ThreadBudget::set_command_line(threads);
-    ThreadBudget::resolve(threads).apply_to_torch();
+    init_runtime(threads);
     return action ? action() : int(ExitCode::kBadInput);
   } catch (const Error& e) {
     // one_line: a message that carries a user's text (a key, a path) stays one line whatever it holds.
     std::cerr << "error: " << one_line(e.what()) << "\n";
     return int(e.code());
-  } catch (const c10::Error& e) {
-    std::cerr << "error: libtorch: " << one_line(verbose ? e.what() : e.what_without_backtrace()) << "\n";
-    return int(ExitCode::kRuntime);
   } catch (const std::bad_alloc&) {
     std::cerr << "error: out of memory\n";
     return int(ExitCode::kRuntime);
   } catch (const std::exception& e) {
-    std::cerr << "error: " << one_line(e.what()) << "\n";
+    const std::string t = torch_error(e, verbose);
+    std::cerr << "error: " << (t.empty() ? one_line(e.what()) : t) << "\n";
     return int(ExitCode::kRuntime);
   }
 }

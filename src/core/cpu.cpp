@@ -100,7 +100,20 @@ const CpuInfo& cpu_info() {
     std::ifstream f("/proc/cpuinfo");
     std::ostringstream s;
     s << f.rdbuf();
-    return parse_cpuinfo(s.str(), onednn_effective_isa());
+    CpuInfo c = parse_cpuinfo(s.str(), onednn_effective_isa());
+    // Without libdnnl in the process (the torch-free `motionlab`), the level oneDNN would take: the flags'
+    // level under the cap a user set, as oneDNN applies ONEDNN_MAX_CPU_ISA (or its old name) when it loads.
+    const char* cap = std::getenv("ONEDNN_MAX_CPU_ISA");
+    if (!cap) cap = std::getenv("DNNL_MAX_CPU_ISA");
+    if (c.onednn_isa_source == "cpu flags" && cap) {
+      std::string lower(cap);
+      for (auto& ch : lower) ch = char(std::tolower(static_cast<unsigned char>(ch)));
+      const auto& levels = cpu_isa_levels();
+      const auto at = std::find(levels.begin(), levels.end(), lower);
+      const auto have = std::find(levels.begin(), levels.end(), c.onednn_isa);
+      if (at != levels.end() && at < have) c.onednn_isa = lower;
+    }
+    return c;
   }();
   return info;
 }

@@ -55,4 +55,13 @@ std::string version_line() {
   return "motionlab " + p.version + " (git " + sha + (p.git_dirty ? ", dirty" : "") + ") LibTorch " + p.libtorch;
 }
 
+std::string capabilities_text(int gpus, bool gloo, bool nccl) {
+  std::string out = "devices: cpu";
+  out += gpus > 0 ? ", cuda (" + std::to_string(gpus) + (gpus == 1 ? " GPU)" : " GPUs)") : " (no GPU visible)";
+  std::string dp;
+  if (gloo) dp = "gloo";
+  if (nccl) dp += std::string(dp.empty() ? "" : ", ") + "nccl";
+  return out + "; data-parallel: " + (dp.empty() ? "none (rebuild with libgloo-dev)" : dp);
+}
+
 }  // namespace motionlab

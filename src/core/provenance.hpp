@@ -24,5 +24,7 @@ Provenance provenance();
 // The diff a dirty build was made from (empty for a clean one).
 std::string git_diff();
 std::string version_line();  // "motionlab 0.1.0 (git abc123, dirty) LibTorch 1.13.0"
+// "devices: cpu, cuda (1 GPU); data-parallel: gloo, nccl" (the --version line of what a build trains on).
+std::string capabilities_text(int gpus, bool gloo, bool nccl);
 
 }  // namespace motionlab

@@ -18,6 +18,7 @@
 #include <torch/cuda.h>
 
 #include "train/capabilities.hpp"
+#include "core/provenance.hpp"
 #include "train/context.hpp"
 #include "train/nccl_backend.hpp"
 
@@ -401,13 +402,8 @@ void check_in_sync(Group& g, torch::nn::Module& module, const std::string& when)
 namespace motionlab::train {
 
 std::string capabilities_line() {
-  const int gpus = torch::cuda::is_available() ? int(torch::cuda::device_count()) : 0;
-  std::string out = "devices: cpu";
-  out += gpus > 0 ? ", cuda (" + std::to_string(gpus) + (gpus == 1 ? " GPU)" : " GPUs)") : " (no GPU visible)";
-  std::string dp;
-  if (dist::gloo_built()) dp = "gloo";
-  if (dist::nccl_built()) dp += std::string(dp.empty() ? "" : ", ") + "nccl";
-  return out + "; data-parallel: " + (dp.empty() ? "none (rebuild with libgloo-dev)" : dp);
+  return capabilities_text(torch::cuda::is_available() ? int(torch::cuda::device_count()) : 0, dist::gloo_built(),
+                           dist::nccl_built());
 }
 
 }  // namespace motionlab::train

@@ -32,9 +32,82 @@ TEST(Cli, VersionNamesGitAndLibTorch) {
   EXPECT_NE(r.out.find("LibTorch 1.13"), std::string::npos) << r.out;
   // What the build trains on: this CPU build, with Gloo (libgloo-dev, scripts/setup.sh) and no NCCL.
   EXPECT_NE(r.out.find("\ndevices: cpu (no GPU visible); data-parallel: gloo\n"), std::string::npos) << r.out;
-  // The CPU, with the ISA oneDNN dispatches to as oneDNN itself reports it (libdnnl is in the process).
+  // The CPU, with the ISA oneDNN dispatches to.
   EXPECT_NE(r.out.find("\ncpu: "), std::string::npos) << r.out;
   EXPECT_NE(r.out.find("; oneDNN "), std::string::npos) << r.out;
+}
+
+// `motionlab` is torch-free (it answers list, config, sweep plan, report, --help at once); the torch commands
+// run in motionlab-torch beside it (src/cli/runtime_front.cpp).
+std::filesystem::path torch_exe() { return std::filesystem::path(MOTIONLAB_BIN).parent_path() / "motionlab-torch"; }
+
+TEST(CliFrontEnd, LoadsNoLibTorchWhileMotionlabTorchDoes) {
+  const auto front = run_process({"/usr/bin/ldd", MOTIONLAB_BIN});
+  ASSERT_EQ(front.exit_code, 0) << front.err;
+  for (const char* lib : {"libtorch", "libc10", "libgomp", "libdnnl"})
+    EXPECT_EQ(front.out.find(lib), std::string::npos) << lib << " in:\n" << front.out;
+  const auto torch = run_process({"/usr/bin/ldd", torch_exe().string()});
+  ASSERT_EQ(torch.exit_code, 0) << torch.err;
+  EXPECT_NE(torch.out.find("libtorch"), std::string::npos) << torch.out;
+}
+
+TEST(CliFrontEnd, VersionIsTheSameAsMotionlabTorchsUnderAnIsaCap) {
+  // The front end has no oneDNN to ask: it derives the level from the CPU flags and ONEDNN_MAX_CPU_ISA, as
+  // oneDNN does when it loads. Both executables print the same three lines, with and without a cap.
+  for (const std::string cap : {"", "AVX2", "SSE41", "ALL"}) {
+    std::vector<std::string> env{"/usr/bin/env", "-u", "ONEDNN_MAX_CPU_ISA", "-u", "DNNL_MAX_CPU_ISA"};
+    if (!cap.empty()) env.push_back("ONEDNN_MAX_CPU_ISA=" + cap);
+    auto with = [&](const std::string& exe) {
+      auto a = env;
+      a.push_back(exe);
+      a.push_back("--version");
+      return run_process(a);
+    };
+    const auto f = with(MOTIONLAB_BIN), t = with(torch_exe().string());
+    ASSERT_EQ(f.exit_code, 0) << f.err;
+    ASSERT_EQ(t.exit_code, 0) << t.err;
+    EXPECT_EQ(f.out, t.out) << "ONEDNN_MAX_CPU_ISA=" << cap;
+    if (cap == "AVX2") EXPECT_NE(f.out.find("; oneDNN avx2;"), std::string::npos) << f.out;
+  }
+}
+
+TEST(CliFrontEnd, ATorchCommandRunsInMotionlabTorchWithTheSameExitCodeAndErrors) {
+  // A torch command's bad input: the same line and exit code from either executable (the front end's
+  // exec keeps stdio and the exit code).
+  TempDir tmp;
+  const std::vector<std::string> args{"model", "summary", "--model", "no_such_net"};
+  const auto f = run_motionlab(args);
+  std::vector<std::string> direct{torch_exe().string()};
+  direct.insert(direct.end(), args.begin(), args.end());
+  const auto t = run_process(direct);
+  EXPECT_EQ(f.exit_code, 2) << f.err;
+  EXPECT_EQ(f.exit_code, t.exit_code);
+  EXPECT_EQ(f.err, t.err);
+  EXPECT_EQ(f.err_lines().size(), 1u) << f.err;
+  // And its output (a layer table: the LibTorch network was built).
+  const auto ok = run_motionlab({"model", "summary", "--model", "motionnet", "--profile", "tiny"});
+  EXPECT_EQ(ok.exit_code, 0) << ok.err;
+  EXPECT_NE(ok.out.find("parameters: "), std::string::npos) << ok.out;
+}
+
+TEST(CliFrontEnd, WithoutMotionlabTorchTheTorchFreeCommandsWorkAndATorchOneSaysWhatIsMissing) {
+  TempDir tmp;
+  const auto lone = tmp / "motionlab";
+  std::filesystem::copy_file(MOTIONLAB_BIN, lone);
+  std::filesystem::permissions(lone, std::filesystem::perms::owner_all);
+  const auto list = run_process({lone.string(), "list", "penalty"});
+  EXPECT_EQ(list.exit_code, 0) << list.err;
+  EXPECT_NE(list.out.find("penalty:\n"), std::string::npos) << list.out;
+  const auto help = run_process({lone.string(), "train", "--help"});
+  EXPECT_EQ(help.exit_code, 0) << help.err;
+  EXPECT_NE(help.out.find("--nproc"), std::string::npos) << help.out;
+  // A usage error is the parser's, before any exec.
+  EXPECT_EQ(run_process({lone.string(), "train"}).exit_code, 2);
+  const auto r = run_process({lone.string(), "model", "summary", "--model", "motionnet"});
+  EXPECT_EQ(r.exit_code, 1);
+  ASSERT_EQ(r.err_lines().size(), 1u) << r.err;
+  EXPECT_NE(r.err.find((tmp / "motionlab-torch").string() + " (installed beside motionlab) is missing"), std::string::npos) << r.err;
+  EXPECT_EQ(tmp.listing(), std::vector<std::string>{"motionlab"});
 }
 
 TEST(Cli, ListPrintsRegistries) {

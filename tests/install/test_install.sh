@@ -10,7 +10,7 @@ tmp="$(mktemp -d "${TMPDIR:-/tmp}/motionlab_install.XXXXXX")"
 trap 'rm -rf "$tmp"' EXIT
 
 cmake --install "$build" --prefix "$tmp/prefix" >"$tmp/install.log" || { cat "$tmp/install.log"; exit 1; }
-for f in bin/motionlab share/motionlab/experiments/profiles/tiny.yaml share/motionlab/experiments/tiny/selfmotion_ng.yaml \
+for f in bin/motionlab bin/motionlab-torch share/motionlab/experiments/profiles/tiny.yaml share/motionlab/experiments/tiny/selfmotion_ng.yaml \
          share/motionlab/sweeps/demo.yaml share/motionlab/data/splits/nuscenes_motionnet.txt share/doc/motionlab/README.md; do
   [ -e "$tmp/prefix/$f" ] || { echo "install: $f is missing from the prefix" >&2; exit 1; }
 done
