@@ -19,6 +19,7 @@ PACKAGES=(
   gnuplot-nox           # report figures (PNG and SVG)
   slurm-wlm munge       # `sweep submit|collect`; the tests start a private one-node cluster
   clang libclang-rt-14-dev  # libFuzzer for the fuzz targets of the readers (the fuzz preset)
+  python3-torch pybind11-dev python3-numpy  # the Python loss module (`import motionlab`, docs/python.md)
 )
 
 missing=()

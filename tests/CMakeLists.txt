@@ -64,7 +64,7 @@ if(MOTIONLAB_WITH_TORCH)
   file(GLOB TORCH_TESTS CONFIGURE_DEPENDS unit/test_*_torch.cpp)
   add_executable(motionlab_torch_tests ${TORCH_TESTS})
   target_link_libraries(motionlab_torch_tests PRIVATE motionlab_lib motionlab_testing GTest::gtest_main)
-  target_precompile_headers(motionlab_torch_tests REUSE_FROM motionlab_lib)
+  motionlab_reuse_torch_pch(motionlab_torch_tests)
   gtest_discover_tests(motionlab_torch_tests PROPERTIES LABELS unit DISCOVERY_TIMEOUT 60)
 
   # Tests of the motionlab executable as a user runs it: exit codes, stderr, files written.
@@ -79,6 +79,22 @@ if(MOTIONLAB_WITH_TORCH)
            COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/install/test_install.sh ${CMAKE_BINARY_DIR} ${CMAKE_SOURCE_DIR})
   set_tests_properties(Install.InstalledCopyRunsWithoutTheSourceTree PROPERTIES LABELS cli TIMEOUT 600)
 
+  # The Python module as a PyTorch user calls it (tests/python); skipped with the reason where it is not built.
+  if(MOTIONLAB_PYTHON_MODULE)
+    add_test(NAME Python.Module COMMAND ${MOTIONLAB_PYTHON_EXECUTABLE} -m unittest -v test_module
+             WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR}/python)
+    set_tests_properties(Python.Module PROPERTIES LABELS unit TIMEOUT 600 ENVIRONMENT
+      "PYTHONPATH=${MOTIONLAB_PYTHON_MODULE};MOTIONLAB_BIN=$<TARGET_FILE:motionlab>;MOTIONLAB_GOLDEN=${CMAKE_CURRENT_SOURCE_DIR}/data/golden/reference-seed0;OMP_NUM_THREADS=2")
+  elseif(MOTIONLAB_PYTHON)
+    add_test(NAME Python.Module COMMAND sh -c "echo 'Python module not built: ${MOTIONLAB_PYTHON_OFF}'; exit 77")
+    set_tests_properties(Python.Module PROPERTIES LABELS unit SKIP_RETURN_CODE 77)
+  endif()
+
+  # The .deb and the CMake package: a consumer project built against the unpacked package (tests/install).
+  add_test(NAME Install.DebianPackageAndCMakePackage
+           COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/install/test_package.sh ${CMAKE_BINARY_DIR} ${CMAKE_SOURCE_DIR} ${MOTIONLAB_PYTHON_EXECUTABLE})
+  set_tests_properties(Install.DebianPackageAndCMakePackage PROPERTIES LABELS cli TIMEOUT 900)
+
   if(MOTIONLAB_BUILD_BENCH)
     find_package(benchmark REQUIRED)
     file(GLOB BENCH_SOURCES CONFIGURE_DEPENDS bench/bench_*.cpp)
@@ -86,7 +102,7 @@ if(MOTIONLAB_WITH_TORCH)
       get_filename_component(name ${src} NAME_WE)
       add_executable(${name} ${src})
       target_link_libraries(${name} PRIVATE motionlab_lib motionlab_testing benchmark::benchmark)
-      target_precompile_headers(${name} REUSE_FROM motionlab_lib)
+      motionlab_reuse_torch_pch(${name})
     endforeach()
   endif()
 endif()

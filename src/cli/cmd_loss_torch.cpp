@@ -6,7 +6,7 @@
 
 #include "cli/cli.hpp"
 #include "cli/torch_commands.hpp"
-#include "core/config/node.hpp"
+#include "loss/loss_call.hpp"
 #include "core/fs.hpp"
 #include "core/npy_torch.hpp"
 #include "loss/motion_loss.hpp"
@@ -17,27 +17,6 @@ namespace fs = std::filesystem;
 namespace motionlab::cli {
 
 namespace {
-
-// Everything `key=value` can set; the motion-loss options sit at the top level next to the grid.
-struct LossEvalConfig {
-  int epoch = 1;
-  std::array<double, 2> x_range{-32.0, 32.0};
-  std::array<double, 2> y_range{-32.0, 32.0};
-  std::array<double, 3> voxel_size{0.25, 0.25, 0.4};
-  double alpha_bg = 0.005;
-  loss::MotionLossOptions loss;
-
-  template <class V>
-  void visit(V& v) {
-    using config::Rule;
-    v("epoch", epoch, Rule().between(1, 100000).doc("1-based training epoch (decides reweighting)"));
-    v("x_range", x_range, Rule().strictly_increasing());
-    v("y_range", y_range, Rule().strictly_increasing());
-    v("voxel_size", voxel_size, Rule().greater_than(0).at_most(10));
-    v("alpha_bg", alpha_bg, Rule().at_least(0).at_most(1).doc("BG class weight of the seg loss"));
-    loss.visit(v);
-  }
-};
 
 torch::Tensor load(const fs::path& dir, const std::string& name, bool required = true) {
   const fs::path p = dir / (name + ".npy");
@@ -60,17 +39,8 @@ torch::Tensor float_points(const torch::Tensor& t, const fs::path& dir, const st
 int run_loss_eval(const LossEvalOptions& opt) {
   check_output_file(opt.out, "--out");  // before any work: a folder for --out once kept grad.npy
   const bool seg = opt.loss == "fgbg_seg";
-  LossEvalConfig cfg;
-  if (!seg) cfg.loss = loss::loss_presets().get(opt.loss).options;
-  config::Node tree;
-  tree.kind = config::Node::Kind::kMapping;
-  for (const auto& o : opt.overrides) config::apply_override(tree, o, "loss eval");
-  config::bind_into(tree, cfg);
-
-  data::BevGrid grid;
-  grid.x_range = cfg.x_range;
-  grid.y_range = cfg.y_range;
-  grid.voxel = cfg.voxel_size;
+  const loss::LossCallConfig cfg = loss::loss_call_config(opt.loss, opt.overrides, "loss eval");
+  const data::BevGrid grid = cfg.grid();
   const fs::path in(opt.inputs);
   if (!fs::is_directory(in)) throw InputError(opt.inputs + ": --inputs must be a folder of .npy files");
 

@@ -1,5 +1,5 @@
 // `motionlab results export`: the store's results as one table (docs/results.md) for users without SQL:
-// CSV with a header line, or JSON lines; one row per sweep, run and split.
+// CSV with a header line, or JSON lines; one row per sweep, run and split (or, --claims, per claim).
 #include <CLI/CLI.hpp>
 
 #include <iostream>
@@ -14,14 +14,16 @@ namespace motionlab::cli {
 
 struct ResultsExportOptions {
   std::string db = "results/motionlab.sqlite", format = "csv", sweep, split, out;
+  bool claims = false;
 };
 
 int run_results_export(const ResultsExportOptions& o) {
   if (!std::filesystem::exists(o.db)) throw InputError(o.db + ": no results database");  // never creates one
+  if (o.claims && !o.split.empty()) throw InputError("--split: not with --claims (a claim compares rows on the split its report reads)");
   if (!o.out.empty()) check_output_file(o.out, "--out");
   store::Store db(o.db);
   std::ostringstream text;
-  const std::size_t rows = db.export_results(text, o.format, o.sweep, o.split);
+  const std::size_t rows = o.claims ? db.export_claims(text, o.format, o.sweep) : db.export_results(text, o.format, o.sweep, o.split);
   if (o.out.empty()) {
     std::cout << text.str();
   } else {
@@ -40,6 +42,7 @@ void add_results_command(CLI::App& app, Action& action) {
   e->add_option("--sweep", o->sweep, "Only this sweep");
   e->add_option("--split", o->split, "Only this split (val, test)")->check(CLI::IsMember({"val", "test"}));
   e->add_option("--out", o->out, "File to write (default: standard output)");
+  e->add_flag("--claims", o->claims, "The claims instead: one row per claim and metric, as the last `motionlab report` decided them");
   e->add_option("--db", o->db, "Results database")->capture_default_str();
   e->callback([&action, o] { action = [o] { return run_results_export(*o); }; });
 }

@@ -145,7 +145,8 @@ void check_bev_prediction(const torch::Tensor& t, std::size_t batch, const data:
 
 LossResult motion_loss(const torch::Tensor& disp, const std::vector<MotionLossSample>& batch,
                        const MotionLossOptions& o, const data::BevGrid& grid, int epoch, int threads,
-                       NeighbourSearch search) {
+                       NeighbourSearch search, bool term_graphs) {
+  auto term_value = [term_graphs](const torch::Tensor& t) { return term_graphs ? t : t.detach(); };
   check_bev_prediction(disp, batch.size(), grid, "motion loss: disp");
   const bool dense = search == NeighbourSearch::kDense || (search == NeighbourSearch::kAuto && !disp.is_cpu());
   const torch::Device dev = disp.device();
@@ -248,13 +249,13 @@ LossResult motion_loss(const torch::Tensor& disp, const std::vector<MotionLossSa
       const double half = cvpr ? 0.5 : 1.0;
       auto [fs, ft] = chamfer_term(w.warped_f, w.fut, w.idx_f, w.idx_tf, w0, penalty);
       const torch::Tensor term_f = half * (fs + ft);
-      chamfer_f.push_back(term_f.detach());
+      chamfer_f.push_back(term_value(term_f));
       torch::Tensor sum = term_f;
       int n_terms = 1;
       if (o.past_term) {
         auto [ps, pt] = chamfer_term(w.warped_b, w.past, w.idx_b, w.idx_tb, w0, penalty);
         const torch::Tensor term_p = half * (ps + pt);
-        chamfer_p.push_back(term_p.detach());
+        chamfer_p.push_back(term_value(term_p));
         sum = sum + term_p;
         ++n_terms;
       }
@@ -263,7 +264,7 @@ LossResult motion_loss(const torch::Tensor& disp, const std::vector<MotionLossSa
         auto [nbr, mask] = dense ? smooth_neighbours_dense(w.knn_idx, w.knn_d2, o) : smooth_neighbours(w.knn_idx, w.knn_d2, o);
         torch::Tensor sm = smoothness(w.motion, nbr, mask);
         if (sm.defined()) {
-          smooth.push_back(sm.detach());
+          smooth.push_back(term_value(sm));
           fg = fg + o.smooth_weight * sm;
         }
       }
@@ -284,7 +285,7 @@ LossResult motion_loss(const torch::Tensor& disp, const std::vector<MotionLossSa
       const double n_fg = m_fg.sum().item<double>(), n_bg = m_bg.sum().item<double>();
       const torch::Tensor abs_d = d.reshape({2, -1}).abs().sum(0);  // |Dx| + |Dy| per cell
       const torch::Tensor bg = (abs_d * m_bg.to(abs_d.dtype())).sum() / (n_bg + 1e-6);
-      statics.push_back(bg.detach());
+      statics.push_back(term_value(bg));
       sample_losses.push_back((fg * n_fg + o.static_weight * bg * n_bg) / (n_fg + n_bg + 1e-6));
     } else {
       if (w.valid) sample_losses.push_back(fg);
@@ -314,10 +315,13 @@ LossResult motion_loss(const torch::Tensor& disp, const std::vector<MotionLossSa
     if (!sample_losses.empty()) total = total + mean_of(sample_losses);
     if (!statics.empty()) total = total + o.static_weight * mean_of(statics);
   }
-  if (!chamfer_f.empty()) res.terms["chamfer_future"] = mean_of(chamfer_f).item<double>();
-  if (!chamfer_p.empty()) res.terms["chamfer_past"] = mean_of(chamfer_p).item<double>();
-  if (!smooth.empty()) res.terms["smooth"] = mean_of(smooth).item<double>();
-  if (!statics.empty()) res.terms["static"] = mean_of(statics).item<double>();
+  for (const auto& [name, values] : {std::pair<const char*, const std::vector<torch::Tensor>*>{"chamfer_future", &chamfer_f},
+                                     {"chamfer_past", &chamfer_p}, {"smooth", &smooth}, {"static", &statics}}) {
+    if (values->empty()) continue;
+    const torch::Tensor t = mean_of(*values);
+    res.terms[name] = t.item<double>();
+    if (term_graphs) res.term_tensors[name] = t;
+  }
   if (!lengths.empty()) res.terms["motion_length"] = mean_of(lengths).item<double>();  // a diagnostic, not in total
   res.terms["total"] = total.item<double>();
   res.total = total;

@@ -32,6 +32,9 @@ struct LossResult {
                                          // the mean length (m) of the 0.5 s motion of the supervised current
                                          // points, 0 for a network that predicts no motion
   int skipped_samples = 0;               // samples whose Chamfer terms were skipped (an empty frame)
+  // With term_graphs: each term's batch value as a tensor with autograd history (chamfer_future,
+  // chamfer_past, smooth, static), for a caller that differentiates one term alone (the Python module).
+  std::map<std::string, torch::Tensor> term_tensors;
 };
 
 // disp: (B, 2, H, W) predicted 0.5 s BEV displacement (channel 0 along x/H, 1 along y/W).
@@ -45,7 +48,7 @@ enum class NeighbourSearch { kAuto, kKdTree, kDense };
 // The point sets of `batch` are host tensors; the loss is computed on disp's device.
 LossResult motion_loss(const torch::Tensor& disp, const std::vector<MotionLossSample>& batch,
                        const MotionLossOptions& options, const data::BevGrid& grid, int epoch, int threads,
-                       NeighbourSearch search = NeighbourSearch::kAuto);
+                       NeighbourSearch search = NeighbourSearch::kAuto, bool term_graphs = false);
 
 // Per-point motion (N, 3) from the BEV field of one sample (2, H, W): the 2-D motion of each point's cell,
 // vertical motion zero ([P] eq. BEV_to_point).

@@ -1,4 +1,5 @@
 #include "report/claims.hpp"
+#include "core/strings.hpp"
 
 #include <sqlite3.h>
 
@@ -287,6 +288,36 @@ SweepClaims evaluate_claims(const fs::path& db_path, const std::string& sweep, c
     family.push_back(&c.inf);
   }
   decide(family, options.allow_mixed);
+  return out;
+}
+
+std::vector<store::ClaimRecord> claim_records(const SweepClaims& c) {
+  std::vector<store::ClaimRecord> out;
+  for (const ClaimResult& r : c.claims) {
+    store::ClaimRecord x;
+    x.claim = r.text;
+    x.kind = r.kind;
+    x.from = r.from;
+    x.to = r.to;
+    x.metric = r.metric;
+    x.expect = r.expect < 0 ? "lower" : r.expect > 0 ? "higher" : "";
+    if (r.has_paper) x.paper_from = r.paper_from, x.paper_to = r.paper_to;
+    if (r.inf.has_paper_effect) x.paper_effect = r.inf.paper_effect;
+    x.effect = r.inf.effect;
+    x.effect_lo = r.inf.effect_lo;
+    x.effect_hi = r.inf.effect_hi;
+    x.p = r.inf.p;
+    x.q = r.inf.q;
+    x.q_tost = r.inf.q_tost;
+    x.verdict = r.verdict();
+    x.runs_from = r.inf.n_from;
+    x.runs_to = r.inf.n_to;
+    x.collapsed_from = r.inf.collapsed_from;
+    x.collapsed_to = r.inf.collapsed_to;
+    x.seeds_needed = r.inf.seeds_needed;
+    x.mixed = join(r.inf.mixed, ", ");
+    out.push_back(std::move(x));
+  }
   return out;
 }
 

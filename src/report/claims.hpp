@@ -21,6 +21,7 @@
 #include <vector>
 
 #include "report/report.hpp"
+#include "store/store.hpp"
 #include "report/verdict.hpp"
 
 namespace motionlab::report {
@@ -67,6 +68,9 @@ std::vector<ClaimResult> parse_claims(const nlohmann::json& report, const std::v
 // Markdown: a sweep's claims table (for its own report) and the whole scoreboard (paper.md), which decides
 // the claims again within each kind, across sweeps, and counts a comparison of the same runs once.
 std::string render_claims_markdown(const SweepClaims& c, bool heading);
+
+// The claims as rows of the store's table `claims` (store::Store::replace_claims; docs/results.md).
+std::vector<store::ClaimRecord> claim_records(const SweepClaims& c);
 std::string render_scoreboard(std::vector<SweepClaims> all, const ClaimOptions& options = {});
 
 }  // namespace motionlab::report

@@ -309,6 +309,11 @@ std::vector<fs::path> write_reports(const fs::path& db_path, const std::string& 
     claims.push_back(evaluate_claims(db_path, n, ClaimOptions{allow_mixed}));
     tables.back().claims_markdown = render_claims_markdown(claims.back(), false);
   }
+  // The claims as decided here, into the store's table `claims` (for pandas and SQL; docs/results.md).
+  {
+    store::Store db(db_path);
+    for (const auto& c : claims) db.replace_claims(c.sweep, claim_records(c));
+  }
   std::vector<fs::path> written;
   fs::create_directories(out);
   // Every sweep rendered: the scoreboard of the claims of all of them.

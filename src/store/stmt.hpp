@@ -48,6 +48,10 @@ class Stmt {
     sqlite3_bind_int(s_, i, v);
     return *this;
   }
+  Stmt& bind_null(int i) {
+    sqlite3_bind_null(s_, i);
+    return *this;
+  }
   bool step() {
     const int rc = sqlite3_step(s_);
     if (rc == SQLITE_ROW) return true;

@@ -16,7 +16,7 @@ struct sqlite3;
 
 namespace motionlab::store {
 
-constexpr int kSchemaVersion = 5;
+constexpr int kSchemaVersion = 6;
 
 struct RunRow {
   std::string run_id, group_id, state, reason, lease_owner, config_json;
@@ -42,6 +42,18 @@ struct Submission {
   std::string job_id, script;
   int workers = 0;
   double submitted = 0;
+};
+
+// One claim of a sweep as its report decided it (report/claims.hpp): a row of the table `claims`.
+struct ClaimRecord {
+  std::string claim, kind, from, to, metric;
+  std::string expect;  // lower | higher | "" (the paper gives no direction)
+  std::optional<double> paper_from, paper_to, paper_effect;
+  double effect = 0, effect_lo = 0, effect_hi = 0;  // ratio of geometric means (errors) or points (accuracies)
+  double p = 1, q = 1, q_tost = 1;
+  std::string verdict;
+  int runs_from = 0, runs_to = 0, collapsed_from = 0, collapsed_to = 0, seeds_needed = 0;
+  std::string mixed;  // what the rows mix ("code versions, thread counts"), "" for none
 };
 
 class Store {
@@ -98,11 +110,16 @@ class Store {
   // That view's rows as CSV (a header line) or JSON lines, of one sweep and one split when named; the row count.
   std::size_t export_results(std::ostream& out, const std::string& format, const std::string& sweep = "",
                              const std::string& split = "");
+  // The claims of a sweep as `report` decided them last, replacing the ones before (one transaction).
+  void replace_claims(const std::string& sweep, const std::vector<ClaimRecord>& claims);
+  // The table `claims` as CSV or JSON lines (of one sweep when named); the row count.
+  std::size_t export_claims(std::ostream& out, const std::string& format, const std::string& sweep = "");
   sqlite3* handle() { return db_; }
 
  private:
   void exec(const std::string& sql);
   std::vector<std::string> varying_config_keys();
+  void check_export_args(const std::string& format, const std::string& sweep);  // InputError: a bad --format or --sweep
   void migrate();
   sqlite3* db_ = nullptr;
   std::filesystem::path path_;

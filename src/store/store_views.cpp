@@ -109,17 +109,10 @@ std::string csv_field(const std::string& v) {
 
 }  // namespace
 
-std::size_t Store::export_results(std::ostream& out, const std::string& format, const std::string& sweep,
-                                  const std::string& split) {
-  if (format != "csv" && format != "jsonl") throw InputError("--format: expected csv or jsonl, got '" + format + "'");
-  if (!sweep.empty() && !find_sweep_spec(sweep)) {
-    const auto names = sweeps();
-    throw InputError(path_.string() + ": no sweep '" + sweep + "'" +
-                     (names.empty() ? std::string(" (no sweeps recorded yet)") : " (sweeps: " + join(names, ", ") + ")"));
-  }
-  refresh_results_view();
-  Stmt s(db_, "SELECT * FROM results_wide WHERE (?1 = '' OR sweep = ?1) AND (?2 = '' OR split = ?2) ORDER BY sweep, row, seed, split");
-  s.bind(1, sweep).bind(2, split);
+namespace {
+
+// The rows of a query as CSV (a header line) or JSON lines; the row count.
+std::size_t write_rows(Stmt& s, std::ostream& out, const std::string& format) {
   std::vector<std::string> names;
   std::size_t rows = 0;
   while (s.step()) {
@@ -158,6 +151,63 @@ std::size_t Store::export_results(std::ostream& out, const std::string& format, 
     ++rows;
   }
   return rows;
+}
+
+}  // namespace
+
+void Store::check_export_args(const std::string& format, const std::string& sweep) {
+  if (format != "csv" && format != "jsonl") throw InputError("--format: expected csv or jsonl, got '" + format + "'");
+  if (!sweep.empty() && !find_sweep_spec(sweep)) {
+    const auto names = sweeps();
+    throw InputError(path_.string() + ": no sweep '" + sweep + "'" +
+                     (names.empty() ? std::string(" (no sweeps recorded yet)") : " (sweeps: " + join(names, ", ") + ")"));
+  }
+}
+
+std::size_t Store::export_results(std::ostream& out, const std::string& format, const std::string& sweep,
+                                  const std::string& split) {
+  check_export_args(format, sweep);
+  refresh_results_view();
+  Stmt s(db_, "SELECT * FROM results_wide WHERE (?1 = '' OR sweep = ?1) AND (?2 = '' OR split = ?2) ORDER BY sweep, row, seed, split");
+  s.bind(1, sweep).bind(2, split);
+  return write_rows(s, out, format);
+}
+
+void Store::replace_claims(const std::string& sweep, const std::vector<ClaimRecord>& claims) {
+  const double now = now_seconds();
+  transaction([&] {
+    Stmt del(db_, "DELETE FROM claims WHERE sweep = ?1");
+    del.bind(1, sweep);
+    del.step();
+    for (std::size_t i = 0; i < claims.size(); ++i) {
+      const ClaimRecord& c = claims[i];
+      Stmt ins(db_, "INSERT INTO claims VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10, ?11, ?12, ?13, ?14, ?15, ?16, ?17, ?18, "
+                    "?19, ?20, ?21, ?22, ?23, ?24, ?25)");
+      ins.bind(1, sweep).bind(2, int(i)).bind(3, c.claim).bind(4, c.kind).bind(5, c.from).bind(6, c.to).bind(7, c.metric);
+      if (c.expect.empty()) ins.bind_null(8);
+      else ins.bind(8, c.expect);
+      int k = 9;
+      for (const auto& v : {c.paper_from, c.paper_to, c.paper_effect}) {
+        if (v) ins.bind(k, *v);
+        else ins.bind_null(k);
+        ++k;
+      }
+      ins.bind(12, c.effect).bind(13, c.effect_lo).bind(14, c.effect_hi).bind(15, c.p).bind(16, c.q).bind(17, c.q_tost);
+      ins.bind(18, c.verdict).bind(19, c.runs_from).bind(20, c.runs_to).bind(21, c.collapsed_from).bind(22, c.collapsed_to);
+      ins.bind(23, c.seeds_needed);
+      if (c.mixed.empty()) ins.bind_null(24);
+      else ins.bind(24, c.mixed);
+      ins.bind(25, now);
+      ins.step();
+    }
+  });
+}
+
+std::size_t Store::export_claims(std::ostream& out, const std::string& format, const std::string& sweep) {
+  check_export_args(format, sweep);
+  Stmt s(db_, "SELECT * FROM claims WHERE (?1 = '' OR sweep = ?1) ORDER BY sweep, ord");
+  s.bind(1, sweep);
+  return write_rows(s, out, format);
 }
 
 }  // namespace motionlab::store

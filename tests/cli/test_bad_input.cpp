@@ -344,6 +344,8 @@ std::vector<Case> catalogue() {
       {"report without a database", {"report", "--db", "{T}/none.sqlite"}, 2, {"none.sqlite"}},
       {"results export without a database", {"results", "export", "--db", "{T}/none.sqlite"}, 2, {"none.sqlite", "no results database"}},
       {"results export of an unknown format", {"results", "export", "--format", "xml"}, 2, {"--format", "xml"}},
+      {"results export of claims on one split", {"results", "export", "--claims", "--split", "val"}, 2, {"--split", "--claims"}},
+      {"results export of the claims of an unknown sweep", {"results", "export", "--claims", "--sweep", "nope"}, 2, {"no sweep 'nope'", "recorded"}},
       {"report of a newer schema", {"report", "--db", "{T}/newer.sqlite"}, 2, {"newer.sqlite", "schema"}},
       {"report of a file that is not SQLite", {"report", "--db", "{T}/garbage.sqlite"}, 2, {"garbage.sqlite"}},
       {"report in an unknown format", {"report", "--sweep", "recorded", "--format", "pdf"}, 2, {"--format", "pdf"}},

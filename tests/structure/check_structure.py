@@ -18,7 +18,7 @@ MAX_FILE_LINES = 500
 MAX_FUNCTION_LINES = 80
 FUNCTION_DIRS = ["src/train", "src/sweep", "src/report"]
 # Bottom first: each module may include the ones before it.
-LAYERS = ["core", "geometry", "config", "data", "eval", "store", "report", "sweep", "model", "loss", "train", "cli"]
+LAYERS = ["core", "geometry", "config", "data", "eval", "store", "report", "sweep", "model", "loss", "train", "cli", "python"]
 # Upward includes still to remove, each with its file (none left).
 KNOWN = set()
 

@@ -8,6 +8,7 @@
 #include <cstdlib>
 #include <map>
 #include <set>
+#include <sstream>
 
 #include "config/experiment.hpp"
 #include "core/error.hpp"
@@ -250,6 +251,44 @@ TEST(Report, ClaimsAreTestedAgainstThePapersDirection) {
   const std::string own = read_file(d / "out" / "fixed.md");
   EXPECT_NE(own.find("Sweep `fixed`: 5 claims: 2 reproduced, 0 reversed, 0 equivalent, 2 undecided (0 of them mixed runs), 1 pending."),
             std::string::npos) << own;
+  // The store's table `claims` holds what the report decided, one row per claim, for plain SQL (a
+  // connection without motionlab's functions, as pandas opens the file), and `export_claims` the same rows.
+  {
+    sqlite3* raw = nullptr;
+    ASSERT_EQ(sqlite3_open_v2(db.c_str(), &raw, SQLITE_OPEN_READONLY, nullptr), SQLITE_OK);
+    sqlite3_stmt* q = nullptr;
+    ASSERT_EQ(sqlite3_prepare_v2(raw, "SELECT claim, metric, from_row, expect, paper_from, effect, p, q, verdict, runs_from "
+                                      "FROM claims WHERE sweep = 'fixed' ORDER BY ord", -1, &q, nullptr), SQLITE_OK);
+    std::vector<std::string> verdicts;
+    for (std::size_t i = 0; sqlite3_step(q) == SQLITE_ROW; ++i) {
+      ASSERT_LT(i, c.claims.size());
+      const auto& want = c.claims[i];
+      EXPECT_EQ(reinterpret_cast<const char*>(sqlite3_column_text(q, 0)), want.text);
+      EXPECT_EQ(reinterpret_cast<const char*>(sqlite3_column_text(q, 1)), want.metric);
+      EXPECT_EQ(reinterpret_cast<const char*>(sqlite3_column_text(q, 2)), want.from);
+      EXPECT_EQ(sqlite3_column_type(q, 3) == SQLITE_NULL, want.expect == 0) << i;
+      EXPECT_EQ(sqlite3_column_type(q, 4) == SQLITE_NULL, !want.has_paper) << i;
+      EXPECT_DOUBLE_EQ(sqlite3_column_double(q, 5), want.inf.effect);
+      EXPECT_DOUBLE_EQ(sqlite3_column_double(q, 6), want.inf.p);
+      EXPECT_DOUBLE_EQ(sqlite3_column_double(q, 7), want.inf.q);
+      EXPECT_EQ(sqlite3_column_int(q, 9), want.inf.n_from);
+      verdicts.push_back(reinterpret_cast<const char*>(sqlite3_column_text(q, 8)));
+    }
+    sqlite3_finalize(q);
+    sqlite3_close(raw);
+    EXPECT_EQ(verdicts, (std::vector<std::string>{"reproduced", "reproduced", "undecided", "pending", "undecided"}));
+    std::ostringstream csv;
+    EXPECT_EQ(store::Store(db).export_claims(csv, "csv", "fixed"), 5u);
+    EXPECT_EQ(csv.str().rfind("sweep,ord,claim,kind,from_row,to_row,metric,expect,paper_from,", 0), 0u) << csv.str();
+    EXPECT_NE(csv.str().find("\nfixed,0,GM beats L2,diagnostic,(a) Chamfer-L2 (baseline),(d) Chamfer-GM,static.mean,lower,0.524,"),
+              std::string::npos) << csv.str();
+  }
+  // A second report replaces the sweep's rows rather than adding to them.
+  report::write_reports(db, "fixed", {"md"}, d / "out");
+  {
+    std::ostringstream jl;
+    EXPECT_EQ(store::Store(db).export_claims(jl, "jsonl"), 5u);
+  }
   // One sweep alone: no scoreboard.
   fs::remove(d / "out" / "paper.md");
   report::write_reports(db, "fixed", {"md"}, d / "out");
