@@ -47,7 +47,7 @@ say "nccl.h: ${nccl_inc:-not found in the Python packages}"
 configure() {
   cmake -S . -B build/device "${generator[@]}" -DCMAKE_BUILD_TYPE=Release \
     -DCMAKE_PREFIX_PATH="$torch_prefix;$prefix/usr" -DCMAKE_LIBRARY_ARCHITECTURE=$arch \
-    -DCMAKE_IGNORE_PREFIX_PATH=/usr -DMOTIONLAB_BUILD_BENCH=ON -DMOTIONLAB_NCCL_INCLUDE_DIR="$nccl_inc" "$@" \
+    -DCMAKE_IGNORE_PREFIX_PATH=/usr -DMOTIONLAB_BUILD_BENCH=ON -DMOTIONLAB_PYTHON=OFF -DMOTIONLAB_NCCL_INCLUDE_DIR="$nccl_inc" "$@" \
     > build/device-configure.log 2>&1 || { tail -30 build/device-configure.log; exit 1; }
   grep -E "NCCL|gloo" build/device-configure.log | head -3 || true
 }
