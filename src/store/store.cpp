@@ -95,15 +95,6 @@ CREATE VIEW group_metrics AS
     // runs of several thread counts are "mixed" (docs/statistics.md). Filled when a folder is imported.
     R"(
 ALTER TABLE results ADD COLUMN threads INTEGER NOT NULL DEFAULT 0;
-)",
-    // 6: the claims of each sweep as its last report decided them (one row per claim and metric; the
-    // verdicts of docs/statistics.md, with q-values within the sweep), for pandas and the sqlite3 shell.
-    R"(
-CREATE TABLE claims (sweep TEXT NOT NULL, ord INTEGER NOT NULL, claim TEXT NOT NULL, kind TEXT NOT NULL,
-  from_row TEXT NOT NULL, to_row TEXT NOT NULL, metric TEXT NOT NULL, expect TEXT, paper_from REAL, paper_to REAL,
-  paper_effect REAL, effect REAL, effect_lo REAL, effect_hi REAL, p REAL, q REAL, q_tost REAL, verdict TEXT NOT NULL,
-  runs_from INTEGER, runs_to INTEGER, collapsed_from INTEGER, collapsed_to INTEGER, seeds_needed INTEGER, mixed TEXT,
-  decided REAL NOT NULL, PRIMARY KEY (sweep, ord));
 )"};
 
 }  // namespace

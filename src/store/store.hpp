@@ -16,7 +16,10 @@ struct sqlite3;
 
 namespace motionlab::store {
 
-constexpr int kSchemaVersion = 6;
+// Schema changes that an older build would misread bump this (it refuses a newer store). A table an older
+// build can ignore is created on first use instead (`claims`), so that a newer build's `report` never locks
+// a sweep that an older install is running out of its store.
+constexpr int kSchemaVersion = 5;
 
 struct RunRow {
   std::string run_id, group_id, state, reason, lease_owner, config_json;
@@ -112,7 +115,8 @@ class Store {
                              const std::string& split = "");
   // The claims of a sweep as `report` decided them last, replacing the ones before (one transaction).
   void replace_claims(const std::string& sweep, const std::vector<ClaimRecord>& claims);
-  // The table `claims` as CSV or JSON lines (of one sweep when named); the row count.
+  // The table `claims` as CSV or JSON lines (of one sweep when named); the row count (0, and nothing
+  // written to the store, where no report has made the table yet).
   std::size_t export_claims(std::ostream& out, const std::string& format, const std::string& sweep = "");
   sqlite3* handle() { return db_; }
 

@@ -173,9 +173,24 @@ std::size_t Store::export_results(std::ostream& out, const std::string& format, 
   return write_rows(s, out, format);
 }
 
+namespace {
+
+// The claims of each sweep as its last report decided them (one row per claim and metric; the verdicts of
+// docs/statistics.md, with q-values within the sweep). Created on first use, not by a migration
+// (store.hpp, kSchemaVersion).
+const char* const kClaimsTable = R"(
+CREATE TABLE IF NOT EXISTS claims (sweep TEXT NOT NULL, ord INTEGER NOT NULL, claim TEXT NOT NULL, kind TEXT NOT NULL,
+  from_row TEXT NOT NULL, to_row TEXT NOT NULL, metric TEXT NOT NULL, expect TEXT, paper_from REAL, paper_to REAL,
+  paper_effect REAL, effect REAL, effect_lo REAL, effect_hi REAL, p REAL, q REAL, q_tost REAL, verdict TEXT NOT NULL,
+  runs_from INTEGER, runs_to INTEGER, collapsed_from INTEGER, collapsed_to INTEGER, seeds_needed INTEGER, mixed TEXT,
+  decided REAL NOT NULL, PRIMARY KEY (sweep, ord)))";
+
+}  // namespace
+
 void Store::replace_claims(const std::string& sweep, const std::vector<ClaimRecord>& claims) {
   const double now = now_seconds();
   transaction([&] {
+    exec(kClaimsTable);
     Stmt del(db_, "DELETE FROM claims WHERE sweep = ?1");
     del.bind(1, sweep);
     del.step();
@@ -205,6 +220,10 @@ void Store::replace_claims(const std::string& sweep, const std::vector<ClaimReco
 
 std::size_t Store::export_claims(std::ostream& out, const std::string& format, const std::string& sweep) {
   check_export_args(format, sweep);
+  {
+    Stmt t(db_, "SELECT 1 FROM sqlite_master WHERE type = 'table' AND name = 'claims'");
+    if (!t.step()) return 0;
+  }
   Stmt s(db_, "SELECT * FROM claims WHERE (?1 = '' OR sweep = ?1) ORDER BY sweep, ord");
   s.bind(1, sweep);
   return write_rows(s, out, format);

@@ -244,6 +244,12 @@ TEST(Report, ClaimsAreTestedAgainstThePapersDirection) {
             std::string::npos) << board;
   EXPECT_NE(board.find("| \u221284% ["), std::string::npos) << board;
   EXPECT_NE(board.find("| paired, log | 0.007 | 0.029 | **reproduced** |"), std::string::npos) << board;
+  // Before any report the store has no claims table, and exporting the claims reads 0 rows without making one.
+  {
+    std::ostringstream none;
+    EXPECT_EQ(store::Store(db).export_claims(none, "csv"), 0u);
+    EXPECT_EQ(none.str(), "");
+  }
   // The sweep's own report names the claims it shows; the report over every sweep writes the scoreboard.
   const auto files = report::write_reports(db, "", {"md"}, d / "out");
   ASSERT_TRUE(fs::exists(d / "out" / "paper.md"));
@@ -274,6 +280,12 @@ TEST(Report, ClaimsAreTestedAgainstThePapersDirection) {
       EXPECT_EQ(sqlite3_column_int(q, 9), want.inf.n_from);
       verdicts.push_back(reinterpret_cast<const char*>(sqlite3_column_text(q, 8)));
     }
+    sqlite3_finalize(q);
+    // The table came with the report, not with a schema version: an older build (schema 5) still opens
+    // this store, so a sweep it runs is not locked out by a newer build's report.
+    ASSERT_EQ(sqlite3_prepare_v2(raw, "PRAGMA user_version", -1, &q, nullptr), SQLITE_OK);
+    ASSERT_EQ(sqlite3_step(q), SQLITE_ROW);
+    EXPECT_EQ(sqlite3_column_int(q, 0), 5);
     sqlite3_finalize(q);
     sqlite3_close(raw);
     EXPECT_EQ(verdicts, (std::vector<std::string>{"reproduced", "reproduced", "undecided", "pending", "undecided"}));
