@@ -63,8 +63,10 @@ loss::LossCallConfig call_config(const std::string& preset, const py::kwargs& kw
   return loss::loss_call_config(preset, overrides, std::string("motionlab.") + fn);
 }
 
-// One point set per sample: a tensor (a batch of one) or a list of B tensors (None: no points).
-std::vector<torch::Tensor> per_sample(const py::object& o, std::size_t batch, const char* name, bool optional) {
+// One tensor per sample: a tensor (a batch of one) or a list of B tensors (None: none). `points`: each is
+// checked to be (N, 3).
+std::vector<torch::Tensor> per_sample(const py::object& o, std::size_t batch, const char* name, bool optional,
+                                      bool points = true) {
   std::vector<torch::Tensor> out;
   if (o.is_none()) {
     if (!optional) throw InputError(std::string(name) + ": required");
@@ -88,7 +90,7 @@ std::vector<torch::Tensor> per_sample(const py::object& o, std::size_t batch, co
   for (const auto& t : out) {
     if (!t.defined()) continue;
     if (!t.device().is_cpu()) throw InputError(std::string(name) + ": CPU tensors only (the module is the CPU build)");
-    if (std::string(name) == "non_empty") continue;
+    if (!points) continue;
     if (t.dim() != 2 || t.size(1) != 3) throw InputError(std::string(name) + ": expected (N, 3) points, got " + c10::str(t.sizes()));
   }
   return out;
@@ -131,7 +133,7 @@ py::tuple motion_loss(const torch::Tensor& disp_in, const py::object& past, cons
     const std::size_t b = std::size_t(disp.size(0));
     const auto P = per_sample(past, b, "past", true), C = per_sample(current, b, "current", false),
                F = per_sample(future, b, "future", false), S = per_sample(static_points, b, "static_points", true),
-               A = per_sample(current_all, b, "current_all", true), N = per_sample(non_empty, b, "non_empty", true);
+               A = per_sample(current_all, b, "current_all", true), N = per_sample(non_empty, b, "non_empty", true, false);
     std::vector<loss::MotionLossSample> batch(b);
     for (std::size_t i = 0; i < b; ++i) batch[i] = {P[i], C[i], F[i], A[i], S[i], N[i]};
     loss::LossResult r;
