@@ -9,6 +9,7 @@ name: demo
 title: "Demo: Table 6 rows (a) and (h), synthetic cpu profile, 8 epochs, 3 seeds"
 base: ../experiments/cpu/weakmotion_fb.yaml
 overrides:
+  loss.penalty_warmup_epochs: 0   # the paper's start, as before the cpu profile's L1 start (issue 42): these runs' ids
   data.dataset: results/data/synth-cpu   # the first benchmark's 40-scene world (docs/old-data/): these runs' ids
   model.name: selfmotionnet
   data.annotation_ratio: 1.0

@@ -25,3 +25,9 @@ train:
   stage1_samples_per_epoch: 320
 loss:
   conf_warmup_epochs: 5
+  # The benchmark's recipe (issue 42, chosen on val: sweeps/cpu/recipe.yaml, docs/findings.md "The recipe"):
+  # the first 2 epochs on the L1 penalty before the configured one. At the zero-motion start the bounded
+  # penalties (WL, GM, RCCD) give almost no gradient to metre-long residuals, and this schedule is about 350
+  # times shorter than the paper's; from zero motion NG and SelfMotion-NG stayed there in 1 of 3 seeds, with
+  # the L1 start in none. A deviation from the paper: every report names it in its header.
+  penalty_warmup_epochs: 2

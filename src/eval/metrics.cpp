@@ -48,7 +48,9 @@ void Evaluator::add(const EvalSample& s) {
   if (!s.category) oracle_all_ = false;
   const std::size_t HW = std::size_t(s.H) * std::size_t(s.W);
   const int last = s.steps - 1;  // the +1 s slot
-  SceneSums& scene = scenes_[s.scene >= 0 ? std::int64_t(s.scene) : -1 - std::int64_t(samples_)];
+  const std::int64_t key = s.scene >= 0 ? std::int64_t(s.scene) : -1 - std::int64_t(samples_);
+  SceneSum& scene = scenes_[key];
+  scene.scene = key;
   {  // the cells whose GT moves at some sweep (any cell: a neighbour may lie outside the ROI)
     moving_.assign(HW, 0);
     const float t2 = float(opt_.static_threshold * opt_.static_threshold);
@@ -171,6 +173,7 @@ Metrics Evaluator::result(std::size_t bootstrap_replicates) const {
     std::array<double, 8> a{};
     for (int g = 0; g < 4; ++g) a[std::size_t(g)] = sc.sum[g], a[std::size_t(4 + g)] = double(sc.count[g]);
     per_scene.push_back(a);
+    m.scenes.push_back(sc);
   }
   m.noise = bootstrap_noise(per_scene, bootstrap_replicates);
   for (int k = 0; k < 3; ++k) {
@@ -211,6 +214,13 @@ nlohmann::json Metrics::to_json() const {
     j["eval_noise"] = {{"scenes", noise.scenes}, {"replicates", noise.replicates}};
     const char* noise_names[4] = {"static", "slow", "fast", "static_far"};
     for (int k = 0; k < 4; ++k) j["eval_noise"][noise_names[k]] = noise.relative_sd[k];
+  }
+  if (!scenes.empty()) {
+    // Each scene as [scene, 4 error sums, 4 cell counts] in the order of "groups".
+    nlohmann::json rows = nlohmann::json::array();
+    for (const SceneSum& sc : scenes)
+      rows.push_back({sc.scene, sc.sum[0], sc.sum[1], sc.sum[2], sc.sum[3], sc.count[0], sc.count[1], sc.count[2], sc.count[3]});
+    j["scene_sums"] = {{"groups", {"static", "slow", "fast", "static_far"}}, {"scenes", std::move(rows)}};
   }
   j["zero_motion"] = {{"static", zero_motion_mean[0]}, {"slow", zero_motion_mean[1]}, {"fast", zero_motion_mean[2]}};
   auto diagnostic = [&](const char* name, const Diagnostic& d) {

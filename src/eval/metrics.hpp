@@ -60,12 +60,21 @@ struct EvalNoise {
   double relative_sd[4] = {0, 0, 0, 0};  // static, slow, fast, static_far
 };
 
+// One scene's error sums and cell counts (static, slow, fast, static_far): what a bootstrap over the split's
+// scenes resamples. The report draws the same scenes for every run of a claim (report/scene_noise.hpp).
+struct SceneSum {
+  std::int64_t scene = -1;  // the sample's scene, or -1 - sample index where it is unknown
+  double sum[4] = {0, 0, 0, 0};
+  std::size_t count[4] = {0, 0, 0, 0};
+};
+
 struct Metrics {
   GroupStats groups[3];  // static, slow, fast
   // Static cells farther than EvalOptions::near_moving_cells (Chebyshev, 1 m at 0.25 m) from every cell
   // that moves: the background away from the objects' edges, which the static mean mostly is not.
   GroupStats static_far;
   EvalNoise noise;
+  std::vector<SceneSum> scenes;  // per scene, by scene
   Diagnostic oracle_fgbg, no_zeroing;
   bool has_static_sources = false;
   // [0] BG-category cells, [1] FG-category cells (parked objects); [2] the BG cells of [0] within
@@ -89,11 +98,7 @@ class Evaluator {
  private:
   EvalOptions opt_;
   std::vector<double> errors_[3], errors_far_;
-  struct SceneSums {
-    double sum[4] = {0, 0, 0, 0};
-    std::size_t count[4] = {0, 0, 0, 0};
-  };
-  std::map<std::int64_t, SceneSums> scenes_;  // key: the scene, or -1 - sample index where it is unknown
+  std::map<std::int64_t, SceneSum> scenes_;  // key: the scene, or -1 - sample index where it is unknown
   double zero_sum_[3] = {0, 0, 0};  // errors of the zero-motion predictor, for reference
   double oracle_sum_[3] = {0, 0, 0}, unzeroed_sum_[3] = {0, 0, 0};  // the diagnostics' error sums
   bool oracle_all_ = true;  // every sample had a category map

@@ -106,7 +106,8 @@ std::vector<ClaimResult> parse_claims(const json& report, const std::vector<std:
   const json& cs = report["claims"];
   if (!cs.is_array()) bad("report.claims", "expected a list of claims");
   const auto kind_of = [](const json& v, const std::string& where) {
-    if (!v.is_string() || (v != "paper" && v != "diagnostic" && v != "demo")) bad(where, "expected paper, diagnostic or demo");
+    if (!v.is_string() || (v != "paper" && v != "diagnostic" && v != "demo" && v != "old-data"))
+      bad(where, "expected paper, diagnostic, demo or old-data");
     return v.get<std::string>();
   };
   const std::string sweep_kind = report.contains("claim_kind") ? kind_of(report["claim_kind"], "report.claim_kind") : "diagnostic";
@@ -250,6 +251,21 @@ ClaimData claim_data(ClaimResult& c, const std::vector<StoredRun>& runs) {
   return d;
 }
 
+// The claim's change recomputed on bootstrap draws of the split's scenes, from the tested runs' per-scene
+// sums (the runs that moved, as the test takes them).
+SceneNoise claim_scene_noise(store::Store& db, const ClaimResult& c, const std::vector<StoredRun>& runs, const std::string& split) {
+  const int group = scene_group_of(c.metric);
+  if (group < 0 || !c.inf.testable) return {};
+  std::vector<std::vector<store::SceneSumRow>> from, to;
+  for (const auto& r : runs) {
+    if ((r.label != c.from && r.label != c.to) || !r.metrics.count(c.metric) || r.collapsed()) continue;
+    auto sums = db.scene_sums(r.run_id, r.version, split);
+    if (sums.empty()) return {};
+    (r.label == c.from ? from : to).push_back(std::move(sums));
+  }
+  return scene_noise_of_change(from, to, group, c.inf.log_scale);
+}
+
 }  // namespace
 
 SweepClaims evaluate_claims(const fs::path& db_path, const std::string& sweep, const ClaimOptions& options) {
@@ -285,6 +301,7 @@ SweepClaims evaluate_claims(const fs::path& db_path, const std::string& sweep, c
   for (auto& c : out.claims) {
     settle_direction(c, t, columns, sweep);
     c.inf = infer(claim_data(c, runs), plan ? &*plan : nullptr);
+    c.scene = claim_scene_noise(db, c, runs, t.split);
     family.push_back(&c.inf);
   }
   decide(family, options.allow_mixed);

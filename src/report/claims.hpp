@@ -22,13 +22,16 @@
 
 #include "report/report.hpp"
 #include "store/store.hpp"
+#include "report/scene_noise.hpp"
 #include "report/verdict.hpp"
 
 namespace motionlab::report {
 
 struct ClaimResult {
   std::string text, from, to, metric;
-  std::string kind = "diagnostic";  // paper | diagnostic | demo (report.claim_kind, or the claim's `kind`)
+  // paper | diagnostic | demo | old-data (report.claim_kind, or the claim's `kind`); old-data: the claims of
+  // the first benchmark's sweeps (docs/old-data/), kept apart from the current benchmark's counts.
+  std::string kind = "diagnostic";
   bool has_paper = false;  // paper numbers for both rows
   double paper_from = 0, paper_to = 0;
   int expect = 0;  // the paper's direction of to - from: -1 lower, +1 higher
@@ -37,6 +40,7 @@ struct ClaimResult {
   std::vector<std::int64_t> a_at_zero, b_at_zero;  // their seeds no better than zero motion (collapsed)
   std::vector<std::string> a_runs, b_runs;          // run ids of the results tested, sorted (one comparison, one key)
   Inference inf;
+  SceneNoise scene;  // the change's sd over a bootstrap of the split's scenes (all runs tested, one draw)
   std::string duplicate_of;  // paper.md: the earlier claim with the same runs and metric (this one is not counted)
   const std::string& verdict() const { return inf.verdict; }
 };
@@ -60,7 +64,7 @@ SweepClaims evaluate_claims(const std::filesystem::path& db, const std::string& 
 
 // The spec's claims, each with one metric, validated: `report.claims` is a list of mappings with `claim`,
 // `from`, `to`, `metric` or `metrics`, and optionally `paper: {from, to}` (one metric only) or `expect`,
-// `kind` (paper | diagnostic | demo; default `report.claim_kind`, else diagnostic) and `margin` (the
+// `kind` (paper | diagnostic | demo | old-data; default `report.claim_kind`, else diagnostic) and `margin` (the
 // equivalence margin, a fraction in (0, 1)). `labels`: the sweep's row labels (each `from` / `to` must be
 // one). Throws InputError("<where>: <what>") with `where` = "report.claims[i].<key>".
 std::vector<ClaimResult> parse_claims(const nlohmann::json& report, const std::vector<std::string>& labels);

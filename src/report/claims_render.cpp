@@ -105,6 +105,38 @@ std::string table_of(const std::vector<const ClaimResult*>& claims, bool sequent
   return o.str();
 }
 
+// The evaluation's noise of the changes against the seeds' (scene_noise.hpp), per metric: the median over
+// the claims of sd(change over scene draws) / the seeds' standard error of the change. "" where no claim has
+// per-scene sums.
+std::string scene_noise_text(const std::vector<const ClaimResult*>& claims) {
+  std::map<std::string, std::vector<double>> ratio;
+  std::size_t scenes = 0;
+  for (const auto* c : claims) {
+    if (!c->scene.present || !c->inf.testable || !(c->inf.diff.se > 0)) continue;
+    const std::string m = c->metric.substr(0, c->metric.find('.'));
+    ratio[m].push_back(c->scene.sd / c->inf.diff.se);
+    scenes = c->scene.scenes;
+  }
+  if (ratio.empty()) return "";
+  std::ostringstream o;
+  o << "Evaluation noise of the changes (docs/statistics.md): each change recomputed on 1,000 bootstrap draws of the split's "
+    << scenes << " scenes, the same draw for both rows' runs; its standard deviation over the draws divided by the seeds' "
+                 "standard error of the change, median [range] over the claims:";
+  bool first = true;
+  for (const char* m : {"static", "static_far", "slow", "fast"}) {
+    auto it = ratio.find(m);
+    if (it == ratio.end()) continue;
+    auto v = it->second;
+    std::sort(v.begin(), v.end());
+    const double med = v.size() % 2 ? v[v.size() / 2] : 0.5 * (v[v.size() / 2 - 1] + v[v.size() / 2]);
+    o << (first ? " " : "; ") << m << " " << fmt("%.2f", med) << " [" << fmt("%.2f", v.front()) << ", " << fmt("%.2f", v.back())
+      << "] (" << v.size() << (v.size() == 1 ? " claim)" : " claims)");
+    first = false;
+  }
+  o << ". At 0.25 or less the test split adds little to what the seeds leave open; at 1 as much again.";
+  return o.str();
+}
+
 struct Counts {
   int n = 0, reproduced = 0, reversed = 0, equivalent = 0, undecided = 0, mixed = 0, pending = 0;
   void add(const ClaimResult& c) {
@@ -176,6 +208,7 @@ std::string render_claims_markdown(const SweepClaims& s, bool heading) {
       << " seeds per row, each judged at its O'Brien-Fleming-type alpha increment (p shown: the sequential p).";
   }
   o << "\n\n" << table_of(all, s.sequential);
+  if (const std::string e = scene_noise_text(all); !e.empty()) o << "\n" << e << "\n";
   return o.str();
 }
 
@@ -184,7 +217,8 @@ std::string render_scoreboard(std::vector<SweepClaims> all, const ClaimOptions& 
   const std::vector<std::pair<std::string, std::string>> kinds{
       {"paper", "The paper's own claims (its Tables 1, 2, 6, 7, 8 and 9)"},
       {"diagnostic", "Diagnostics: this project's hypotheses about its own benchmark"},
-      {"demo", "Demo sweeps"}};
+      {"demo", "Demo sweeps"},
+      {"old-data", "The first benchmark (40 scenes, the paper's start, bf16; docs/old-data/): its claims, on record"}};
   // One comparison, one count: a claim over the same runs and metric as an earlier one (the paper's own
   // first) is shown with a pointer and takes no part in the q-values.
   std::set<std::tuple<std::string, std::vector<std::string>, std::vector<std::string>>> seen_keys;

@@ -21,6 +21,11 @@ namespace motionlab::store {
 // a sweep that an older install is running out of its store.
 constexpr int kSchemaVersion = 5;
 
+struct SceneSumRow {
+  long long scene = 0;
+  double sum[4] = {0, 0, 0, 0}, count[4] = {0, 0, 0, 0};  // static, slow, fast, static_far
+};
+
 struct RunRow {
   std::string run_id, group_id, state, reason, lease_owner, config_json;
   std::string version;  // code version of the newest result ('' before the first)
@@ -118,6 +123,9 @@ class Store {
   // The table `claims` as CSV or JSON lines (of one sweep when named); the row count (0, and nothing
   // written to the store, where no report has made the table yet).
   std::size_t export_claims(std::ostream& out, const std::string& format, const std::string& sweep = "");
+  // One run's error sums and cell counts per scene of a split (static, slow, fast, static_far), by scene;
+  // empty where its metrics have none (runs evaluated before them) or no import has made the table yet.
+  std::vector<SceneSumRow> scene_sums(const std::string& run_id, const std::string& version, const std::string& split);
   sqlite3* handle() { return db_; }
 
  private:

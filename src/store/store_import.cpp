@@ -18,6 +18,14 @@ namespace motionlab::store {
 
 using namespace detail;
 
+// Each run's error sums and cell counts per scene of a split (metrics.json "scene_sums"): what a bootstrap
+// over the split's scenes draws for a claim's runs together (report/scene_noise.hpp). Created on first use,
+// not by a migration, as `claims` (store.hpp, kSchemaVersion).
+const char* const kSceneSumsTable = R"(
+CREATE TABLE IF NOT EXISTS scene_sums (run_id TEXT NOT NULL, version TEXT NOT NULL, split TEXT NOT NULL, scene INTEGER NOT NULL,
+  sum_static REAL, sum_slow REAL, sum_fast REAL, sum_static_far REAL,
+  n_static REAL, n_slow REAL, n_fast REAL, n_static_far REAL, PRIMARY KEY (run_id, version, split, scene)))";
+
 void Store::import_run(const std::string& run_id, const fs::path& dir) {
   const json metrics = json::parse(read_file(dir / "metrics.json"));
   json status = json::object();
@@ -43,7 +51,9 @@ void Store::import_run(const std::string& run_id, const fs::path& dir) {
     if (rt.contains("threads") && rt["threads"].is_number_integer()) threads = rt["threads"].get<int>();
   }
   transaction([&] {
+    exec(kSceneSumsTable);
     Stmt(db_, "DELETE FROM metrics WHERE run_id = ?1 AND version = ?2").bind(1, run_id).bind(2, version).step();
+    Stmt(db_, "DELETE FROM scene_sums WHERE run_id = ?1 AND version = ?2").bind(1, run_id).bind(2, version).step();
     Stmt(db_, "DELETE FROM figures WHERE run_id = ?1").bind(1, run_id).step();
     if (!figure.empty())
       Stmt(db_, "INSERT INTO figures(run_id, name, data_json) VALUES (?1, 'bev', ?2)").bind(1, run_id).bind(2, figure).step();
@@ -64,6 +74,14 @@ void Store::import_run(const std::string& run_id, const fs::path& dir) {
         for (const char* g : {"static", "slow", "fast", "static_far", "scenes"})
           if (m["eval_noise"].contains(g) && m["eval_noise"][g].is_number())
             one(std::string("eval_noise.") + g, m["eval_noise"][g].get<double>());
+      if (m.contains("scene_sums") && m["scene_sums"].is_object() && m["scene_sums"].contains("scenes"))
+        for (const auto& row : m["scene_sums"]["scenes"]) {
+          if (!row.is_array() || row.size() != 9) continue;
+          Stmt ins(db_, "INSERT OR REPLACE INTO scene_sums VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10, ?11, ?12)");
+          ins.bind(1, run_id).bind(2, version).bind(3, split).bind(4, int(row[0].get<std::int64_t>()));
+          for (int k = 1; k < 9; ++k) ins.bind(4 + k, row[std::size_t(k)].get<double>());
+          ins.step();
+        }
       for (const char* a : {"bg_acc", "fg_acc", "overall_acc"})
         if (m.contains(a)) one(a, m[a].get<double>());
       // PreSegNet's own accuracy on the validation split (Table 8), beside the run's metrics of its split.

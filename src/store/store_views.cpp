@@ -218,6 +218,24 @@ void Store::replace_claims(const std::string& sweep, const std::vector<ClaimReco
   });
 }
 
+std::vector<SceneSumRow> Store::scene_sums(const std::string& run_id, const std::string& version, const std::string& split) {
+  std::vector<SceneSumRow> out;
+  {
+    Stmt t(db_, "SELECT 1 FROM sqlite_master WHERE type = 'table' AND name = 'scene_sums'");
+    if (!t.step()) return out;
+  }
+  Stmt s(db_, "SELECT scene, sum_static, sum_slow, sum_fast, sum_static_far, n_static, n_slow, n_fast, n_static_far "
+              "FROM scene_sums WHERE run_id = ?1 AND version = ?2 AND split = ?3 ORDER BY scene");
+  s.bind(1, run_id).bind(2, version).bind(3, split);
+  while (s.step()) {
+    SceneSumRow r;
+    r.scene = s.integer64(0);
+    for (int k = 0; k < 4; ++k) r.sum[k] = s.real(1 + k), r.count[k] = s.real(5 + k);
+    out.push_back(r);
+  }
+  return out;
+}
+
 std::size_t Store::export_claims(std::ostream& out, const std::string& format, const std::string& sweep) {
   check_export_args(format, sweep);
   {

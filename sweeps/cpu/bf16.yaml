@@ -5,6 +5,7 @@ name: bf16_cpu
 title: "bf16 against fp32 (cpu profile, 3 seeds)"
 base: ../../experiments/cpu/selfmotion_ng.yaml
 overrides:
+  loss.penalty_warmup_epochs: 0   # the paper's start, as before the cpu profile's L1 start (issue 42): these runs' ids
   data.dataset: results/data/synth-cpu   # the first benchmark's 40-scene world (docs/old-data/): these runs' ids
 axes:
   - variants:

@@ -5,6 +5,7 @@ name: demo_probe_cpu
 title: "Demo probe: Table 6 (a, d, h) and Table 9 rows at 8 epochs (cpu profile, 3 seeds)"
 base: ../../experiments/cpu/weakmotion_fb.yaml
 overrides:
+  loss.penalty_warmup_epochs: 0   # the paper's start, as before the cpu profile's L1 start (issue 42): these runs' ids
   data.dataset: results/data/synth-cpu   # the first benchmark's 40-scene world (docs/old-data/): these runs' ids
   model.name: selfmotionnet
   data.annotation_ratio: 1.0
@@ -23,7 +24,7 @@ report:
   columns: [static.mean, slow.mean, fast.mean]
   baseline: "(a) Chamfer-L2 (baseline)"
   calibration: [zero_motion]
-  claim_kind: demo   # report/paper.md: the paper's own claims, this project's diagnostics, or the demo
+  claim_kind: old-data   # the first benchmark (docs/old-data/): on record, apart from the current counts (report/paper.md)
   claims:
     - {claim: "GM beats L2", from: "(a) Chamfer-L2 (baseline)", to: "(d) Chamfer-GM", metrics: [static.mean, slow.mean, fast.mean]}
     - {claim: "RCCD + smooth beats L2", from: "(a) Chamfer-L2 (baseline)", to: "(h) RCCD + smooth", metrics: [static.mean, slow.mean, fast.mean]}

@@ -7,6 +7,7 @@ name: gm_start_cpu
 title: "Geman-McClure from zero motion: plain against 2 L1 epochs first, and L2 (cpu profile, 8 epochs, 6 seeds)"
 base: ../../experiments/cpu/weakmotion_fb.yaml
 overrides:
+  loss.penalty_warmup_epochs: 0   # the paper's start, as before the cpu profile's L1 start (issue 42): these runs' ids
   data.dataset: results/data/synth-cpu   # the first benchmark's 40-scene world (docs/old-data/): these runs' ids
   model.name: selfmotionnet
   data.annotation_ratio: 1.0
@@ -24,7 +25,7 @@ report:
   columns: [static.mean, slow.mean, fast.mean]
   baseline: "(a) Chamfer-L2"
   calibration: [zero_motion]
-  claim_kind: diagnostic   # report/paper.md: the paper's own claims, this project's diagnostics, or the demo
+  claim_kind: old-data   # the first benchmark (docs/old-data/): on record, apart from the current counts (report/paper.md)
   claims:
     - {claim: "an L1 start lowers GM's moving errors", from: "(d) Chamfer-GM", to: "(d) Chamfer-GM, 2 L1 epochs first", metrics: [slow.mean, fast.mean], expect: lower}
     - {claim: "GM beats L2", from: "(a) Chamfer-L2", to: "(d) Chamfer-GM", metrics: [static.mean, slow.mean, fast.mean]}

@@ -6,6 +6,7 @@ name: ground_ng_cpu
 title: "Ground segmenter for the non-ground methods (cpu profile)"
 base: ../../experiments/cpu/weakmotion_ng.yaml
 overrides:
+  loss.penalty_warmup_epochs: 0   # the paper's start, as before the cpu profile's L1 start (issue 42): these runs' ids
   data.dataset: results/data/synth-cpu   # the first benchmark's 40-scene world (docs/old-data/): these runs' ids
 axes:
   - variants:

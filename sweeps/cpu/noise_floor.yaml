@@ -4,6 +4,7 @@ name: noise_floor_cpu
 title: "SelfMotion-NG, three seeds (cpu profile): the noise floor"
 base: ../../experiments/cpu/selfmotion_ng.yaml
 overrides:
+  loss.penalty_warmup_epochs: 0   # the paper's start, as before the cpu profile's L1 start (issue 42): these runs' ids
   data.dataset: results/data/synth-cpu   # the first benchmark's 40-scene world (docs/old-data/): these runs' ids
 axes:
   - variants:

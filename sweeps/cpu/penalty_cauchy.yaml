@@ -6,6 +6,7 @@ name: penalty_cauchy_cpu
 title: "A new penalty against the paper's: RCCD + smooth with each penalty (WeakMotion-FB, 100 % masks, cpu profile)"
 base: ../../experiments/cpu/weakmotion_fb.yaml
 overrides:
+  loss.penalty_warmup_epochs: 0   # the paper's start, as before the cpu profile's L1 start (issue 42): these runs' ids
   data.dataset: results/data/synth-cpu   # the first benchmark's 40-scene world (docs/old-data/): these runs' ids
   data.annotation_ratio: 1.0
   loss.preset: rccd_smooth

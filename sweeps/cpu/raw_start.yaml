@@ -8,6 +8,7 @@ name: raw_start_cpu
 title: "Raw points from zero motion: Table 7's 1 % rows, plain and with 2 L1 epochs first (cpu profile, bf16)"
 base: ../../experiments/cpu/weakmotion_fb.yaml
 overrides:
+  loss.penalty_warmup_epochs: 0   # the paper's start, as before the cpu profile's L1 start (issue 42): these runs' ids
   data.dataset: results/data/synth-cpu   # the first benchmark's 40-scene world (docs/old-data/): these runs' ids
   train.precision: bf16
   data.annotation_ratio: 0.01
@@ -22,7 +23,7 @@ report:
   calibration: [zero_motion]
   baseline: "raw points (1 %)"
   columns: [static.mean, static_bg_near_moving, oracle_fgbg.static, no_zeroing.static, slow.mean, fast.mean, bg_acc, fg_acc]
-  claim_kind: diagnostic   # report/paper.md: the paper's own claims, this project's diagnostics, or the demo
+  claim_kind: old-data   # the first benchmark (docs/old-data/): on record, apart from the current counts (report/paper.md)
   claims:
     - {claim: "an L1 start makes raw points move", from: "raw points (1 %)", to: "raw points (1 %), 2 L1 epochs first", metrics: [slow.mean, fast.mean], expect: lower}
     - {claim: "FB beats raw points started with L1", from: "raw points (1 %), 2 L1 epochs first", to: "predicted FG points, WeakMotion-FB (1 %)", metrics: [static.mean, slow.mean, fast.mean], expect: lower}

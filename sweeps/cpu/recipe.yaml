@@ -7,6 +7,8 @@
 name: recipe_cpu
 title: "The recipe, on val: the paper's against 2 L1 epochs first (cpu profile, fp32, 3 seeds)"
 base: ../../experiments/cpu/weakmotion_fb.yaml
+overrides:
+  loss.penalty_warmup_epochs: 0   # the paper's start, as before the cpu profile's L1 start (issue 42): these runs' ids
 axes:
   - variants:
       - {label: "WeakMotion-FB (1 %)", set: {}}

@@ -9,6 +9,7 @@ name: smooth_start_cpu
 title: "Smoothness from zero motion: Table 6 (g) and (h), plain and with 2 L1 epochs first (cpu profile, 1 % masks, bf16)"
 base: ../../experiments/cpu/weakmotion_fb.yaml
 overrides:
+  loss.penalty_warmup_epochs: 0   # the paper's start, as before the cpu profile's L1 start (issue 42): these runs' ids
   data.dataset: results/data/synth-cpu   # the first benchmark's 40-scene world (docs/old-data/): these runs' ids
   model.name: selfmotionnet
   train.precision: bf16
@@ -23,7 +24,7 @@ report:
   columns: [static.mean, slow.mean, fast.mean]
   baseline: "(g) RCCD"
   calibration: [zero_motion]
-  claim_kind: diagnostic   # report/paper.md: the paper's own claims, this project's diagnostics, or the demo
+  claim_kind: old-data   # the first benchmark (docs/old-data/): on record, apart from the current counts (report/paper.md)
   claims:
     - {claim: "smoothness lowers every group (as Table 6)", from: "(g) RCCD", to: "(h) RCCD + smooth", metrics: [static.mean, slow.mean, fast.mean]}
     - {claim: "an L1 start lowers (h)'s moving errors", from: "(h) RCCD + smooth", to: "(h) RCCD + smooth, 2 L1 epochs first", metrics: [slow.mean, fast.mean], expect: lower}

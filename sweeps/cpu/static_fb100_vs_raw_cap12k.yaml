@@ -8,6 +8,7 @@ name: static_fb100_vs_raw_cap12k_cpu
 title: "WeakMotion-FB (100 %) against raw points with the paper's 12,000-point cap: static error, three seeds (cpu profile)"
 base: ../../experiments/cpu/weakmotion_fb.yaml
 overrides:
+  loss.penalty_warmup_epochs: 0   # the paper's start, as before the cpu profile's L1 start (issue 42): these runs' ids
   data.dataset: results/data/synth-cpu   # the first benchmark's 40-scene world (docs/old-data/): these runs' ids
   data.fg_point_cap: 12000
 axes:

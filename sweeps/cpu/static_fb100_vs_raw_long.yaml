@@ -5,6 +5,7 @@ name: static_fb100_vs_raw_long_cpu
 title: "WeakMotion-FB (100 %) against raw points at all 416 training samples per epoch (3.25x the cpu schedule; ~21 min a job)"
 base: ../../experiments/cpu/weakmotion_fb.yaml
 overrides:
+  loss.penalty_warmup_epochs: 0   # the paper's start, as before the cpu profile's L1 start (issue 42): these runs' ids
   data.dataset: results/data/synth-cpu   # the first benchmark's 40-scene world (docs/old-data/): these runs' ids
   train.samples_per_epoch: 0
 axes:

@@ -7,6 +7,7 @@ name: static_fb100_vs_raw_lr2_cpu
 title: "WeakMotion-FB (100 %) against raw points at lr 0.002: static error, three seeds (cpu profile, 2x its lr)"
 base: ../../experiments/cpu/weakmotion_fb.yaml
 overrides:
+  loss.penalty_warmup_epochs: 0   # the paper's start, as before the cpu profile's L1 start (issue 42): these runs' ids
   data.dataset: results/data/synth-cpu   # the first benchmark's 40-scene world (docs/old-data/): these runs' ids
   train.lr: 0.002
 axes:

@@ -4,6 +4,7 @@ name: table1_cpu
 title: "Table 1: weakly and self-supervised methods (cpu profile, bf16)"
 base: ../../experiments/cpu/weakmotion_fb.yaml
 overrides:
+  loss.penalty_warmup_epochs: 0   # the paper's start, as before the cpu profile's L1 start (issue 42): these runs' ids
   data.dataset: results/data/synth-cpu   # the first benchmark's 40-scene world (docs/old-data/): these runs' ids
   train.precision: bf16   # 1.2x a job (docs/old-data/findings-40-scenes.md, "bf16"); tables 1, 2 and 7 share their runs
 axes:
@@ -23,7 +24,7 @@ report:
   columns: [static.mean, static.median, slow.mean, slow.median, fast.mean, fast.median]
   baseline: "SelfMotion-NG (0 %)"
   calibration: [zero_motion]   # the floor: the same cells scored for a prediction of no motion
-  claim_kind: paper   # report/paper.md: the paper's own claims, this project's diagnostics, or the demo
+  claim_kind: old-data   # the first benchmark (docs/old-data/): on record, apart from the current counts (report/paper.md)
   claims:
     - {claim: "FB beats the CVPR loss at 0.1 %", from: "WeakMotion [CVPR] (0.1 %)", to: "WeakMotion-FB (0.1 %)", metrics: [static.mean, slow.mean, fast.mean]}
     - {claim: "FB beats the CVPR loss at 1 %", from: "WeakMotion [CVPR] (1 %)", to: "WeakMotion-FB (1 %)", metrics: [static.mean, slow.mean, fast.mean]}

@@ -8,6 +8,7 @@ name: table1_weights_cpu
 title: "FB against the CVPR loss at 1 % with the CVPR's loss weights (cpu profile, bf16, 5 seeds)"
 base: ../../experiments/cpu/weakmotion_fb.yaml
 overrides:
+  loss.penalty_warmup_epochs: 0   # the paper's start, as before the cpu profile's L1 start (issue 42): these runs' ids
   data.dataset: results/data/synth-cpu   # the first benchmark's 40-scene world (docs/old-data/): these runs' ids
   train.precision: bf16
   data.annotation_ratio: 0.01
@@ -21,7 +22,7 @@ report:
   calibration: [zero_motion]
   baseline: "WeakMotion [CVPR] (1 %)"
   columns: [static.mean, static_bg_near_moving, no_zeroing.static, slow.mean, fast.mean, bg_acc, fg_acc]
-  claim_kind: diagnostic   # report/paper.md: the paper's own claims, this project's diagnostics, or the demo
+  claim_kind: old-data   # the first benchmark (docs/old-data/): on record, apart from the current counts (report/paper.md)
   claims:
     - {claim: "FB beats the CVPR loss at 1 % (5 seeds)", from: "WeakMotion [CVPR] (1 %)", to: "WeakMotion-FB (1 %)", metrics: [static.mean, slow.mean, fast.mean]}
     - {claim: "FB's loss beats the CVPR loss at the same loss weights", from: "WeakMotion [CVPR] (1 %)", to: "WeakMotion-FB (1 %), beta2 1", metrics: [static.mean, slow.mean, fast.mean], expect: lower}

@@ -4,6 +4,7 @@ name: table2_cpu
 title: "Table 2: FG/BG segmentation of the WeakMotionNet head (cpu profile, bf16)"
 base: ../../experiments/cpu/weakmotion_fb.yaml
 overrides:
+  loss.penalty_warmup_epochs: 0   # the paper's start, as before the cpu profile's L1 start (issue 42): these runs' ids
   data.dataset: results/data/synth-cpu   # the first benchmark's 40-scene world (docs/old-data/): these runs' ids
   train.precision: bf16   # the runs of sweeps/cpu/table1.yaml (the same rows)
 axes:
@@ -15,7 +16,7 @@ axes:
 seeds: [0, 1, 2]
 report:
   columns: [bg_acc, fg_acc, overall_acc]
-  claim_kind: paper   # report/paper.md: the paper's own claims, this project's diagnostics, or the demo
+  claim_kind: old-data   # the first benchmark (docs/old-data/): on record, apart from the current counts (report/paper.md)
   claims:
     - {claim: "FB's head finds more FG than NG's", from: "WeakMotion-NG (0.01 %)", to: "WeakMotion-FB (0.1 %)", metric: fg_acc}
     - {claim: "FG accuracy grows from 0.1 % to 1 %", from: "WeakMotion-FB (0.1 %)", to: "WeakMotion-FB (1.0 %)", metric: fg_acc}

@@ -4,6 +4,7 @@ name: table6_cpu
 title: "Table 6: RCCD ablation (WeakMotion-FB, 1 % masks, cpu profile, bf16)"
 base: ../../experiments/cpu/weakmotion_fb.yaml
 overrides:
+  loss.penalty_warmup_epochs: 0   # the paper's start, as before the cpu profile's L1 start (issue 42): these runs' ids
   data.dataset: results/data/synth-cpu   # the first benchmark's 40-scene world (docs/old-data/): these runs' ids
   model.name: selfmotionnet
   train.precision: bf16   # 1.2x a job; within the seed noise of fp32 (docs/old-data/findings-40-scenes.md, "bf16")
@@ -25,7 +26,7 @@ report:
   baseline: "(a) Chamfer-L2 (baseline)"
   # The comparisons the paper draws from Table 6 (report/paper.md): the paper's change comes from the rows'
   # references, this benchmark's from the store.
-  claim_kind: paper   # report/paper.md: the paper's own claims, this project's diagnostics, or the demo
+  claim_kind: old-data   # the first benchmark (docs/old-data/): on record, apart from the current counts (report/paper.md)
   claims:
     - {claim: "L1 beats L2", from: "(a) Chamfer-L2 (baseline)", to: "(b) Chamfer-L1", metrics: [static.mean, slow.mean, fast.mean]}
     - {claim: "WL beats L2", from: "(a) Chamfer-L2 (baseline)", to: "(c) Chamfer-WL", metrics: [static.mean, slow.mean, fast.mean]}

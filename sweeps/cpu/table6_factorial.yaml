@@ -7,6 +7,7 @@ name: table6_factorial_cpu
 title: "Table 6 as a factorial grid: penalty x past term x reweighting x smoothness (WeakMotion-FB, 1 % masks, cpu profile, bf16)"
 base: ../../experiments/cpu/weakmotion_fb.yaml
 overrides:
+  loss.penalty_warmup_epochs: 0   # the paper's start, as before the cpu profile's L1 start (issue 42): these runs' ids
   data.dataset: results/data/synth-cpu   # the first benchmark's 40-scene world (docs/old-data/): these runs' ids
   model.name: selfmotionnet
   train.precision: bf16   # as sweeps/cpu/table6.yaml

@@ -4,6 +4,7 @@ name: table7_cpu
 title: "Table 7: weak supervision source (cpu profile, bf16; Table 8: PreSegNet's own accuracy)"
 base: ../../experiments/cpu/weakmotion_fb.yaml
 overrides:
+  loss.penalty_warmup_epochs: 0   # the paper's start, as before the cpu profile's L1 start (issue 42): these runs' ids
   data.dataset: results/data/synth-cpu   # the first benchmark's 40-scene world (docs/old-data/): these runs' ids
   train.precision: bf16   # shares the NG (0.01 %) and FB (1 %) runs of sweeps/cpu/table1.yaml
 # Rows: each source at 1 % of every keyframe and at 0.01 % (0.1 % of one keyframe per 10); the paper's
@@ -20,7 +21,7 @@ seeds: [0, 1, 2]
 report:
   calibration: [zero_motion]   # the floor: the same cells scored for a prediction of no motion
   columns: [static.mean, slow.mean, fast.mean, bg_acc, fg_acc, overall_acc, presegnet.bg_acc, presegnet.fg_acc, presegnet.overall_acc]
-  claim_kind: paper   # report/paper.md: the paper's own claims, this project's diagnostics, or the demo
+  claim_kind: old-data   # the first benchmark (docs/old-data/): on record, apart from the current counts (report/paper.md)
   claims:
     - {claim: "NG beats raw points at 1 %", from: "raw points (1 %)", to: "non-ground points, WeakMotion-NG (1 %)", metrics: [static.mean, slow.mean, fast.mean]}
     - {claim: "FB beats raw points at 1 %", from: "raw points (1 %)", to: "predicted FG points, WeakMotion-FB (1 %)", metrics: [static.mean, slow.mean, fast.mean]}

@@ -8,6 +8,7 @@ name: table7_paper_weights_cpu
 title: "Table 7 at 1 % with the paper's alpha_bg 0.005 and 12,000-point cap: raw points against WeakMotion-FB (cpu profile, bf16)"
 base: ../../experiments/cpu/weakmotion_fb.yaml
 overrides:
+  loss.penalty_warmup_epochs: 0   # the paper's start, as before the cpu profile's L1 start (issue 42): these runs' ids
   data.dataset: results/data/synth-cpu   # the first benchmark's 40-scene world (docs/old-data/): these runs' ids
   train.precision: bf16
   loss.alpha_bg: 0.005
@@ -23,7 +24,7 @@ report:
   calibration: [zero_motion]
   baseline: "raw points (1 %)"
   columns: [static.mean, static_bg_near_moving, oracle_fgbg.static, no_zeroing.static, slow.mean, fast.mean, bg_acc, fg_acc]
-  claim_kind: diagnostic   # report/paper.md: the paper's own claims, this project's diagnostics, or the demo
+  claim_kind: old-data   # the first benchmark (docs/old-data/): on record, apart from the current counts (report/paper.md)
   claims:
     - {claim: "FB beats raw points at 1 %, the paper's weights", from: "raw points (1 %)", to: "predicted FG points, WeakMotion-FB (1 %)", metrics: [static.mean, slow.mean, fast.mean]}
     - {claim: "FB's head is more accurate on BG than raw points', the paper's weights", from: "raw points (1 %)", to: "predicted FG points, WeakMotion-FB (1 %)", metric: bg_acc}

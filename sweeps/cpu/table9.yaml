@@ -3,6 +3,7 @@ name: table9_cpu
 title: "Table 9: self-supervision source (cpu profile)"
 base: ../../experiments/cpu/selfmotion_ng.yaml
 overrides:
+  loss.penalty_warmup_epochs: 0   # the paper's start, as before the cpu profile's L1 start (issue 42): these runs' ids
   data.dataset: results/data/synth-cpu   # the first benchmark's 40-scene world (docs/old-data/): these runs' ids
 axes:
   - variants:
@@ -13,6 +14,6 @@ report:
   calibration: [zero_motion]   # the floor: the same cells scored for a prediction of no motion
   columns: [static.mean, oracle_fgbg.static, slow.mean, fast.mean]
   baseline: "raw points"
-  claim_kind: paper   # report/paper.md: the paper's own claims, this project's diagnostics, or the demo
+  claim_kind: old-data   # the first benchmark (docs/old-data/): on record, apart from the current counts (report/paper.md)
   claims:
     - {claim: "non-ground points beat raw points", from: "raw points", to: "SelfMotion-NG (non-ground points)", metrics: [static.mean, slow.mean, fast.mean]}

@@ -102,25 +102,28 @@ TEST(ConfigIds, CanonicalYamlReadsBackToTheSameId) {
 TEST(ConfigIds, KeysAddedLaterKeepTheRunIdsOfEarlierResults) {
   // The recorded results (sweeps/cpu/methods.yaml, table1.yaml, ...: WeakMotion-FB (100 %), cpu profile,
   // seed 0) keep their run id when keys are added: a key added later is left out of the canonical form
-  // at its old behaviour. They were trained on the first cpu world, which the specs pin.
+  // at its old behaviour. They were trained on the first cpu world from zero motion, which the specs pin.
   const auto exp = std::filesystem::path(MOTIONLAB_SOURCE_DIR) / "experiments/cpu/weakmotion_fb.yaml";
-  const std::string world = "data.dataset=results/data/synth-cpu";
-  const auto fp32 = resolve_experiment(exp, {world, "data.annotation_ratio=1.0"});
+  const std::string world = "data.dataset=results/data/synth-cpu", paper_start = "loss.penalty_warmup_epochs=0";
+  const auto fp32 = resolve_experiment(exp, {world, paper_start, "data.annotation_ratio=1.0"});
   EXPECT_EQ(fp32.run_id, "90c0b6473370883a64b026dc09f7614fb74292d164ee4bdfe99b585cbd08a4b2");
   EXPECT_FALSE(fp32.canonical["train"].contains("precision"));
   EXPECT_EQ(fp32.full["train"]["precision"], "fp32");
-  const auto bf16 = resolve_experiment(exp, {world, "data.annotation_ratio=1.0", "train.precision=bf16"});
+  const auto bf16 = resolve_experiment(exp, {world, paper_start, "data.annotation_ratio=1.0", "train.precision=bf16"});
   EXPECT_EQ(bf16.canonical["train"]["precision"], "bf16");
   EXPECT_NE(bf16.run_id, fp32.run_id);
   EXPECT_NE(bf16.group_id, fp32.group_id);
-  EXPECT_EQ(resolve_experiment(exp, {world, "data.annotation_ratio=1.0", "train.precision=fp32"}).run_id, fp32.run_id);
-  // The L1 start of the penalty: off is the behaviour of every recorded result.
+  EXPECT_EQ(resolve_experiment(exp, {world, paper_start, "data.annotation_ratio=1.0", "train.precision=fp32"}).run_id, fp32.run_id);
+  // The L1 start of the penalty: off is the behaviour of every recorded result; on (2 epochs) is the cpu
+  // profile's recipe since issue 42, a new run id.
   EXPECT_FALSE(fp32.canonical["loss"].contains("penalty_warmup_epochs"));
   EXPECT_EQ(fp32.full["loss"]["penalty_warmup_epochs"], 0);
-  EXPECT_EQ(resolve_experiment(exp, {world, "data.annotation_ratio=1.0", "loss.penalty_warmup_epochs=0"}).run_id, fp32.run_id);
   const auto warm = resolve_experiment(exp, {world, "data.annotation_ratio=1.0", "loss.penalty_warmup_epochs=2"});
   EXPECT_NE(warm.run_id, fp32.run_id);
   EXPECT_EQ(warm.config.loss.options().penalty_warmup_epochs, 2);
+  const auto recipe = resolve_experiment(exp, {world, "data.annotation_ratio=1.0"});
+  EXPECT_EQ(recipe.full["loss"]["penalty_warmup_epochs"], 2);
+  EXPECT_EQ(recipe.run_id, warm.run_id);
 }
 
 TEST(ConfigLoss, ThePresetSuppliesTheOptionsAndExplicitKeysOverrideThem) {

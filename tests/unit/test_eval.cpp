@@ -226,6 +226,19 @@ TEST(Evaluator, EvaluationNoiseIsTheBootstrapOverScenes) {
   const auto ms = same.result();
   for (int g = 0; g < 4; ++g) EXPECT_NEAR(ms.noise.relative_sd[g], 0.0, 1e-12) << g;
   EXPECT_EQ(ms.to_json()["eval_noise"]["scenes"].get<int>(), 3);
+  // The per-scene sums in metrics.json pool to each group's mean and count (what the report resamples).
+  const auto j = m.to_json();
+  ASSERT_EQ(j["scene_sums"]["scenes"].size(), 3u);
+  EXPECT_EQ(j["scene_sums"]["groups"], nlohmann::json({"static", "slow", "fast", "static_far"}));
+  const char* names[4] = {"static", "slow", "fast", "static_far"};
+  for (int g = 0; g < 4; ++g) {
+    double s_sum = 0, s_count = 0;
+    for (const auto& row : j["scene_sums"]["scenes"]) s_sum += row[std::size_t(1 + g)].get<double>(), s_count += row[std::size_t(5 + g)].get<double>();
+    EXPECT_EQ(s_count, j[names[g]]["count"].get<double>()) << g;
+    if (s_count > 0) EXPECT_NEAR(s_sum / s_count, j[names[g]]["mean"].get<double>(), 1e-9) << g;
+    else EXPECT_EQ(s_sum, 0.0) << g;
+    if (g < 3) EXPECT_NEAR(j["scene_sums"]["scenes"][1][std::size_t(1 + g)].get<double>(), sum[1][g], 1e-6) << g;
+  }
 }
 
 TEST(BevFigure, HoldsEveryNonEmptyRoiCellWithTheProtocolsPrediction) {

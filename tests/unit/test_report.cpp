@@ -461,6 +461,60 @@ TEST(Report, StaticFarCompanionClaimsRecipeAndEvaluationNoise) {
   EXPECT_EQ(report::evaluate_claims(d / "g.sqlite", "f").claims.size(), 2u);
 }
 
+// Runs whose metrics carry per-scene sums: each claim's change is recomputed on draws of the scenes shared by
+// both rows' runs (the store keeps the sums per run, version and split), and the claims section says how
+// large that noise is against the seeds'. Row B is row A at 0.6 on every scene plus a scene-dependent
+// part, so the noise is there but far below the pooled means' own.
+TEST(Report, ClaimsCarryTheEvaluationNoiseOfTheirChange) {
+  test::TempDir d;
+  const fs::path db = d / "n.sqlite";
+  store::Store s(db);
+  s.upsert_sweep("n", nlohmann::json::parse(R"({"name": "n",
+      "axes": [{"kind": "variants", "variants": [{"label": "A"}, {"label": "B"}]}],
+      "report": {"columns": ["slow.mean"], "claims": [{"claim": "B moves better", "from": "A", "to": "B", "metric": "slow.mean", "expect": "lower"}]}})"));
+  std::vector<std::vector<store::SceneSumRow>> rows[2];
+  for (int r = 0; r < 2; ++r)
+    for (int k = 0; k < 3; ++k) {
+      const std::string id = "n" + std::to_string(r) + std::to_string(k);
+      s.add_sweep_run("n", id, "g" + std::to_string(r), r, r ? "B" : "A", k, nlohmann::json::object());
+      nlohmann::json scenes = nlohmann::json::array();
+      std::vector<store::SceneSumRow> mine;
+      double sum = 0, count = 0;
+      for (int sc = 0; sc < 6; ++sc) {
+        const double n = 10 + 3 * sc, base = (1 + 0.5 * sc + 0.1 * k) * n;
+        const double e = r ? 0.6 * base + 0.05 * n * (sc % 3) : base;
+        scenes.push_back({sc, 0, e, 0, 0, 0, n, 0, 0});
+        store::SceneSumRow x;
+        x.scene = sc, x.sum[1] = e, x.count[1] = n;
+        mine.push_back(x);
+        sum += e, count += n;
+      }
+      rows[r].push_back(mine);
+      d.write(id + "/metrics.json", nlohmann::json{{"split", "test"},
+                                                   {"slow", {{"count", count}, {"mean", sum / count}, {"median", 0.0}}},
+                                                   {"scene_sums", {{"groups", {"static", "slow", "fast", "static_far"}}, {"scenes", scenes}}}}
+                                        .dump());
+      d.write(id + "/status.json", R"({"state": "done"})");
+      s.import_run(id, d / id);
+      EXPECT_EQ(s.scene_sums(id, "no such version", "test").size(), 0u);  // another version: none
+    }
+  const auto c = report::evaluate_claims(db, "n");
+  ASSERT_EQ(c.claims.size(), 1u);
+  const auto& x = c.claims[0];
+  ASSERT_TRUE(x.scene.present);
+  EXPECT_EQ(x.scene.scenes, 6u);
+  EXPECT_NEAR(x.scene.sd, report::scene_noise_of_change(rows[0], rows[1], 1, true).sd, 1e-12);
+  EXPECT_GT(x.scene.sd, 0.0);
+  const std::string md = report::render_claims_markdown(c, false);
+  char want[64];
+  std::snprintf(want, sizeof want, "slow %.2f [", x.scene.sd / x.inf.diff.se);
+  EXPECT_NE(md.find("bootstrap draws of the split's 6 scenes"), std::string::npos) << md;
+  EXPECT_NE(md.find(want), std::string::npos) << md;
+  // Re-importing a run replaces its sums, not adds to them.
+  s.import_run("n00", d / "n00");
+  EXPECT_NEAR(report::evaluate_claims(db, "n").claims[0].scene.sd, x.scene.sd, 1e-12);
+}
+
 // Claims whose rows mix code versions are undecided (mixed runs) unless mixing is allowed; the scoreboard
 // keeps the paper's own claims apart, counts a comparison of the same runs once, and takes its q-values
 // over each kind of claim across sweeps.

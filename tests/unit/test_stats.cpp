@@ -2,8 +2,11 @@
 // against closed forms, t tables and a brute-force integral of the t density.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <vector>
 
+#include "report/scene_noise.hpp"
 #include "report/stats.hpp"
 
 using namespace motionlab::report;
@@ -63,4 +66,63 @@ TEST(Stats, WelchTest) {
   EXPECT_EQ(welch_t_test(1, 0, 2, 1, 0, 2).p, 1.0);
   EXPECT_EQ(welch_t_test(1, 0, 2, 2, 0, 2).p, 0.0);
   EXPECT_THROW(welch_t_test(1, 1, 1, 2, 1, 3), std::invalid_argument);
+}
+
+// The evaluation noise of a claim's change (report/scene_noise.hpp) against the exact bootstrap
+// distribution (3 scenes: 27 equally likely resamples, the same for every run), on the log scale and on
+// the value; a to-row that is the from-row scaled has no scene noise at all (the scenes' difficulty is
+// common to both rows) though each run's own mean moves with the draw; runs of different scenes: none.
+TEST(SceneNoise, TheChangeOverDrawsOfTheScenesSharedByBothRows) {
+  using motionlab::store::SceneSumRow;
+  const auto run = [](std::vector<std::pair<double, double>> sc) {  // (sum, count) of the slow group per scene
+    std::vector<SceneSumRow> r;
+    for (std::size_t i = 0; i < sc.size(); ++i) {
+      SceneSumRow x;
+      x.scene = static_cast<long long>(10 + i);
+      x.sum[1] = sc[i].first, x.count[1] = sc[i].second;
+      r.push_back(x);
+    }
+    return r;
+  };
+  const std::vector<std::vector<SceneSumRow>> from{run({{3, 2}, {10, 4}, {1, 3}}), run({{4, 2}, {7, 4}, {2, 3}})};
+  const std::vector<std::vector<SceneSumRow>> to{run({{2, 2}, {9, 4}, {0.5, 3}}), run({{1, 2}, {8, 4}, {1.5, 3}}),
+                                                 run({{2.5, 2}, {4, 4}, {1, 3}})};
+  for (bool log_scale : {true, false}) {
+    const auto f = [&](double x) { return log_scale ? std::log(std::max(x, 1e-3)) : x; };
+    double s1 = 0, s2 = 0;
+    for (int a = 0; a < 3; ++a)
+      for (int b = 0; b < 3; ++b)
+        for (int c = 0; c < 3; ++c) {
+          const auto row = [&](const std::vector<std::vector<SceneSumRow>>& runs) {
+            double acc = 0;
+            for (const auto& r : runs)
+              acc += f((r[a].sum[1] + r[b].sum[1] + r[c].sum[1]) / (r[a].count[1] + r[b].count[1] + r[c].count[1]));
+            return acc / double(runs.size());
+          };
+          const double change = row(to) - row(from);
+          s1 += change / 27, s2 += change * change / 27;
+        }
+    const double exact = std::sqrt(s2 - s1 * s1);
+    ASSERT_GT(exact, 0.01);
+    const auto n = motionlab::report::scene_noise_of_change(from, to, 1, log_scale, 40000);
+    ASSERT_TRUE(n.present);
+    EXPECT_EQ(n.scenes, 3u);
+    EXPECT_NEAR(n.sd, exact, 0.03 * exact) << log_scale;
+  }
+  // to = from x 0.7 in every scene: log change log 0.7 on every draw.
+  std::vector<std::vector<SceneSumRow>> scaled = from;
+  for (auto& r : scaled)
+    for (auto& x : r) x.sum[1] *= 0.7;
+  const auto z = motionlab::report::scene_noise_of_change(from, scaled, 1, true);
+  ASSERT_TRUE(z.present);
+  EXPECT_LT(z.sd, 1e-12);
+  EXPECT_GT(motionlab::report::scene_noise_of_change(from, to, 1, true).sd, 0.01);
+  // Another set of scenes in one run, a group without cells, fewer than two scenes: no noise to report.
+  auto other = to;
+  other[1][2].scene = 99;
+  EXPECT_FALSE(motionlab::report::scene_noise_of_change(from, other, 1, true).present);
+  EXPECT_FALSE(motionlab::report::scene_noise_of_change(from, to, 2, true).present);
+  EXPECT_FALSE(motionlab::report::scene_noise_of_change({run({{1, 1}})}, {run({{2, 1}})}, 1, true).present);
+  EXPECT_EQ(motionlab::report::scene_group_of("fast.mean"), 2);
+  EXPECT_EQ(motionlab::report::scene_group_of("bg_acc"), -1);
 }
