@@ -20,3 +20,4 @@ train:
   stage1_samples_per_epoch: 0
 loss:
   conf_warmup_epochs: 1
+  penalty_warmup_epochs: 0   # two epochs: the configured penalty from the start (the cpu recipe's L1 start would take both)

@@ -13,6 +13,7 @@
 #include "core/strings.hpp"
 #include "data/prepare.hpp"
 #include "data/synth/synth.hpp"
+#include "report/claims.hpp"
 #include "report/compare.hpp"
 #include "report/report.hpp"
 #include "sweep/runner.hpp"
@@ -69,7 +70,8 @@ int run_report(const ReportCmd& o) {
 }
 
 struct DemoCmd {
-  int jobs = 1;  // one 2-thread job at a time, as report/demo.md was trained (docs/reference.md, Threads)
+  int jobs = 2;  // two 1-thread jobs: 1.2x one 2-thread job on 2 cores (docs/reference.md, Threads)
+  int scenes = 36;  // of the demo world, where it is generated (sweeps/demo.yaml); 0: the profile's
   std::string out = "results/report", db = "results/motionlab.sqlite", spec;
 };
 
@@ -91,6 +93,7 @@ int run_demo(const DemoCmd& o) {
     so.profile = base.config.profile == "paper" ? "cpu" : base.config.profile;
     so.version = d.version;
     so.overwrite = true;
+    so.scenes = o.scenes;
     const auto s = data::synth::generate_dataset(so);
     std::printf("      %d scenes, %d sweeps in %.0f s\n", s.scenes, s.sweeps, s.seconds);
   } else {
@@ -112,12 +115,28 @@ int run_demo(const DemoCmd& o) {
   ro.jobs = o.jobs;
   std::printf("[3/4] running the sweep %s (%s) with %d parallel jobs\n", spec.name.c_str(), spec_file.string().c_str(), o.jobs);
   const auto rs = sweep::run(ro);
-  std::printf("      %d of %d runs done in %.0f s (CPU use %.0f%%)\n", rs.done, rs.total, rs.wall_s, 100 * rs.cpu_utilisation);
+  std::printf("      %d of %d runs done (%d ran now, %d already done) in %.0f s (CPU use %.0f%%)\n", rs.done, rs.total, rs.ran,
+              rs.skipped, rs.wall_s, 100 * rs.cpu_utilisation);
   // 4. The report.
   std::printf("[4/4] rendering the report\n");
   const auto files = report::write_reports(o.db, spec.name, {"md", "tex", "html"}, o.out, figure_tool(true));
   std::printf("report: %s\n", files.front().string().c_str());
   for (std::size_t i = 1; i < files.size(); ++i) std::printf("        %s\n", files[i].string().c_str());
+  // The line a reader looks for: which of the demo's claims this run decides (docs/statistics.md).
+  const auto claims = report::evaluate_claims(o.db, spec.name);
+  std::string decided, open;
+  int n_decided = 0;
+  for (const auto& c : claims.claims) {
+    const std::string v = c.verdict(), metric = c.metric.substr(0, c.metric.find('.'));
+    if (v == "reproduced" || v == "reversed" || v == "equivalent") {
+      decided += (decided.empty() ? "" : "; ") + c.text + " on " + metric + ": " + v;
+      ++n_decided;
+    } else {
+      open += (open.empty() ? "" : ", ") + c.text + " on " + metric;
+    }
+  }
+  std::printf("claims: %d of %zu decided (q < 0.05)%s%s%s\n", n_decided, claims.claims.size(), decided.empty() ? "" : ": ",
+              decided.c_str(), open.empty() ? "" : ("; undecided: " + open).c_str());
   return rs.failed + rs.diverged > 0 ? 1 : 0;
 }
 
@@ -255,6 +274,8 @@ void add_sweep_commands(CLI::App& app, Action& action) {
     d->add_option("--out", o->out, "Report folder")->capture_default_str();
     d->add_option("--db", o->db, "Results database")->capture_default_str();
     d->add_option("--spec", o->spec, "Sweep spec (default: sweeps/demo.yaml)");
+    d->add_option("--scenes", o->scenes, "Scenes of the synthetic world where the demo generates it (0: the profile's)")
+        ->check(integer_in(0, 5000))->capture_default_str();
     d->callback([&action, o] { action = [o] { return run_demo(*o); }; });
   }
 }

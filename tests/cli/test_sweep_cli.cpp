@@ -609,3 +609,46 @@ report:
   EXPECT_NE(md.find("**reproduced** |"), std::string::npos) << md;
   EXPECT_NE(md.find("| paired, log, 2 looks | "), std::string::npos) << md;
 }
+
+// `motionlab demo` end to end on a tiny world: it generates the spec's world (--scenes of the profile's
+// generator) where it is missing, prepares its cache, runs the sweep, renders the report and ends with the
+// line that says which of the demo's claims it decides; a second run trains nothing and generates nothing.
+TEST(CliDemo, GeneratesRunsReportsAndNamesTheClaimsItDecides) {
+  TempDir d;
+  d.write("demo.yaml", "name: demo_tiny\nbase: " + (fs::path(MOTIONLAB_SOURCE_DIR) / "experiments/tiny/weakmotion_fb.yaml").string() +
+                           "\noverrides:\n  data.dataset: " + (d / "world").string() + "\n  runtime.cache_dir: " + (d / "cache").string() +
+                           "\n  runtime.runs_dir: " + (d / "runs").string() + "\n  model.name: selfmotionnet\n  data.annotation_ratio: 1.0" + R"(
+axes:
+  - variants:
+      - {label: "(a) Chamfer-L2", set: {loss.preset: chamfer_l2}, reference: {static: 0.524, slow: 0.824, fast: 2.274}}
+      - {label: "(h) RCCD + smooth", set: {loss.preset: rccd_smooth}, reference: {static: 0.039, slow: 0.236, fast: 1.134}}
+seeds: [0, 1]
+report:
+  baseline: "(a) Chamfer-L2"
+  claim_kind: demo
+  claims:
+    - {claim: "RCCD + smooth beats L2", from: "(a) Chamfer-L2", to: "(h) RCCD + smooth", metrics: [slow.mean, fast.mean]}
+)");
+  const std::vector<std::string> args{"demo", "--spec", (d / "demo.yaml").string(), "--scenes", "4", "--db", (d / "r.sqlite").string(),
+                                      "--out", (d / "report").string(), "--jobs", "2"};
+  const auto r = run_motionlab(args);
+  ASSERT_EQ(r.exit_code, 0) << r.out << r.err;
+  EXPECT_NE(r.out.find("[1/4] generating the synthetic dataset"), std::string::npos) << r.out;
+  const auto synth = nlohmann::json::parse(read_file(d / "world/synth.json"));
+  EXPECT_EQ(synth.value("scenes", 0), 4) << synth.dump();
+  EXPECT_NE(r.out.find("4 of 4 runs done"), std::string::npos) << r.out;
+  EXPECT_TRUE(fs::exists(d / "report/demo_tiny.md"));
+  // The last line: the claims, each decided one with its verdict, the others named.
+  const auto lines = split(r.out, '\n');
+  std::string last;
+  for (const auto& l : lines)
+    if (!l.empty()) last = l;
+  EXPECT_EQ(last.rfind("claims: ", 0), 0u) << r.out;
+  EXPECT_NE(last.find(" of 2 decided (q < 0.05)"), std::string::npos) << last;
+  EXPECT_NE(last.find("RCCD + smooth beats L2 on slow"), std::string::npos) << last;
+  EXPECT_NE(last.find("RCCD + smooth beats L2 on fast"), std::string::npos) << last;
+  const auto again = run_motionlab(args);
+  ASSERT_EQ(again.exit_code, 0) << again.err;
+  EXPECT_NE(again.out.find("synthetic dataset " + (d / "world").string() + ": present"), std::string::npos) << again.out;
+  EXPECT_NE(again.out.find("(0 ran now, 4 already done)"), std::string::npos) << again.out;
+}
