@@ -15,6 +15,8 @@ void add_train_command(CLI::App& app, Action& action) {
   t->add_option("config", o->config, "Experiment config (YAML)")->required();
   t->add_option("overrides", o->overrides, "key=value overrides");
   t->add_option("--cache", o->cache, "Sample cache folder (default: derived from the data config)");
+  t->add_option("--expect-run-id", o->expect_run_id,
+                "Refuse to train unless the config resolves to this run id (a prefix will do; `sweep run` passes each job's)");
   t->add_option("--nproc", o->nproc,
                 "Data-parallel ranks on this machine (each takes train.batch_size / N samples of every batch "
                 "and --threads / N cores). Under srun or torchrun, one rank per process comes from the environment")

@@ -89,6 +89,10 @@ void print_metrics(const nlohmann::json& m) {
 int run_train(const TrainCmdOptions& o) {
   install_stop_handlers();  // SIGTERM / SIGINT: stop at the next safe point (docs/reliability.md, Signals)
   const auto exp = config::resolve_experiment(o.config, o.overrides);
+  if (!o.expect_run_id.empty() && exp.run_id.rfind(o.expect_run_id, 0) != 0)
+    throw InputError(o.config + ": resolves to run " + exp.run_id.substr(0, 12) + ", not the expected " +
+                     o.expect_run_id.substr(0, 12) + " (--expect-run-id): a config file it reads changed after the sweep "
+                     "planned its jobs; run `sweep run` again to plan from the files as they are");
   try {
     train::check_experiment(exp);
   } catch (const InputError& e) {

@@ -16,6 +16,9 @@ struct TrainCmdOptions {
   int nproc = 1;
   int dist_timeout_s = 1800;
   std::string dist_backend = "auto";
+  // `sweep run` passes the job's run id: a config file edited after the sweep planned its jobs would make
+  // the child train another run into another folder (issue 42's recipe probe did); refused instead.
+  std::string expect_run_id;
 };
 int run_train(const TrainCmdOptions& o);
 

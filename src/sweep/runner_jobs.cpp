@@ -211,6 +211,9 @@ int run_child(const RunnerOptions& o, const SweepSpec& spec, const Job& j, int t
   std::vector<std::string> args{o.executable.string(), "train", fs::absolute(spec.base).string()};
   for (const auto& ov : j.overrides) args.push_back(ov);
   args.push_back("runtime.threads=" + std::to_string(threads));
+  // The child resolves the config from the files again: it must find the run the sweep planned.
+  args.push_back("--expect-run-id");
+  args.push_back(j.experiment.run_id);
   if (o.ranks_per_job > 1) {
     args.push_back("--nproc");
     args.push_back(std::to_string(o.ranks_per_job));

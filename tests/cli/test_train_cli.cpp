@@ -705,3 +705,25 @@ TEST(CliTrain, AFullDiskDuringPrepareKeepsTheEntriesBuiltAndTheNextPrepareGoesOn
   t[3] = "runtime.cache_dir=" + (b / "disk/cache").string();
   EXPECT_EQ(run_motionlab(t).exit_code, 0);
 }
+
+// `sweep run` passes each job's run id (`--expect-run-id`): a config that no longer resolves to it (a file it
+// reads was edited after the sweep planned its jobs) is refused in one line naming both ids, with exit 2 and
+// no run folder; the right id (or a prefix) trains as before.
+TEST(CliTrain, AConfigThatNoLongerResolvesToTheSweepsRunIsRefused) {
+  TempDir d;
+  prepare(d);
+  const auto show = run_motionlab({"config", "show", experiment("selfmotion_ng"), "data.dataset=" + synth_fixture().string()});
+  ASSERT_EQ(show.exit_code, 0) << show.err;
+  const auto at = show.out.find("run_id: ");
+  ASSERT_NE(at, std::string::npos) << show.out;
+  const std::string id = show.out.substr(at + 8, 64);
+  const auto bad = run_motionlab(tiny_args(d, "selfmotion_ng", {"--expect-run-id", "0123456789ab"}));
+  EXPECT_EQ(bad.exit_code, 2) << bad.err;
+  EXPECT_NE(bad.err.find("resolves to run " + id.substr(0, 12) + ", not the expected 0123456789ab (--expect-run-id)"), std::string::npos)
+      << bad.err;
+  EXPECT_EQ(std::count(bad.err.begin(), bad.err.end(), '\n'), 1) << bad.err;
+  EXPECT_FALSE(fs::exists(d / "runs"));
+  const auto ok = run_motionlab(tiny_args(d, "selfmotion_ng", {"--expect-run-id", id.substr(0, 12)}));
+  ASSERT_EQ(ok.exit_code, 0) << ok.err;
+  EXPECT_EQ(only_run(d).filename().string(), id);
+}
