@@ -140,32 +140,20 @@ Store::Store(const fs::path& path) : path_(path) {
   }
   sqlite3_busy_timeout(db_, busy_timeout_ms());
   sqlite3_create_function(db_, "ml_sqrt", 1, SQLITE_UTF8 | SQLITE_DETERMINISTIC, nullptr, sql_sqrt, nullptr, nullptr);
+  // SQLite answers BUSY at once, without the busy handler, in a few lock states (a connection that closes
+  // runs the last checkpoint and drops the WAL while this one opens): the opening reads are retried until
+  // the busy timeout, as a transaction's BEGIN is.
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::milliseconds(busy_timeout_ms());
   try {
-    // The schema version first: a store of a newer motionlab is refused before anything (the journal mode
-    // included) is written into it.
-    {
-      Stmt v(db_, "PRAGMA user_version");
-      v.step();
-      if (v.integer(0) > kSchemaVersion)
-        throw InputError(path.string() + ": database schema version " + std::to_string(v.integer(0)) +
-                         " is newer than this build's (" + std::to_string(kSchemaVersion) + "); use a newer motionlab");
-      // A negative version once indexed the migrations before their start (signal 11).
-      if (v.integer(0) < 0)
-        throw InputError(path.string() + ": database schema version " + std::to_string(v.integer(0)) +
-                         " is not one motionlab writes (a damaged or foreign database)");
+    for (;;) {
+      try {
+        open_schema();
+        break;
+      } catch (const StoreBusy&) {
+        if (std::chrono::steady_clock::now() >= deadline) throw;
+        std::this_thread::sleep_for(std::chrono::milliseconds(50));
+      }
     }
-    // A store that is already in WAL mode and at this schema is opened without a write (so `report` and
-    // `sweep status` read beside a writer that holds the lock).
-    std::string mode;
-    {
-      Stmt m(db_, "PRAGMA journal_mode");  // finalized before the change (an open statement is a transaction)
-      m.step();
-      mode = m.text(0);
-    }
-    if (mode != "wal") exec("PRAGMA journal_mode=WAL");
-    exec("PRAGMA synchronous=NORMAL");
-    exec("PRAGMA foreign_keys=ON");
-    migrate();
   } catch (const StoreBusy&) {
     sqlite3_close(db_);
     db_ = nullptr;
@@ -183,6 +171,34 @@ Store::Store(const fs::path& path) : path_(path) {
 
 Store::~Store() {
   if (db_) sqlite3_close(db_);
+}
+
+void Store::open_schema() {
+  // The schema version first: a store of a newer motionlab is refused before anything (the journal mode
+  // included) is written into it.
+  {
+    Stmt v(db_, "PRAGMA user_version");
+    v.step();
+    if (v.integer(0) > kSchemaVersion)
+      throw InputError(path_.string() + ": database schema version " + std::to_string(v.integer(0)) +
+                       " is newer than this build's (" + std::to_string(kSchemaVersion) + "); use a newer motionlab");
+    // A negative version once indexed the migrations before their start (signal 11).
+    if (v.integer(0) < 0)
+      throw InputError(path_.string() + ": database schema version " + std::to_string(v.integer(0)) +
+                       " is not one motionlab writes (a damaged or foreign database)");
+  }
+  // A store that is already in WAL mode and at this schema is opened without a write (so `report` and
+  // `sweep status` read beside a writer that holds the lock).
+  std::string mode;
+  {
+    Stmt m(db_, "PRAGMA journal_mode");  // finalized before the change (an open statement is a transaction)
+    m.step();
+    mode = m.text(0);
+  }
+  if (mode != "wal") exec("PRAGMA journal_mode=WAL");
+  exec("PRAGMA synchronous=NORMAL");
+  exec("PRAGMA foreign_keys=ON");
+  migrate();
 }
 
 void Store::exec(const std::string& sql) {

@@ -133,6 +133,7 @@ class Store {
   std::vector<std::string> varying_config_keys();
   void check_export_args(const std::string& format, const std::string& sweep);  // InputError: a bad --format or --sweep
   void migrate();
+  void open_schema();  // the opening reads and pragmas, then migrate(); StoreBusy where the lock is held
   sqlite3* db_ = nullptr;
   std::filesystem::path path_;
 };
