@@ -58,6 +58,10 @@ find_package(Python3 COMPONENTS Interpreter)
 if(Python3_Interpreter_FOUND)
   add_test(NAME Structure.LayersAndSizes COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/structure/check_structure.py ${CMAKE_SOURCE_DIR})
   set_tests_properties(Structure.LayersAndSizes PROPERTIES LABELS unit TIMEOUT 60)
+  # scripts/cpu_hours.py (the CPU hours of a sweep, docs/findings.md): standard library only.
+  add_test(NAME Scripts.CpuHours COMMAND ${Python3_EXECUTABLE} -m unittest -v test_cpu_hours
+           WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR}/scripts)
+  set_tests_properties(Scripts.CpuHours PROPERTIES LABELS unit TIMEOUT 60)
 endif()
 
 if(MOTIONLAB_WITH_TORCH)
