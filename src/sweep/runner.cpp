@@ -144,6 +144,14 @@ void reset_what_retrains(const RunnerOptions& o, store::Store& db, const SweepSp
   }
   if (o.force)
     for (const auto& j : jobs) db.reset(j.experiment.run_id);
+  // --rerun-failed: a failed run trains again with its attempts counted afresh (--max-attempts of this
+  // invocation); a run that used up its attempts would otherwise never be claimed again.
+  if (o.rerun_failed && !o.force) {
+    int failed = 0;
+    for (const auto& j : jobs)
+      if (const auto r = db.run(j.experiment.run_id); r && r->state == "failed") db.reset(j.experiment.run_id), ++failed;
+    if (failed) spdlog::info("sweep {}: {} failed run(s) train again (--rerun-failed)", spec.name, failed);
+  }
 }
 
 // Leases held by processes of this host that no longer exist (a killed sweep) are released at once;
@@ -237,7 +245,8 @@ void work(Workers& ws, int w) {
   store::Store local(ws.o.db);  // one connection per worker thread
   const std::string me = ws.owner + "/" + std::to_string(w);
   while (!ws.stop && !stop_requested()) {
-    const auto id = local.claim(ws.spec.name, me, store::now_seconds(), ws.o.stale_s, ws.o.rerun_failed, ws.o.max_attempts, &ws.job_ids);
+    // Failed runs are not claimed: --rerun-failed made them pending once at the start (reset_what_retrains).
+    const auto id = local.claim(ws.spec.name, me, store::now_seconds(), ws.o.stale_s, false, ws.o.max_attempts, &ws.job_ids);
     if (!id) break;
     const Job& j = *ws.by_id.at(*id);
     bool finished = !ws.o.force && folder_done(j);

@@ -652,3 +652,22 @@ report:
   EXPECT_NE(again.out.find("synthetic dataset " + (d / "world").string() + ": present"), std::string::npos) << again.out;
   EXPECT_NE(again.out.find("(0 ran now, 4 already done)"), std::string::npos) << again.out;
 }
+
+// A run that failed (here: a GPU asked for where the build has none, a bad-input exit: not retried) stays
+// failed on the next `sweep run`, and trains again under --rerun-failed with its attempts counted afresh.
+TEST(CliSweep, RerunFailedTrainsAFailedRunAgain) {
+  TempDir d;
+  write_spec(d);
+  std::string spec = read_file(d / "tiny.yaml");
+  spec.replace(spec.find("\naxes:"), 0, "\n  runtime.device: cuda");
+  d.write("tiny.yaml", spec);
+  auto r = run_motionlab(sweep_args(d, "run", {"--threads-per-job", "1"}));
+  if (r.out.find("3 of 3 runs done") != std::string::npos) GTEST_SKIP() << "a GPU is visible: nothing fails";
+  EXPECT_NE(r.out.find("0 of 3 runs done (3 ran now, 0 already done), 3 failed"), std::string::npos) << r.out << r.err;
+  r = run_motionlab(sweep_args(d, "run", {"--threads-per-job", "1"}));
+  EXPECT_NE(r.out.find("(0 ran now, 0 already done), 3 failed"), std::string::npos) << r.out << r.err;
+  r = run_motionlab(sweep_args(d, "run", {"--threads-per-job", "1", "--rerun-failed"}));
+  EXPECT_NE(r.out.find("(3 ran now, 0 already done), 3 failed"), std::string::npos) << r.out << r.err;
+  EXPECT_NE(r.err.find("3 failed run(s) train again (--rerun-failed)"), std::string::npos) << r.err;
+  EXPECT_EQ(query_int(d / "r.sqlite", "SELECT MAX(attempts) FROM runs"), 1);
+}
