@@ -253,15 +253,18 @@ ClaimData claim_data(ClaimResult& c, const std::vector<StoredRun>& runs) {
 
 // The claim's change recomputed on bootstrap draws of the split's scenes, from the tested runs' per-scene
 // sums (the runs that moved, as the test takes them).
-SceneNoise claim_scene_noise(store::Store& db, const ClaimResult& c, const std::vector<StoredRun>& runs, const std::string& split) {
+// `sums`: each run's per-scene sums read once for all the claims (a run serves several claims and metrics).
+SceneNoise claim_scene_noise(store::Store& db, const ClaimResult& c, const std::vector<StoredRun>& runs, const std::string& split,
+                             std::map<std::string, std::vector<store::SceneSumRow>>& sums) {
   const int group = scene_group_of(c.metric);
   if (group < 0 || !c.inf.testable) return {};
   std::vector<std::vector<store::SceneSumRow>> from, to;
   for (const auto& r : runs) {
     if ((r.label != c.from && r.label != c.to) || !r.metrics.count(c.metric) || r.collapsed()) continue;
-    auto sums = db.scene_sums(r.run_id, r.version, split);
-    if (sums.empty()) return {};
-    (r.label == c.from ? from : to).push_back(std::move(sums));
+    auto it = sums.find(r.run_id);
+    if (it == sums.end()) it = sums.emplace(r.run_id, db.scene_sums(r.run_id, r.version, split)).first;
+    if (it->second.empty()) return {};
+    (r.label == c.from ? from : to).push_back(it->second);
   }
   return scene_noise_of_change(from, to, group, c.inf.log_scale);
 }
@@ -298,10 +301,11 @@ SweepClaims evaluate_claims(const fs::path& db_path, const std::string& sweep, c
     plan = obrien_fleming_plan(out.stages, kAlpha);
   }
   std::vector<Inference*> family;
+  std::map<std::string, std::vector<store::SceneSumRow>> scene_sums;
   for (auto& c : out.claims) {
     settle_direction(c, t, columns, sweep);
     c.inf = infer(claim_data(c, runs), plan ? &*plan : nullptr);
-    c.scene = claim_scene_noise(db, c, runs, t.split);
+    c.scene = claim_scene_noise(db, c, runs, t.split, scene_sums);
     family.push_back(&c.inf);
   }
   decide(family, options.allow_mixed);

@@ -7,6 +7,7 @@
 #include <sstream>
 #include <tuple>
 
+#include "eval/metrics.hpp"
 #include "report/claims.hpp"
 
 namespace motionlab::report {
@@ -126,10 +127,9 @@ std::string scene_noise_text(const std::vector<const ClaimResult*>& claims) {
   for (const char* m : {"static", "static_far", "slow", "fast"}) {
     auto it = ratio.find(m);
     if (it == ratio.end()) continue;
-    auto v = it->second;
-    std::sort(v.begin(), v.end());
-    const double med = v.size() % 2 ? v[v.size() / 2] : 0.5 * (v[v.size() / 2 - 1] + v[v.size() / 2]);
-    o << (first ? " " : "; ") << m << " " << fmt("%.2f", med) << " [" << fmt("%.2f", v.front()) << ", " << fmt("%.2f", v.back())
+    const auto& v = it->second;
+    const auto [lo, hi] = std::minmax_element(v.begin(), v.end());
+    o << (first ? " " : "; ") << m << " " << fmt("%.2f", eval::median_of(v)) << " [" << fmt("%.2f", *lo) << ", " << fmt("%.2f", *hi)
       << "] (" << v.size() << (v.size() == 1 ? " claim)" : " claims)");
     first = false;
   }
