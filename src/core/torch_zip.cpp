@@ -1,6 +1,7 @@
 #include "core/torch_zip.hpp"
 
 #include <cstdio>
+#include <algorithm>
 #include <cstring>
 #include <functional>
 #include <map>
@@ -77,11 +78,13 @@ std::map<std::string, ZipEntry> read_zip(const std::string& b, const std::string
     std::size_t x = p + 46 + nlen, xend = x + xlen;
     while (x + 4 <= xend) {
       const std::uint16_t id = u16(b, x), len = u16(b, x + 2);
+      // A field's own length may claim more than the extra block holds: read only within the block.
+      const std::size_t fend = std::min(x + 4 + std::size_t(len), xend);
       if (id == 0x0001) {
         std::size_t q = x + 4;
-        if (usize == 0xFFFFFFFFu && q + 8 <= x + 4 + len) usize = u64(b, q), q += 8;
-        if (csize == 0xFFFFFFFFu && q + 8 <= x + 4 + len) csize = u64(b, q), q += 8;
-        if (local == 0xFFFFFFFFu && q + 8 <= x + 4 + len) local = u64(b, q), q += 8;
+        if (usize == 0xFFFFFFFFu && q + 8 <= fend) usize = u64(b, q), q += 8;
+        if (csize == 0xFFFFFFFFu && q + 8 <= fend) csize = u64(b, q), q += 8;
+        if (local == 0xFFFFFFFFu && q + 8 <= fend) local = u64(b, q), q += 8;
       }
       x += 4 + std::size_t(len);
     }

@@ -122,3 +122,15 @@ TEST(TorchZip, RefusesForeignClassesAndBrokenFiles) {
   EXPECT_NE(error_of(whole.substr(0, whole.size() / 2)).find("not a readable PyTorch checkpoint"), std::string::npos);
   EXPECT_NE(error_of(whole.substr(0, whole.size() - 30)).find("not a readable PyTorch checkpoint"), std::string::npos);
 }
+
+// A zip64 extra field whose own length claims more than the entry's extra block holds (found by the fuzz
+// target: it read 8 bytes past the file): refused in one line, nothing read outside the bytes.
+TEST(TorchZip, AZip64FieldLongerThanItsExtraBlockIsRefused) {
+  const std::string file =
+      read_file(std::filesystem::path(MOTIONLAB_SOURCE_DIR) / "tests/fuzz/corpus/torch_zip/hostile_extra_past_block.pth");
+  ASSERT_EQ(file.size(), 74u);
+  const std::string bytes(file.data(), file.size());  // an allocation of exactly these bytes: ASan sees a read past them
+  const std::string e = error_of(bytes);
+  EXPECT_NE(e.find("x.pth"), std::string::npos) << e;
+  EXPECT_EQ(e.find('\n'), std::string::npos) << e;
+}
