@@ -9,7 +9,8 @@
 #
 # On a new machine it builds the frozen install of the tables' commit (scripts/frozen-install.sh), restores the
 # archived runs (scripts/results.sh restore) and generates the worlds it needs; before a session ends, archive
-# what finished (`scripts/results.sh archive`) and commit report/runs.tar.xz, so the next one resumes there.
+# what finished (`scripts/results.sh archive`) and commit report/runs.tar.xz, so the next one resumes there
+# (and once an hour or so during it: a machine can end without warning, and what is not committed goes with it).
 #
 # Order: the Waymo table (issue 44; sweeps/cpu/table_waymo.yaml), Table 6 (21 claims), Table 1 (21), Table 7
 # (23), Table 9 (3), Table 2 (4; Table 1's runs), then Table 6 on the paper's recipe (the paper's start, on record). Runs that another code version trained (the
