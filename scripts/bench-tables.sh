@@ -13,8 +13,9 @@
 # (and once an hour or so during it: a machine can end without warning, and what is not committed goes with it).
 #
 # Order: the Waymo table (issue 44; sweeps/cpu/table_waymo.yaml), Table 6 (21 claims), Table 1 (21), Table 7
-# (23), Table 9 (3), Table 2 (4; Table 1's runs), then Table 6 on the paper's recipe (the paper's start, on record). Runs that another code version trained (the
-# recipe probe's L1-start rows are Table 1's, 6's and 7's) train again, so no table mixes versions.
+# (23), Table 9 (3), Table 2 (4; Table 1's runs), then Table 6 on the paper's recipe (the paper's start, on
+# record). Runs that another code version trained (the recipe probe's L1-start rows are Table 1's, 6's and
+# 7's) train again, so no table mixes versions.
 # Then: `motionlab report --out report --format md`, and the CPU hours each table took:
 # `python3 scripts/cpu_hours.py table_waymo_cpu table6_cpu96 table1_cpu96 table7_cpu96 table9_cpu96 table2_cpu96`.
 set -euo pipefail

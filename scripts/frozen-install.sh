@@ -16,7 +16,8 @@ short=${sha:0:12}
 root=$PWD/.cache/frozen
 prefix=$root/$short
 bin=$prefix/bin/motionlab
-if [ -x "$bin" ] && "$bin" --version 2>/dev/null | head -1 | grep -q "$short"; then echo "$bin"; exit 0; fi
+names_commit() { [ -x "$bin" ] && case "$("$bin" --version 2>/dev/null | head -1)" in *"$short"*) true ;; *) false ;; esac; }
+if names_commit; then echo "$bin"; exit 0; fi
 src=$root/src-$short
 mkdir -p "$root"
 if [ ! -d "$src" ]; then
@@ -29,5 +30,5 @@ echo "frozen-install: building $short in $src (release, $(nproc) jobs)" >&2
   cmake --build --preset release -j "$(nproc)" --target motionlab motionlab-torch >&2 &&
   cmake --install build/release --prefix "$prefix.tmp" > /dev/null)
 rm -rf "$prefix" && mv "$prefix.tmp" "$prefix"
-"$bin" --version | head -1 | grep -q "$short" || { echo "error: $bin: --version does not name $short" >&2; exit 1; }
+names_commit || { echo "error: $bin: --version does not name $short" >&2; exit 1; }
 echo "$bin"
