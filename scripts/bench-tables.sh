@@ -30,8 +30,15 @@ threads=${THREADS_PER_JOB:-1}
 tables=${TABLES:-"cpu/table_waymo cpu96/table6 cpu96/table1 cpu96/table7 cpu96/table9 cpu96/table2 cpu96/table6_paper_recipe"}
 [ -x "$motionlab" ] || { echo "error: $motionlab: not built (set MOTIONLAB to a frozen install's bin/motionlab)" >&2; exit 2; }
 "$motionlab" --version | head -1
-# The runs archived by an earlier session (report/runs.tar.xz) count as done where their dataset is here.
-[ -f report/runs.tar.xz ] && MOTIONLAB=$motionlab bash scripts/results.sh restore | tail -2
+# The runs archived by an earlier session (report/runs.tar.xz) count as done where their dataset is here: on a
+# machine without a store only (a live store knows more than the archive: the runs moved aside to retrain).
+# The restore reads the archive's manifest with a binary that knows it (this checkout's build, when built).
+restorer=$motionlab
+[ -x build/release/motionlab ] && build/release/motionlab sweep collect --help 2>/dev/null | grep -q -- --manifest &&
+  restorer=build/release/motionlab
+if [ -f report/runs.tar.xz ] && [ ! -f results/motionlab.sqlite ]; then
+  MOTIONLAB=$restorer bash scripts/results.sh restore | tail -2
+fi
 for t in $tables; do
   case $t in */*) spec=sweeps/$t.yaml ;; *) spec=sweeps/cpu96/$t.yaml ;; esac
   [ -f "$spec" ] || { echo "error: $spec: no such spec" >&2; exit 2; }

@@ -4,11 +4,20 @@
 #
 #   scripts/results.sh archive [RUNS_DIR]   add every finished run folder's small files (metrics, status,
 #                                          config, training curves, BEV figure) to report/runs.tar.xz (a run
-#                                          archived before is replaced by its newer files)
+#                                          archived before is replaced by its newer files), and write the
+#                                          store's manifest (`motionlab results manifest`: each sweep's spec
+#                                          file, --until-decided plan and pinned code versions) to
+#                                          report/runs-manifest.json
 #   scripts/results.sh restore              unpack them into results/runs (folders that exist there are left
 #                                          alone) and import them into results/motionlab.sqlite with
-#                                          `motionlab sweep collect` for each sweep with a report in report/
+#                                          `motionlab sweep collect --archived --manifest` for each sweep of the
+#                                          manifest (without one: each sweep with a report in report/)
 #   scripts/results.sh list                 the run ids in the archive
+#
+# A run that `sweep run --rerun-on-new-code` trains again keeps its earlier result in <id>.code-<version>;
+# both folders are archived, and the manifest says which version each sweep reads (a sweep's report does
+# not move when another sweep retrains a run they share). While the new training has not finished, the
+# archive holds the earlier result under <id>.code-<version> only.
 #
 # Then `motionlab report --out report --format md` regenerates the committed reports (report/<sweep>.md,
 # report/paper.md and their figures); the HTML and LaTeX forms are not committed (`--format md,tex,html`).
@@ -21,10 +30,13 @@
 # twice gives the same bytes and git stores nothing new.
 set -euo pipefail
 cd "$(dirname "$0")/.."
+# RESULTS_ARCHIVE, RESULTS_MANIFEST, RESULTS_RUNS (restore's target) and MOTIONLAB_DB replace the defaults.
 cmd=${1:-}
-runs=results/runs
+runs=${RESULTS_RUNS:-results/runs}
 [ "$cmd" = archive ] && runs=${2:-results/runs}
-archive=report/runs.tar.xz
+archive=${RESULTS_ARCHIVE:-report/runs.tar.xz}
+manifest=${RESULTS_MANIFEST:-report/runs-manifest.json}
+db=${MOTIONLAB_DB:-results/motionlab.sqlite}
 files=(metrics.json status.json config.json config.yaml train.jsonl bev_figure.json)
 motionlab=${MOTIONLAB:-build/release/motionlab}
 work=$(mktemp -d)
@@ -34,6 +46,17 @@ unpack() {  # the archive's run folders into $work/runs
   mkdir -p "$work/runs"
   if [ -f "$archive" ]; then tar -xJf "$archive" -C "$work"; fi
 }
+
+version_tag() {  # the code version of a run folder as its <id>.code-<tag> name writes it ("" when none)
+  grep -o '"code_version": *"[^"]*"' "$1/status.json" 2>/dev/null | head -1 | sed 's/.*"\([^"]*\)"$/\1/' | tr -c 'A-Za-z0-9+\n-' '_'
+}
+
+moved_aside() {  # moved_aside RUNS_DIR ID TAG: RUNS_DIR holds ID's result of that version moved aside
+  [ -n "$3" ] || return 1
+  compgen -G "$1/$2.code-$3" > /dev/null || compgen -G "$1/$2.code-$3-*" > /dev/null
+}
+
+supports_manifest() { "$motionlab" sweep collect --help 2>/dev/null | grep -q -- --manifest; }
 
 case "$cmd" in
   archive)
@@ -48,11 +71,24 @@ case "$cmd" in
       for f in "${files[@]}"; do [ -f "$dir/$f" ] && cp "$dir/$f" "$work/runs/$id/"; done
       n=$((n + 1))
     done
+    # A run moved aside here (--rerun-on-new-code) whose new training has not finished: its earlier result
+    # is the <id>.code-<version> entry now, not the <id> one (a new store would count it done).
+    for dir in "$work"/runs/*/; do
+      id=$(basename "$dir")
+      case $id in *.code-*) continue ;; esac
+      [ -f "$runs/$id/metrics.json" ] && grep -q '"state": *"done"' "$runs/$id/status.json" 2>/dev/null && continue
+      moved_aside "$runs" "$id" "$(version_tag "$dir")" && rm -rf "$work/runs/$id"
+    done
     after=$(find "$work/runs" -mindepth 1 -maxdepth 1 -type d | wc -l)
     tar --sort=name --mtime=@0 --owner=0 --group=0 --numeric-owner --mode=u+rw,go+r -C "$work" -cf - runs |
       xz -9 -T1 > "$archive.tmp"
     mv "$archive.tmp" "$archive"
     echo "archived $n finished runs ($((after - before)) new): $archive holds $after runs ($(du -h "$archive" | cut -f1))"
+    if [ -f "$db" ] && "$motionlab" results manifest --help > /dev/null 2>&1; then
+      "$motionlab" results manifest --db "$db" --out "$manifest"
+    else
+      echo "warning: no manifest written ($db, or $motionlab has no \`results manifest\`): a restore reads each sweep's newest results" >&2
+    fi
     ;;
   restore)
     [ -f "$archive" ] || { echo "error: $archive: no archived runs" >&2; exit 2; }
@@ -63,17 +99,32 @@ case "$cmd" in
     for dir in "$work"/runs/*/; do
       id=$(basename "$dir")
       [ -e "$runs/$id" ] && continue
+      # A run this machine moved aside to train again keeps its earlier result there, not twice.
+      case $id in *.code-*) ;; *) moved_aside "$runs" "$id" "$(version_tag "$dir")" && continue ;; esac
       cp -r "$dir" "$runs/$id.tmp" && mv "$runs/$id.tmp" "$runs/$id"
       n=$((n + 1))
     done
     echo "restored $n run folders into $runs/"
+    # Every sweep of the manifest, through its spec file: its plan (added seeds) and the version it reads
+    # of each run come back as they were.
+    if [ -f "$manifest" ] && supports_manifest; then
+      k=0
+      while IFS= read -r spec; do
+        [ -f "$spec" ] || { echo "warning: $manifest names $spec, which is not here" >&2; continue; }
+        "$motionlab" sweep collect "$spec" --db "$db" --archived --manifest "$manifest" > /dev/null
+        k=$((k + 1))
+      done < <(sed -n 's/^   "file": "\(.*\)",\{0,1\}$/\1/p' "$manifest")
+      echo "imported $k sweeps of $manifest; render with: $motionlab report --out report --format md"
+      exit 0
+    fi
+    [ -f "$manifest" ] && echo "warning: $motionlab has no \`sweep collect --manifest\`: each sweep reads its newest results and its spec's own seeds" >&2
     # The sweeps that have a committed report (report/<name>.md), each through the spec that names it.
     for md in report/*.md; do
       name=$(basename "$md" .md)
       [ "$name" = paper ] && continue
       spec=$(grep -l -x "name: $name" sweeps/*.yaml sweeps/*/*.yaml | head -1 || true)
       [ -n "$spec" ] || { echo "warning: no spec under sweeps/ names $name" >&2; continue; }
-      "$motionlab" sweep collect "$spec" --archived > /dev/null
+      "$motionlab" sweep collect "$spec" --db "$db" --archived > /dev/null
     done
     echo "imported into the store; render with: $motionlab report --out report --format md"
     ;;

@@ -33,6 +33,28 @@ int run_results_export(const ResultsExportOptions& o) {
   return 0;
 }
 
+struct ResultsManifestOptions {
+  std::string db = "results/motionlab.sqlite", out;
+};
+
+// Every sweep's record beside its run folders (store.hpp Store::manifest), for `sweep collect --manifest`.
+int run_results_manifest(const ResultsManifestOptions& o) {
+  if (!std::filesystem::exists(o.db)) throw InputError(o.db + ": no results database");  // never creates one
+  if (!o.out.empty()) check_output_file(o.out, "--out");
+  store::Store db(o.db);
+  const auto m = db.manifest();
+  const std::string text = m.dump(1) + "\n";
+  if (o.out.empty()) {
+    std::cout << text;
+  } else {
+    write_file_atomic(o.out, text);
+    std::size_t pins = 0;
+    for (const auto& s : m["sweeps"]) pins += s["pins"].size();
+    std::cerr << o.out << ": " << m["sweeps"].size() << " sweeps, " << pins << " pinned runs\n";
+  }
+  return 0;
+}
+
 void add_results_command(CLI::App& app, Action& action) {
   auto* r = app.add_subcommand("results", "The results store as a table: one row per sweep, run and split");
   r->require_subcommand(1);
@@ -45,6 +67,13 @@ void add_results_command(CLI::App& app, Action& action) {
   e->add_flag("--claims", o->claims, "The claims instead: one row per claim and metric, as the last `motionlab report` decided them");
   e->add_option("--db", o->db, "Results database")->capture_default_str();
   e->callback([&action, o] { action = [o] { return run_results_export(*o); }; });
+  auto mo = std::make_shared<ResultsManifestOptions>();
+  auto* m = r->add_subcommand("manifest",
+                              "Every sweep's spec file, --until-decided plan and pinned code versions as JSON "
+                              "(scripts/results.sh archive; read back by `sweep collect --manifest`)");
+  m->add_option("--out", mo->out, "File to write (default: standard output)");
+  m->add_option("--db", mo->db, "Results database")->capture_default_str();
+  m->callback([&action, mo] { action = [mo] { return run_results_manifest(*mo); }; });
 }
 
 }  // namespace motionlab::cli

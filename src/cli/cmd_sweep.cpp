@@ -236,6 +236,13 @@ void add_sweep_commands(CLI::App& app, Action& action) {
     c->add_option("--squeue", *squeue, "The squeue command")->capture_default_str();
     c->add_flag("--archived", o->archived,
                 "Import every finished run folder whatever dataset is here (archived runs whose world this machine lacks)");
+    c->add_option("--code-version", o->pin_version,
+                  "The sweep reads this code version's result of every run that has one (folders moved aside as "
+                  "<run id>.code-<version> included), not the runs' newest");
+    c->add_option("--manifest", o->manifest,
+                  "A manifest of the store the runs came from (`motionlab results manifest`): the sweep's --until-decided "
+                  "plan and the version it read of each run")
+        ->check(CLI::ExistingFile);
     c->add_flag("--reevaluate", o->reevaluate,
                 "Score every finished run again (eval RUN_DIR on test and val) before importing it, e.g. after an evaluator change");
     c->add_option("--threads-per-job", o->threads_per_job, "Threads of each evaluation (0 = all cores)")->check(integer_in(0, 4096))->capture_default_str();

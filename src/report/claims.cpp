@@ -68,11 +68,12 @@ struct StoredRun {
 std::vector<StoredRun> stored_runs(store::Store& db, const std::string& sweep, const std::string& split) {
   sqlite3* h = db.handle();
   sqlite3_stmt* s = nullptr;
+  db.prepare_sweep_results();  // each run at the version this sweep reads
   sqlite3_prepare_v2(h,
                      "SELECT w.label, w.run_id, w.seed, x.version, COALESCE(json_extract(x.provenance_json, '$.cpu.kind'), ''), "
-                     "x.threads, m.name, m.value FROM sweep_runs w JOIN runs r ON r.run_id = w.run_id AND r.state = 'done' "
-                     "JOIN results x ON x.run_id = r.run_id AND x.version = r.version "
-                     "JOIN metrics m ON m.run_id = r.run_id AND m.version = r.version AND m.split = ?2 "
+                     "x.threads, m.name, m.value FROM sweep_results w "
+                     "JOIN results x ON x.run_id = w.run_id AND x.version = w.version "
+                     "JOIN metrics m ON m.run_id = w.run_id AND m.version = w.version AND m.split = ?2 "
                      "WHERE w.sweep = ?1 ORDER BY w.row, w.seed, w.run_id",
                      -1, &s, nullptr);
   sqlite3_bind_text(s, 1, sweep.c_str(), -1, SQLITE_TRANSIENT);

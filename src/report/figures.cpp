@@ -56,13 +56,16 @@ bool is_error_metric(const std::string& m) { return m.find("acc") == std::string
 
 struct RowRuns {
   std::string label;
-  std::string first_done;  // the done run of the lowest seed
+  // The done run of the lowest seed whose curves and figure are of the result the sweep reads (a store
+  // keeps those of a run's newest result only).
+  std::string first_done;
 };
 
 std::vector<RowRuns> row_runs(sqlite3* h, const std::string& sweep) {
   sqlite3_stmt* s = nullptr;
   sqlite3_prepare_v2(h,
-                     "SELECT w.row, w.label, w.run_id, r.state FROM sweep_runs w JOIN runs r ON r.run_id = w.run_id "
+                     "SELECT w.row, w.label, w.run_id, CASE WHEN r.state = 'done' AND w.version = r.version THEN 'done' "
+                     "ELSE 'other' END FROM sweep_results w JOIN runs r ON r.run_id = w.run_id "
                      "WHERE w.sweep = ?1 ORDER BY w.row, w.seed",
                      -1, &s, nullptr);
   sqlite3_bind_text(s, 1, sweep.c_str(), -1, SQLITE_TRANSIENT);
@@ -298,6 +301,7 @@ std::string find_gnuplot() {
 std::vector<std::pair<std::string, std::string>> figure_scripts(const fs::path& db_path, const Table& t) {
   store::Store db(db_path);
   sqlite3* h = db.handle();
+  db.prepare_sweep_results();
   const auto rows = row_runs(h, t.sweep);
   std::vector<std::pair<std::string, std::string>> out;
   if (auto s = bars_script(t); !s.empty()) out.push_back({"bars", s});

@@ -89,10 +89,11 @@ Table build_table(const fs::path& db_path, const std::string& sweep, const std::
 
   sqlite3* h = db.handle();
   sqlite3_stmt* s = nullptr;
+  // Each run at the version this sweep reads (store.hpp sweep_results), or at the version asked for.
+  db.prepare_sweep_results();
   sqlite3_prepare_v2(h,
-                     "SELECT w.row, w.label, r.state, m.name, m.value, w.seed FROM sweep_runs w JOIN runs r ON r.run_id = w.run_id "
-                     "LEFT JOIN metrics m ON m.run_id = w.run_id AND m.split = ?2 AND "
-                     "((?3 = '' AND r.state = 'done' AND m.version = r.version) OR (?3 != '' AND m.version = ?3)) "
+                     "SELECT w.row, w.label, w.state, m.name, m.value, w.seed FROM sweep_results w "
+                     "LEFT JOIN metrics m ON m.run_id = w.run_id AND m.split = ?2 AND m.version = COALESCE(NULLIF(?3, ''), w.version) "
                      "WHERE w.sweep = ?1 ORDER BY w.row, w.seed",
                      -1, &s, nullptr);
   sqlite3_bind_text(s, 1, sweep.c_str(), -1, SQLITE_TRANSIENT);
@@ -133,10 +134,9 @@ Table build_table(const fs::path& db_path, const std::string& sweep, const std::
       t.columns.insert(st + 1, "static_far.mean");
   }
   // The CPU kind of each result the table shows (the run's newest, or the given version's).
-  sqlite3_prepare_v2(h, "SELECT COALESCE(json_extract(x.provenance_json, '$.cpu.kind'), ''), COUNT(*) FROM sweep_runs w "
-                        "JOIN runs r ON r.run_id = w.run_id JOIN results x ON x.run_id = r.run_id AND "
-                        "x.version = CASE WHEN ?2 = '' THEN r.version ELSE ?2 END "
-                        "WHERE w.sweep = ?1 AND (?2 != '' OR r.state = 'done') GROUP BY 1", -1, &s, nullptr);
+  sqlite3_prepare_v2(h, "SELECT COALESCE(json_extract(x.provenance_json, '$.cpu.kind'), ''), COUNT(*) FROM sweep_results w "
+                        "JOIN results x ON x.run_id = w.run_id AND x.version = COALESCE(NULLIF(?2, ''), w.version) "
+                        "WHERE w.sweep = ?1 GROUP BY 1", -1, &s, nullptr);
   sqlite3_bind_text(s, 1, sweep.c_str(), -1, SQLITE_TRANSIENT);
   sqlite3_bind_text(s, 2, version.c_str(), -1, SQLITE_TRANSIENT);
   while (sqlite3_step(s) == SQLITE_ROW)
@@ -144,7 +144,7 @@ Table build_table(const fs::path& db_path, const std::string& sweep, const std::
   sqlite3_finalize(s);
   // The recipe's deviations from the paper, from the done runs' configs: the L1 start (loss.penalty_warmup_epochs).
   sqlite3_prepare_v2(h, "SELECT COALESCE(json_extract(r.config_json, '$.loss.penalty_warmup_epochs'), 0) AS n, w.label, MIN(w.row) "
-                        "FROM sweep_runs w JOIN runs r ON r.run_id = w.run_id WHERE w.sweep = ?1 AND r.state = 'done' "
+                        "FROM sweep_results w JOIN runs r ON r.run_id = w.run_id WHERE w.sweep = ?1 AND w.version IS NOT NULL "
                         "GROUP BY n, w.label ORDER BY n, MIN(w.row)", -1, &s, nullptr);
   sqlite3_bind_text(s, 1, sweep.c_str(), -1, SQLITE_TRANSIENT);
   std::map<int, std::vector<std::string>> warmup;  // epochs -> row labels
@@ -177,8 +177,8 @@ Table build_table(const fs::path& db_path, const std::string& sweep, const std::
       else t.eval_noise[g] = med;
     }
   }
-  sqlite3_prepare_v2(h, "SELECT w.row, COUNT(*), SUM(CASE WHEN ?2 = '' THEN r.state = 'done' ELSE EXISTS (SELECT 1 FROM results x "
-                        "WHERE x.run_id = r.run_id AND x.version = ?2) END) FROM sweep_runs w JOIN runs r ON r.run_id = w.run_id "
+  sqlite3_prepare_v2(h, "SELECT w.row, COUNT(*), SUM(EXISTS (SELECT 1 FROM results x WHERE x.run_id = w.run_id AND "
+                        "x.version = COALESCE(NULLIF(?2, ''), w.version))) FROM sweep_results w "
                         "WHERE w.sweep = ?1 GROUP BY w.row", -1, &s, nullptr);
   sqlite3_bind_text(s, 1, sweep.c_str(), -1, SQLITE_TRANSIENT);
   sqlite3_bind_text(s, 2, version.c_str(), -1, SQLITE_TRANSIENT);

@@ -7,6 +7,7 @@
 #include <filesystem>
 #include <functional>
 #include <iosfwd>
+#include <map>
 #include <nlohmann/json.hpp>
 #include <optional>
 #include <string>
@@ -96,8 +97,28 @@ class Store {
   // Back to pending without counting the attempt that claimed it (a run the user stopped).
   void release(const std::string& run_id, const std::string& reason);
 
-  // Imports a finished run folder (metrics.json, train.jsonl, status.json, provenance): idempotent.
-  void import_run(const std::string& run_id, const std::filesystem::path& run_dir);
+  // Imports a finished run folder (metrics.json, train.jsonl, status.json, provenance): idempotent. Returns
+  // the code version the result is kept under. current = false (a folder moved aside by --rerun-on-new-code,
+  // <run id>.code-<version>): only that version's result (metrics, scene sums, provenance); the run's state,
+  // newest version, curves and figure stay as they are.
+  std::string import_run(const std::string& run_id, const std::filesystem::path& run_dir, bool current = true);
+  bool has_result(const std::string& run_id, const std::string& version);
+
+  // The code version a sweep reads of each of its runs (its "pin"): set where the sweep's own `sweep run`
+  // finished or skipped a run and by `sweep collect`, so that another sweep's --rerun-on-new-code of a shared
+  // run id does not move this sweep's rows. A run without a pin (or whose pinned result is not stored) reads
+  // its newest result where it is done. Kept in a table made on first use (sweep_versions), which builds
+  // before it ignore.
+  void pin_version(const std::string& sweep, const std::string& run_id, const std::string& version);
+  std::map<std::string, std::string> pinned_versions(const std::string& sweep);  // run id -> version
+  // The TEMP view `sweep_results` of this connection (sweep, run_id, row, label, seed, state, version: the
+  // version the sweep reads, NULL for none), made current for the pins stored now; call it before a query
+  // that reads the view.
+  void prepare_sweep_results();
+  // Every sweep's record beside its run folders (scripts/results.sh archive): its spec file, its
+  // --until-decided plan and its pins, sorted, so the same store gives the same bytes. `sweep collect
+  // --manifest` reads it back.
+  nlohmann::json manifest();
 
   // SLURM array jobs submitted for a sweep (`sweep submit`).
   void add_submission(const std::string& sweep, const std::string& job_id, const std::string& script, int workers);
@@ -130,12 +151,14 @@ class Store {
 
  private:
   void exec(const std::string& sql);
+  bool has_pins_table();
   std::vector<std::string> varying_config_keys();
   void check_export_args(const std::string& format, const std::string& sweep);  // InputError: a bad --format or --sweep
   void migrate();
   void open_schema();  // the opening reads and pragmas, then migrate(); StoreBusy where the lock is held
   sqlite3* db_ = nullptr;
   std::filesystem::path path_;
+  int sweep_results_pins_ = -1;  // the TEMP view sweep_results: -1 not made, 0 made without pins, 1 with
 };
 
 double now_seconds();

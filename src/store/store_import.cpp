@@ -26,7 +26,7 @@ CREATE TABLE IF NOT EXISTS scene_sums (run_id TEXT NOT NULL, version TEXT NOT NU
   sum_static REAL, sum_slow REAL, sum_fast REAL, sum_static_far REAL,
   n_static REAL, n_slow REAL, n_fast REAL, n_static_far REAL, PRIMARY KEY (run_id, version, split, scene)))";
 
-void Store::import_run(const std::string& run_id, const fs::path& dir) {
+std::string Store::import_run(const std::string& run_id, const fs::path& dir, bool current) {
   const json metrics = json::parse(read_file(dir / "metrics.json"));
   json status = json::object();
   if (fs::exists(dir / "status.json")) status = json::parse(read_file(dir / "status.json"));
@@ -54,10 +54,12 @@ void Store::import_run(const std::string& run_id, const fs::path& dir) {
     exec(kSceneSumsTable);
     Stmt(db_, "DELETE FROM metrics WHERE run_id = ?1 AND version = ?2").bind(1, run_id).bind(2, version).step();
     Stmt(db_, "DELETE FROM scene_sums WHERE run_id = ?1 AND version = ?2").bind(1, run_id).bind(2, version).step();
-    Stmt(db_, "DELETE FROM figures WHERE run_id = ?1").bind(1, run_id).step();
-    if (!figure.empty())
-      Stmt(db_, "INSERT INTO figures(run_id, name, data_json) VALUES (?1, 'bev', ?2)").bind(1, run_id).bind(2, figure).step();
-    Stmt(db_, "DELETE FROM curves WHERE run_id = ?1").bind(1, run_id).step();
+    if (current) {
+      Stmt(db_, "DELETE FROM figures WHERE run_id = ?1").bind(1, run_id).step();
+      if (!figure.empty())
+        Stmt(db_, "INSERT INTO figures(run_id, name, data_json) VALUES (?1, 'bev', ?2)").bind(1, run_id).bind(2, figure).step();
+      Stmt(db_, "DELETE FROM curves WHERE run_id = ?1").bind(1, run_id).step();
+    }
     auto put = [&](const std::string& split, const json& m) {
       auto one = [&](const std::string& name, double v) {
         Stmt(db_, "INSERT INTO metrics(run_id, version, split, name, value) VALUES (?1, ?5, ?2, ?3, ?4)")
@@ -109,7 +111,7 @@ void Store::import_run(const std::string& run_id, const fs::path& dir) {
     };
     put(metrics.value("split", "test"), metrics);
     if (metrics.contains("val")) put("val", metrics["val"]);
-    for (const auto& c : curves) {
+    for (const auto& c : current ? curves : std::vector<json>{}) {
       auto one = [&](const std::string& name, double v) {
         Stmt(db_, "INSERT OR REPLACE INTO curves(run_id, stage, epoch, name, value) VALUES (?1, ?2, ?3, ?4, ?5)")
             .bind(1, run_id).bind(2, c.value("stage", "")).bind(3, c.value("epoch", 0)).bind(4, name).bind(5, v).step();
@@ -118,7 +120,8 @@ void Store::import_run(const std::string& run_id, const fs::path& dir) {
       if (c.contains("terms"))
         for (const auto& [k, v] : c["terms"].items()) one(k, v.get<double>());
     }
-    Stmt(db_, "UPDATE runs SET state = 'done', reason = '', lease_owner = '', finished = COALESCE(finished, ?2), "
+    if (current)
+      Stmt(db_, "UPDATE runs SET state = 'done', reason = '', lease_owner = '', finished = COALESCE(finished, ?2), "
               "train_seconds = ?3, git_sha = ?4, git_dirty = ?5, libtorch = ?6, host = ?7, provenance_json = ?8, "
               "dataset_hash = ?9, version = ?10 WHERE run_id = ?1")
         .bind(1, run_id).bind(2, now_seconds()).bind(3, metrics.value("train_seconds", 0.0))
@@ -131,7 +134,15 @@ void Store::import_run(const std::string& run_id, const fs::path& dir) {
         .bind(5, prov.value("git_sha", "")).bind(6, prov.value("git_dirty", false) ? 1 : 0)
         .bind(7, prov.value("git_diff_sha256", "")).bind(8, prov.value("libtorch", "")).bind(9, precision)
         .bind(10, prov.value("host", "")).bind(11, metrics.value("data_hash", "")).bind(12, prov.dump()).bind(13, threads).step();
-  });  refresh_results_view();
+  });
+  refresh_results_view();
+  return version;
+}
+
+bool Store::has_result(const std::string& run_id, const std::string& version) {
+  Stmt s(db_, "SELECT 1 FROM results WHERE run_id = ?1 AND version = ?2");
+  s.bind(1, run_id).bind(2, version);
+  return s.step();
 }
 
 std::string result_version(const json& provenance) {

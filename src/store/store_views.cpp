@@ -85,7 +85,12 @@ void Store::refresh_results_view() {
     if (!taken.insert(name).second) continue;
     sql += ", MAX(CASE WHEN m.name = " + quote_text(name) + " THEN m.value END) AS " + quote_id(name);
   }
-  sql += " FROM sweep_runs sr JOIN runs r ON r.run_id = sr.run_id JOIN metrics m ON m.run_id = r.run_id AND m.version = r.version"
+  // Each sweep's runs at the version it reads (its pin, store.hpp pin_version), else at their newest.
+  std::string version = "r.version";
+  if (has_pins_table())
+    version = "COALESCE((SELECT p.version FROM sweep_versions p WHERE p.sweep = sr.sweep AND p.run_id = sr.run_id AND "
+              "EXISTS (SELECT 1 FROM results x WHERE x.run_id = p.run_id AND x.version = p.version)), r.version)";
+  sql += " FROM sweep_runs sr JOIN runs r ON r.run_id = sr.run_id JOIN metrics m ON m.run_id = r.run_id AND m.version = " + version +
          " GROUP BY sr.sweep, r.run_id, m.split";
   // Most imports add no metric name and no varying key: the view stands as it is, and no write is needed.
   {
@@ -216,6 +221,71 @@ void Store::replace_claims(const std::string& sweep, const std::vector<ClaimReco
       ins.step();
     }
   });
+}
+
+namespace {
+
+const char* const kPinsTable =
+    "CREATE TABLE IF NOT EXISTS sweep_versions (sweep TEXT NOT NULL, run_id TEXT NOT NULL, version TEXT NOT NULL, "
+    "PRIMARY KEY (sweep, run_id))";
+
+}  // namespace
+
+bool Store::has_pins_table() {
+  Stmt t(db_, "SELECT 1 FROM sqlite_master WHERE type = 'table' AND name = 'sweep_versions'");
+  return t.step();
+}
+
+void Store::pin_version(const std::string& sweep, const std::string& run_id, const std::string& version) {
+  transaction([&] {
+    exec(kPinsTable);
+    Stmt(db_, "INSERT INTO sweep_versions(sweep, run_id, version) VALUES (?1, ?2, ?3) "
+              "ON CONFLICT(sweep, run_id) DO UPDATE SET version = ?3")
+        .bind(1, sweep).bind(2, run_id).bind(3, version).step();
+  });
+}
+
+std::map<std::string, std::string> Store::pinned_versions(const std::string& sweep) {
+  std::map<std::string, std::string> out;
+  if (!has_pins_table()) return out;
+  Stmt s(db_, "SELECT run_id, version FROM sweep_versions WHERE sweep = ?1");
+  s.bind(1, sweep);
+  while (s.step()) out[s.text(0)] = s.text(1);
+  return out;
+}
+
+void Store::prepare_sweep_results() {
+  const int pins = has_pins_table() ? 1 : 0;
+  if (pins == sweep_results_pins_) return;
+  std::string version = "CASE WHEN r.state = 'done' THEN r.version END";
+  if (pins)
+    version = "COALESCE((SELECT p.version FROM main.sweep_versions p WHERE p.sweep = w.sweep AND p.run_id = w.run_id AND "
+              "EXISTS (SELECT 1 FROM main.results x WHERE x.run_id = p.run_id AND x.version = p.version)), " + version + ")";
+  // A TEMP view: nothing is written into the store's file (a report reads beside a running sweep).
+  exec("DROP VIEW IF EXISTS temp.sweep_results");
+  exec("CREATE TEMP VIEW sweep_results AS SELECT w.sweep AS sweep, w.run_id AS run_id, w.row AS row, w.label AS label, "
+       "w.seed AS seed, r.state AS state, " + version + " AS version FROM main.sweep_runs w JOIN main.runs r ON r.run_id = w.run_id");
+  sweep_results_pins_ = pins;
+}
+
+json Store::manifest() {
+  const auto names = sweeps();
+  json list = json::array();
+  for (const auto& name : names) {
+    const json spec = sweep_spec(name);
+    json entry = {{"name", name}, {"file", spec.value("file", "")}};
+    if (spec.contains("sequential") && !spec["sequential"].is_null()) entry["sequential"] = spec["sequential"];
+    json pins = json::object();  // the pins of the sweep's rows now (a row the spec dropped keeps none)
+    if (has_pins_table()) {
+      Stmt s(db_, "SELECT p.run_id, p.version FROM sweep_versions p JOIN sweep_runs w ON w.sweep = p.sweep AND "
+                  "w.run_id = p.run_id WHERE p.sweep = ?1 ORDER BY p.run_id");
+      s.bind(1, name);
+      while (s.step()) pins[s.text(0)] = s.text(1);
+    }
+    entry["pins"] = pins;
+    list.push_back(entry);
+  }
+  return {{"format", "motionlab-sweeps"}, {"version", 1}, {"sweeps", list}};
 }
 
 std::vector<SceneSumRow> Store::scene_sums(const std::string& run_id, const std::string& version, const std::string& split) {

@@ -135,7 +135,11 @@ void reset_what_retrains(const RunnerOptions& o, store::Store& db, const SweepSp
     int stale = 0;
     for (const auto& j : jobs) {
       const auto r = db.run(j.experiment.run_id);
-      if (!r || r->state != "done" || r->version == code) continue;
+      if (!r || r->state != "done") continue;
+      if (r->version == code) {  // trained at this version already (by another sweep): this one reads it too
+        db.pin_version(spec.name, j.experiment.run_id, code);
+        continue;
+      }
       archive_folder(j, r->version);
       db.reset(j.experiment.run_id);
       ++stale;
@@ -221,7 +225,7 @@ void record_outcome(Workers& ws, store::Store& local, const Job& j, const std::s
     return;
   }
   if (done) {
-    local.import_run(id, run_dir(j));
+    local.pin_version(ws.spec.name, id, local.import_run(id, run_dir(j)));
     ws.bar.advance();
   } else if (rc == int(ExitCode::kDiverged)) {
     local.set_state(id, "diverged", "NaN/Inf loss (see status.json)");
@@ -255,7 +259,7 @@ void work(Workers& ws, int w) {
       if (v != ws.code) archive_folder(j, v), finished = false;
     }
     if (finished) {
-      local.import_run(*id, run_dir(j));
+      local.pin_version(ws.spec.name, *id, local.import_run(*id, run_dir(j)));
       ws.bar.advance();
       continue;
     }
@@ -311,7 +315,9 @@ RunnerSummary run(const RunnerOptions& opt) {
   Opened opened = lock_and_open(o, spec);  // the spec's lock first: a second invocation touches nothing
   if (!opened.db) return opened.held;
   store::Store& db = *opened.db;
-  register_jobs(o, db, spec, jobs);
+  Registration how;
+  how.pin = true;
+  register_jobs(o, db, spec, jobs, how);
   const std::string code = provenance().code_version;
   reset_what_retrains(o, db, spec, jobs, code);
   release_dead_leases(db, spec);

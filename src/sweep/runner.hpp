@@ -26,6 +26,13 @@ struct RunnerOptions {
   // collect: import every finished run folder whatever dataset this machine has (archived runs restored
   // where their world is not, or can no longer be generated); the data hash check is skipped.
   bool archived = false;
+  // collect: the sweep reads this code version's result of every run that has one (a folder moved aside
+  // as <run id>.code-<version> included), e.g. a sweep whose shared runs another sweep trained again.
+  std::string pin_version;
+  // collect: a manifest of the store the runs came from (`motionlab results manifest`, scripts/results.sh):
+  // the sweep's --until-decided plan (its added seeds) where this store has none, and the version it read of
+  // each run.
+  std::filesystem::path manifest;
   // run: a sweep holds an exclusive lock on its spec name (<database folder>/.sweep-<name>.lock) while it
   // runs, and a second `sweep run` of it exits at once (cron-safe). join = true skips the lock and works as
   // one more worker beside the holder (the runs' leases keep each run single); SLURM array tasks join.

@@ -3,6 +3,9 @@
 #pragma once
 
 #include <filesystem>
+#include <map>
+#include <nlohmann/json.hpp>
+#include <optional>
 #include <ostream>
 #include <string>
 #include <utility>
@@ -27,9 +30,26 @@ std::pair<int, std::string> capture(const std::vector<std::string>& args);
 std::string shell_quote(const std::string& s);
 // The spec read and expanded before the store is opened, so a bad spec creates no store.
 std::vector<Job> load_jobs(const RunnerOptions& o, SweepSpec& spec);
-// Registers the spec and its jobs (adopting an --until-decided plan stored earlier); a finished folder is
-// imported (again with reimport), a done run whose folder is gone or stale is pending again.
-void register_jobs(const RunnerOptions& o, store::Store& db, SweepSpec& spec, std::vector<Job>& jobs, bool reimport = false);
+// A sweep's entry in a manifest (store.hpp Store::manifest): its plan and the version it read of each run.
+struct ManifestEntry {
+  nlohmann::json sequential;  // null: no plan
+  std::map<std::string, std::string> pins;
+};
+// The entry of `sweep` in the manifest file (nullopt: the manifest has no such sweep); InputError naming the
+// file and field for a manifest motionlab did not write.
+std::optional<ManifestEntry> read_manifest(const std::filesystem::path& file, const std::string& sweep);
+
+struct Registration {
+  bool reimport = false;  // collect: import every finished folder again, and the <run id>.code-<version> ones
+  bool pin = false;       // run, collect: the sweep reads the version of each done run it has no pin for
+  const ManifestEntry* manifest = nullptr;  // collect --manifest
+};
+// Registers the spec and its jobs (adopting an --until-decided plan stored earlier, or the manifest's); a
+// finished folder is imported (again with reimport), a done run whose folder is gone or stale is pending again.
+void register_jobs(const RunnerOptions& o, store::Store& db, SweepSpec& spec, std::vector<Job>& jobs,
+                   const Registration& how = {});
+// The finished folders a run's --rerun-on-new-code moved aside (<runs dir>/<run id>.code-<version>[-<time>]).
+std::vector<std::filesystem::path> aside_folders(const Job& j);
 // Runs args (args[0]: the executable) with stdout and stderr appended to `log`; its exit code or -signal.
 int run_process(std::vector<std::string> args, const std::filesystem::path& log);
 int run_child(const RunnerOptions& o, const SweepSpec& spec, const Job& j, int threads);  // `train` of one job

@@ -8,6 +8,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <atomic>
 #include <cctype>
 #include <cerrno>
@@ -43,8 +44,9 @@ fs::path run_dir(const Job& j) { return fs::path(j.experiment.config.runtime.run
 
 // Done = status "done" with readable metrics, trained on the data the job's config describes now (a
 // metrics.json cut short or damaged is not done: `train` evaluates the run again).
-bool folder_done(const Job& j, bool check_data) {
-  const fs::path dir = run_dir(j);
+namespace {
+
+bool finished_folder(const Job& j, const fs::path& dir, bool check_data) {
   if (!fs::exists(dir / "metrics.json") || !fs::exists(dir / "status.json")) return false;
   try {
     const json st = json::parse(read_file(dir / "status.json"));
@@ -55,6 +57,22 @@ bool folder_done(const Job& j, bool check_data) {
   } catch (...) {
     return false;
   }
+}
+
+}  // namespace
+
+bool folder_done(const Job& j, bool check_data) { return finished_folder(j, run_dir(j), check_data); }
+
+std::vector<fs::path> aside_folders(const Job& j) {
+  std::vector<fs::path> out;
+  const fs::path dir = run_dir(j);
+  std::error_code ec;
+  if (!fs::is_directory(dir.parent_path(), ec)) return out;
+  const std::string prefix = dir.filename().string() + ".code-";
+  for (const auto& e : fs::directory_iterator(dir.parent_path(), ec))
+    if (e.path().filename().string().rfind(prefix, 0) == 0 && e.is_directory(ec)) out.push_back(e.path());
+  std::sort(out.begin(), out.end());
+  return out;
 }
 
 // The code version of a finished run folder ("" when it has none).
@@ -150,21 +168,83 @@ std::vector<Job> load_jobs(const RunnerOptions& o, SweepSpec& spec) {
   return expand(spec);
 }
 
+std::optional<ManifestEntry> read_manifest(const fs::path& file, const std::string& sweep) {
+  json m;
+  try {
+    m = json::parse(read_file(file));
+  } catch (const json::exception& e) {
+    throw InputError(file.string() + ": not a JSON manifest (" + e.what() + ")");
+  }
+  if (!m.is_object() || m.value("format", "") != "motionlab-sweeps")
+    throw InputError(file.string() + ": format: expected \"motionlab-sweeps\" (a manifest of `motionlab results manifest`)");
+  if (!m.contains("version") || m["version"] != 1)
+    throw InputError(file.string() + ": version: expected 1 (a manifest of another motionlab)");
+  if (!m.contains("sweeps") || !m["sweeps"].is_array()) throw InputError(file.string() + ": sweeps: expected a list");
+  for (std::size_t k = 0; k < m["sweeps"].size(); ++k) {
+    const json& e = m["sweeps"][k];
+    const std::string at = file.string() + ": sweeps[" + std::to_string(k) + "]";
+    if (!e.is_object() || !e.contains("name") || !e["name"].is_string()) throw InputError(at + ".name: expected a sweep name");
+    if (e["name"] != sweep) continue;
+    ManifestEntry out;
+    if (e.contains("sequential")) {
+      const json& q = e["sequential"];
+      bool ok = q.is_object() && q.contains("stages") && q["stages"].is_array() && q.contains("extra_seeds") &&
+                q["extra_seeds"].is_object();
+      if (ok)
+        for (const auto& st : q["stages"]) ok = ok && st.is_number_integer();
+      if (ok)
+        for (const auto& [label, seeds] : q["extra_seeds"].items()) {
+          ok = ok && seeds.is_array();
+          for (const auto& x : seeds) ok = ok && x.is_number_integer() && x.get<std::int64_t>() >= 0 && x.get<std::int64_t>() <= kMaxSeed;
+        }
+      if (!ok) throw InputError(at + ".sequential: expected {stages: [n, ...], extra_seeds: {row label: [seed, ...]}}");
+      out.sequential = q;
+    }
+    if (e.contains("pins")) {
+      if (!e["pins"].is_object()) throw InputError(at + ".pins: expected {run id: code version}");
+      for (const auto& [run, v] : e["pins"].items()) {
+        if (!v.is_string() || v.get<std::string>().empty()) throw InputError(at + ".pins." + run + ": expected a code version");
+        out.pins[run] = v.get<std::string>();
+      }
+    }
+    return out;
+  }
+  return std::nullopt;
+}
+
 // A sweep run with --until-decided keeps its plan and added seeds in the store: they are adopted here (the
-// spec file does not carry them) and their jobs join the spec's.
-void register_jobs(const RunnerOptions& o, store::Store& db, SweepSpec& spec, std::vector<Job>& jobs, bool reimport) {
+// spec file does not carry them), or from a manifest (`collect --manifest`), and their jobs join the spec's.
+void register_jobs(const RunnerOptions& o, store::Store& db, SweepSpec& spec, std::vector<Job>& jobs, const Registration& how) {
   if (spec.sequential.is_null() && !o.take_over_name)
     if (const auto old = db.find_sweep_spec(spec.name); old && old->contains("sequential")) spec.sequential = (*old)["sequential"];
+  if (spec.sequential.is_null() && how.manifest && !how.manifest->sequential.is_null()) spec.sequential = how.manifest->sequential;
   for (auto& j : expand_extra_seeds(spec)) jobs.push_back(std::move(j));
   db.upsert_sweep(spec.name, spec.to_json(), o.take_over_name);
+  const auto pins = how.pin ? db.pinned_versions(spec.name) : std::map<std::string, std::string>{};
   for (const auto& j : jobs) {
-    db.add_sweep_run(spec.name, j.experiment.run_id, j.experiment.group_id, j.row, j.label, int(j.seed),
-                     j.experiment.canonical);
+    const std::string& id = j.experiment.run_id;
+    db.add_sweep_run(spec.name, id, j.experiment.group_id, j.row, j.label, int(j.seed), j.experiment.canonical);
     // The run folder is the source of truth: a finished folder is imported, whatever the database says.
-    const auto r = db.run(j.experiment.run_id);
+    const auto r = db.run(id);
     const bool done = folder_done(j, !o.archived);
-    if (done && r && (r->state != "done" || reimport)) db.import_run(j.experiment.run_id, run_dir(j));
-    if (!done && r && r->state == "done") db.reset(j.experiment.run_id);  // stale or deleted folder
+    if (done && r && (r->state != "done" || how.reimport)) db.import_run(id, run_dir(j));
+    if (!done && r && r->state == "done") db.reset(id);  // stale or deleted folder
+    // Results of other code versions kept beside it: each one's result, the run's newest left as it is.
+    if (how.reimport)
+      for (const auto& aside : aside_folders(j))
+        if (finished_folder(j, aside, !o.archived)) db.import_run(id, aside, false);
+    if (!how.pin) continue;
+    // The version this sweep reads: the one asked for, else the manifest's (a run it names no version of
+    // stays unpinned, as in the store it came from: it reads its newest), else the pin it has, else the
+    // run's newest where it is done.
+    std::string want;
+    const auto pinned = pins.find(id);
+    if (!o.pin_version.empty() && db.has_result(id, o.pin_version)) want = o.pin_version;
+    else if (how.manifest) {
+      if (const auto m = how.manifest->pins.find(id); m != how.manifest->pins.end() && db.has_result(id, m->second)) want = m->second;
+    } else if (pinned != pins.end() && db.has_result(id, pinned->second)) want = pinned->second;
+    else if (const auto now = db.run(id); now && now->state == "done") want = now->version;
+    if (!want.empty() && (pinned == pins.end() || pinned->second != want)) db.pin_version(spec.name, id, want);
   }
 }
 

@@ -131,8 +131,15 @@ CollectSummary collect(const RunnerOptions& opt, std::ostream& out, const std::s
   if (o.reevaluate) reevaluate(o, out, sum);
   SweepSpec spec;
   auto jobs = load_jobs(o, spec);
+  // The manifest is read before the store is opened: a bad one leaves nothing written.
+  std::optional<ManifestEntry> manifest;
+  if (!o.manifest.empty()) manifest = read_manifest(o.manifest, spec.name);
   store::Store db(o.db);
-  register_jobs(o, db, spec, jobs, true);  // imports finished folders, again if already done
+  Registration how;
+  how.reimport = true, how.pin = true;  // imports finished folders, again if already done
+  how.manifest = manifest ? &*manifest : nullptr;
+  if (!o.manifest.empty() && !manifest) spdlog::warn("{}: no sweep '{}' in it; collected from the folders alone", o.manifest.string(), spec.name);
+  register_jobs(o, db, spec, jobs, how);
   const auto subs = db.submissions(spec.name);
   // The jobs SLURM still knows (array tasks are listed with their own job ids and as <array>_<task>).
   // squeue is asked only when something here came from SLURM.
@@ -173,6 +180,13 @@ CollectSummary collect(const RunnerOptions& opt, std::ostream& out, const std::s
   if (sum.released) out << "; " << sum.released << " released (their SLURM job ended)";
   if (o.reevaluate) out << "; " << sum.reevaluated << " re-evaluated" << (sum.reevaluation_failures ? ", " + std::to_string(sum.reevaluation_failures) + " failed to" : "");
   out << "\n";
+  if (!o.pin_version.empty()) {
+    const auto pins = db.pinned_versions(spec.name);
+    int at = 0;
+    for (const auto& j : jobs) at += pins.count(j.experiment.run_id) && pins.at(j.experiment.run_id) == o.pin_version;
+    out << "  reads code version " << o.pin_version << " for " << at << " of " << jobs.size() << " runs"
+        << (at < int(jobs.size()) ? " (the others have no result of it)" : "") << "\n";
+  }
   for (const auto& s : subs)
     out << "  SLURM job " << s.job_id << " (" << s.workers << " workers): "
         << (!queue_known ? "queue unknown (no squeue)" : active.count(s.job_id) ? "in the queue" : "finished") << "\n";

@@ -70,10 +70,10 @@ std::map<std::string, std::vector<std::int64_t>> seeds_per_row(store::Store& db,
 // Mean seconds of training and of training x threads (CPU seconds) of the sweep's done results.
 std::pair<double, double> mean_run_seconds(store::Store& db, const std::string& sweep) {
   sqlite3_stmt* s = nullptr;
+  db.prepare_sweep_results();
   sqlite3_prepare_v2(db.handle(),
-                     "SELECT AVG(x.train_seconds), AVG(x.train_seconds * MAX(x.threads, 1)) FROM sweep_runs w JOIN runs r ON "
-                     "r.run_id = w.run_id AND r.state = 'done' JOIN results x ON x.run_id = r.run_id AND x.version = r.version "
-                     "WHERE w.sweep = ?1",
+                     "SELECT AVG(x.train_seconds), AVG(x.train_seconds * MAX(x.threads, 1)) FROM sweep_results w "
+                     "JOIN results x ON x.run_id = w.run_id AND x.version = w.version WHERE w.sweep = ?1",
                      -1, &s, nullptr);
   sqlite3_bind_text(s, 1, sweep.c_str(), -1, SQLITE_TRANSIENT);
   std::pair<double, double> m{0, 0};

@@ -336,6 +336,157 @@ seeds: [0, 1, 2]
   EXPECT_NE(c.err.find("no results of version 'vZ' (recorded: vA, vB, vC)"), std::string::npos) << c.err;
 }
 
+// Two sweeps share run ids. B trains them again at a new code version (--rerun-on-new-code): A's rows stay at
+// the version A read (its pins), B's move. A's seeds added by an --until-decided plan and both sweeps' versions
+// come back in a new store from the run folders (the moved-aside <id>.code-<version> ones included) and the
+// first store's manifest, and the reports of both stores are the same bytes. Without the manifest a sweep
+// reads its runs' newest results; --code-version picks another.
+TEST(CliSweep, ASweepKeepsTheVersionItReadWhenAnotherRetrainsItsRunsAndAManifestRestoresBoth) {
+  TempDir d;
+  write_spec(d);
+  auto spec_text = [&](const std::string& name) {
+    return "name: " + name + "\nbase: " + (fs::path(MOTIONLAB_SOURCE_DIR) / "experiments/tiny/selfmotion_ng.yaml").string() +
+           "\noverrides:\n  data.dataset: " + synth_fixture().string() + "\n  runtime.cache_dir: " + (d / "cache").string() +
+           "\n  runtime.runs_dir: " + (d / "runs").string() + R"(
+  train.epochs: 1
+axes:
+  - variants:
+      - {label: "(h) RCCD + smooth", set: {loss.preset: rccd_smooth}}
+seeds: [0, 1]
+)";
+  };
+  d.write("a.yaml", spec_text("shared_a"));
+  d.write("b.yaml", spec_text("shared_b"));
+  const std::string db = (d / "r.sqlite").string(), a = (d / "a.yaml").string(), b = (d / "b.yaml").string();
+  auto at = [&](const std::string& version, std::vector<std::string> args) {
+    ::setenv("MOTIONLAB_CODE_VERSION", version.c_str(), 1);
+    args.insert(args.begin(), {"--threads", "2"});
+    auto r = run_motionlab(args);
+    ::unsetenv("MOTIONLAB_CODE_VERSION");
+    return r;
+  };
+  auto r = at("vA", {"sweep", "run", a, "--db", db});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  // A plan of looks that added seed 2 to A's row (what `sweep run --until-decided` stores).
+  {
+    store::Store s(db);
+    auto stored = s.sweep_spec("shared_a");
+    stored["sequential"] = {{"stages", {2, 3}}, {"extra_seeds", {{"(h) RCCD + smooth", {2}}}}};
+    s.set_sweep_spec("shared_a", stored);
+  }
+  r = at("vA", {"sweep", "run", a, "--db", db});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.out.find("3 of 3 runs done (1 ran now, 2 already done)"), std::string::npos) << r.out;
+  r = at("vA", {"sweep", "run", b, "--db", db});
+  EXPECT_NE(r.out.find("2 of 2 runs done (0 ran now, 2 already done)"), std::string::npos) << r.out;
+  // The run ids of a sweep's rows, by row and seed.
+  auto versions_ids = [&](const std::string& store, const std::string& sweep) {
+    std::vector<std::string> out;
+    store::Store s(store);
+    for (const auto& row : s.sweep_runs(sweep)) out.push_back(row.run_id);
+    return out;
+  };
+  auto report = [&](const std::string& store, const std::string& out) {
+    const auto rep = run_motionlab({"report", "--db", store, "--out", (d / out).string(), "--no-figures"});
+    EXPECT_EQ(rep.exit_code, 0) << rep.err;
+  };
+  report(db, "rep0");
+  r = at("vB", {"sweep", "run", b, "--db", db, "--rerun-on-new-code"});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.out.find("2 of 2 runs done (2 ran now"), std::string::npos) << r.out;
+
+  // The version of each row a sweep's table reads (results export: one row per run and split).
+  auto versions = [&](const std::string& store, const std::string& sweep) {
+    const auto e = run_motionlab({"results", "export", "--db", store, "--sweep", sweep, "--split", "test", "--format", "jsonl"});
+    EXPECT_EQ(e.exit_code, 0) << e.err;
+    std::vector<std::string> out;
+    for (const auto& line : split(e.out, '\n'))
+      if (!line.empty()) out.push_back(nlohmann::json::parse(line)["version"].get<std::string>());
+    return out;
+  };
+  EXPECT_EQ(versions(db, "shared_a"), (std::vector<std::string>{"vA", "vA", "vA"})) << "B's rerun moved A's rows";
+  EXPECT_EQ(versions(db, "shared_b"), (std::vector<std::string>{"vB", "vB"}));
+  report(db, "rep1");
+  const std::string md_a = read_file(d / "rep1/shared_a.md"), md_b = read_file(d / "rep1/shared_b.md");
+  EXPECT_EQ(md_a, read_file(d / "rep0/shared_a.md")) << "B's rerun changed A's report";
+  EXPECT_NE(md_a.find("| 3/3 |"), std::string::npos) << md_a;
+
+  const auto man = run_motionlab({"results", "manifest", "--db", db, "--out", (d / "manifest.json").string()});
+  ASSERT_EQ(man.exit_code, 0) << man.err;
+  EXPECT_NE(man.err.find("2 sweeps, 5 pinned runs"), std::string::npos) << man.err;
+  const auto m = nlohmann::json::parse(read_file(d / "manifest.json"));
+  EXPECT_EQ(m["format"], "motionlab-sweeps");
+
+  // A new store from the folders and the manifest: the same rows, versions and report bytes.
+  const std::string fresh = (d / "fresh.sqlite").string(), manifest = (d / "manifest.json").string();
+  for (const auto& sp : {a, b}) {
+    r = run_motionlab({"sweep", "collect", sp, "--db", fresh, "--archived", "--manifest", manifest});
+    ASSERT_EQ(r.exit_code, 0) << r.err;
+  }
+  EXPECT_EQ(versions(fresh, "shared_a"), (std::vector<std::string>{"vA", "vA", "vA"}));
+  EXPECT_EQ(versions(fresh, "shared_b"), (std::vector<std::string>{"vB", "vB"}));
+  report(fresh, "rep2");
+  EXPECT_EQ(read_file(d / "rep2/shared_a.md"), md_a);
+  EXPECT_EQ(read_file(d / "rep2/shared_b.md"), md_b);
+  const auto man2 = run_motionlab({"results", "manifest", "--db", fresh});
+  EXPECT_EQ(man2.out, read_file(d / "manifest.json")) << "the new store's manifest is the first one's";
+
+  // scripts/results.sh on a new machine: the folders and the manifest archived, the folders gone, no store;
+  // the restore gives the same reports.
+  const std::string script = (source_dir() / "scripts/results.sh").string(), tar = (d / "runs.tar.xz").string();
+  auto sh = [&](const std::vector<std::string>& args, const std::string& store) {
+    std::vector<std::string> argv{"/usr/bin/env", std::string("MOTIONLAB=") + MOTIONLAB_BIN, "RESULTS_ARCHIVE=" + tar,
+                                  "RESULTS_MANIFEST=" + (d / "sh-manifest.json").string(), "RESULTS_RUNS=" + (d / "runs").string(),
+                                  "MOTIONLAB_DB=" + store, "bash", script};
+    argv.insert(argv.end(), args.begin(), args.end());
+    return run_process(argv);
+  };
+  auto arch = sh({"archive", (d / "runs").string()}, db);
+  ASSERT_EQ(arch.exit_code, 0) << arch.err;
+  EXPECT_EQ(read_file(d / "sh-manifest.json"), read_file(d / "manifest.json"));
+  fs::rename(d / "runs", d / "runs.before");
+  const std::string restored = (d / "restored.sqlite").string();
+  auto rest = sh({"restore"}, restored);
+  ASSERT_EQ(rest.exit_code, 0) << rest.out << rest.err;
+  EXPECT_NE(rest.out.find("imported 2 sweeps of"), std::string::npos) << rest.out;
+  report(restored, "rep3");
+  EXPECT_EQ(read_file(d / "rep3/shared_a.md"), md_a);
+  EXPECT_EQ(read_file(d / "rep3/shared_b.md"), md_b);
+  // A run moved aside to train again (as --rerun-on-new-code does) and not trained yet: the archive holds
+  // its result under <id>.code-<version> only, and a restore leaves it pending (it counted done before).
+  const std::string moved = versions_ids(db, "shared_a").back();
+  fs::rename(d / "runs" / moved, d / "runs" / (moved + ".code-vA"));
+  arch = sh({"archive", (d / "runs").string()}, restored);
+  ASSERT_EQ(arch.exit_code, 0) << arch.err;
+  const auto listed = sh({"list"}, restored).out;
+  EXPECT_EQ(listed.find(moved + "\n"), std::string::npos) << listed;
+  EXPECT_NE(listed.find(moved + ".code-vA\n"), std::string::npos) << listed;
+
+  // Without the manifest: the spec's own seeds at their newest version; --code-version reads vA's results.
+  const std::string plain = (d / "plain.sqlite").string();
+  r = run_motionlab({"sweep", "collect", a, "--db", plain, "--archived"});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_EQ(versions(plain, "shared_a"), (std::vector<std::string>{"vB", "vB"}));
+  r = run_motionlab({"sweep", "collect", a, "--db", plain, "--archived", "--code-version", "vA"});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.out.find("reads code version vA for 2 of 2 runs"), std::string::npos) << r.out;
+  EXPECT_EQ(versions(plain, "shared_a"), (std::vector<std::string>{"vA", "vA"}));
+
+  // A manifest motionlab did not write: one line naming the file and field, exit 2, no store created.
+  auto bad = m;
+  bad["sweeps"][0]["pins"] = {{"abc", 7}};
+  d.write("bad.json", bad.dump());
+  const std::string none = (d / "none.sqlite").string();
+  for (const auto& [file, field] : std::vector<std::pair<std::string, std::string>>{
+           {"bad.json", "sweeps[0].pins.abc: expected a code version"}, {"a.yaml", "not a JSON manifest"}}) {
+    const auto e = run_motionlab({"sweep", "collect", a, "--db", none, "--archived", "--manifest", (d / file).string()});
+    EXPECT_EQ(e.exit_code, 2) << e.err;
+    EXPECT_EQ(e.err_lines().size(), 1u) << e.err;
+    EXPECT_NE(e.err.find((d / file).string() + ": " + field), std::string::npos) << e.err;
+    EXPECT_FALSE(fs::exists(none));
+  }
+}
+
 // Cron-safe: while one `sweep run` of a spec holds its lock, a second one exits 0 at once naming the holder
 // and touches nothing; the first finishes unaffected.
 TEST(CliSweep, ASecondRunOfARunningSpecExitsAtOnceNamingTheHolder) {
