@@ -56,16 +56,18 @@ bool is_error_metric(const std::string& m) { return m.find("acc") == std::string
 
 struct RowRuns {
   std::string label;
-  // The done run of the lowest seed whose curves and figure are of the result the sweep reads (a store
-  // keeps those of a run's newest result only).
-  std::string first_done;
+  // The run of the lowest seed with a result the sweep reads: its newest (first_at "": figure "bev", curve
+  // "loss"), or one of another version whose figure or curves were imported ("@<version>": "bev@<version>").
+  std::string first_done, first_at;
 };
 
 std::vector<RowRuns> row_runs(sqlite3* h, const std::string& sweep) {
   sqlite3_stmt* s = nullptr;
   sqlite3_prepare_v2(h,
-                     "SELECT w.row, w.label, w.run_id, CASE WHEN r.state = 'done' AND w.version = r.version THEN 'done' "
-                     "ELSE 'other' END FROM sweep_results w JOIN runs r ON r.run_id = w.run_id "
+                     "SELECT w.row, w.label, w.run_id, CASE WHEN w.version IS NULL THEN NULL WHEN r.state = 'done' AND w.version = r.version THEN '' "
+                     "WHEN EXISTS (SELECT 1 FROM figures f WHERE f.run_id = w.run_id AND f.name = 'bev@' || w.version) OR "
+                     "EXISTS (SELECT 1 FROM curves c WHERE c.run_id = w.run_id AND c.name = 'loss@' || w.version) "
+                     "THEN '@' || w.version END FROM sweep_results w JOIN runs r ON r.run_id = w.run_id "
                      "WHERE w.sweep = ?1 ORDER BY w.row, w.seed",
                      -1, &s, nullptr);
   sqlite3_bind_text(s, 1, sweep.c_str(), -1, SQLITE_TRANSIENT);
@@ -73,8 +75,10 @@ std::vector<RowRuns> row_runs(sqlite3* h, const std::string& sweep) {
   while (sqlite3_step(s) == SQLITE_ROW) {
     auto& r = rows[sqlite3_column_int(s, 0)];
     r.label = reinterpret_cast<const char*>(sqlite3_column_text(s, 1));
-    const std::string state = reinterpret_cast<const char*>(sqlite3_column_text(s, 3));
-    if (state == "done" && r.first_done.empty()) r.first_done = reinterpret_cast<const char*>(sqlite3_column_text(s, 2));
+    if (sqlite3_column_type(s, 3) != SQLITE_NULL && r.first_done.empty()) {
+      r.first_done = reinterpret_cast<const char*>(sqlite3_column_text(s, 2));
+      r.first_at = reinterpret_cast<const char*>(sqlite3_column_text(s, 3));
+    }
   }
   sqlite3_finalize(s);
   std::vector<RowRuns> out;
@@ -146,9 +150,11 @@ std::string curves_script(sqlite3* h, const std::vector<RowRuns>& rows) {
   for (std::size_t k = 0; k < rows.size(); ++k) {
     if (rows[k].first_done.empty()) continue;
     sqlite3_stmt* s = nullptr;
-    sqlite3_prepare_v2(h, "SELECT stage, epoch, value FROM curves WHERE run_id = ?1 AND name = 'loss' ORDER BY rowid", -1, &s,
+    sqlite3_prepare_v2(h, "SELECT stage, epoch, value FROM curves WHERE run_id = ?1 AND name = ?2 ORDER BY rowid", -1, &s,
                        nullptr);
     sqlite3_bind_text(s, 1, rows[k].first_done.c_str(), -1, SQLITE_TRANSIENT);
+    const std::string loss = "loss" + rows[k].first_at;
+    sqlite3_bind_text(s, 2, loss.c_str(), -1, SQLITE_TRANSIENT);
     while (sqlite3_step(s) == SQLITE_ROW) {
       const std::string st = reinterpret_cast<const char*>(sqlite3_column_text(s, 0));
       if (!data.count(st)) stages.push_back(st);
@@ -309,8 +315,10 @@ std::vector<std::pair<std::string, std::string>> figure_scripts(const fs::path& 
   for (std::size_t k = 0; k < rows.size(); ++k) {
     if (rows[k].first_done.empty()) continue;
     sqlite3_stmt* s = nullptr;
-    sqlite3_prepare_v2(h, "SELECT data_json FROM figures WHERE run_id = ?1 AND name = 'bev'", -1, &s, nullptr);
+    sqlite3_prepare_v2(h, "SELECT data_json FROM figures WHERE run_id = ?1 AND name = ?2", -1, &s, nullptr);
     sqlite3_bind_text(s, 1, rows[k].first_done.c_str(), -1, SQLITE_TRANSIENT);
+    const std::string bev = "bev" + rows[k].first_at;
+    sqlite3_bind_text(s, 2, bev.c_str(), -1, SQLITE_TRANSIENT);
     std::string text;
     if (sqlite3_step(s) == SQLITE_ROW) text = reinterpret_cast<const char*>(sqlite3_column_text(s, 0));
     sqlite3_finalize(s);

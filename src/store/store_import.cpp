@@ -54,12 +54,18 @@ std::string Store::import_run(const std::string& run_id, const fs::path& dir, bo
     exec(kSceneSumsTable);
     Stmt(db_, "DELETE FROM metrics WHERE run_id = ?1 AND version = ?2").bind(1, run_id).bind(2, version).step();
     Stmt(db_, "DELETE FROM scene_sums WHERE run_id = ?1 AND version = ?2").bind(1, run_id).bind(2, version).step();
+    // The figure and curves of the run's newest result are named as they are ("bev", "loss"); those of a
+    // result moved aside carry its version ("bev@<version>", "loss@<version>"), for the sweeps that read it.
+    const std::string at = current ? std::string() : "@" + version;
     if (current) {
-      Stmt(db_, "DELETE FROM figures WHERE run_id = ?1").bind(1, run_id).step();
-      if (!figure.empty())
-        Stmt(db_, "INSERT INTO figures(run_id, name, data_json) VALUES (?1, 'bev', ?2)").bind(1, run_id).bind(2, figure).step();
-      Stmt(db_, "DELETE FROM curves WHERE run_id = ?1").bind(1, run_id).step();
+      Stmt(db_, "DELETE FROM figures WHERE run_id = ?1 AND name = 'bev'").bind(1, run_id).step();
+      Stmt(db_, "DELETE FROM curves WHERE run_id = ?1 AND instr(name, '@') = 0").bind(1, run_id).step();
+    } else {
+      Stmt(db_, "DELETE FROM figures WHERE run_id = ?1 AND name = ?2").bind(1, run_id).bind(2, "bev" + at).step();
+      Stmt(db_, "DELETE FROM curves WHERE run_id = ?1 AND substr(name, -length(?2)) = ?2").bind(1, run_id).bind(2, at).step();
     }
+    if (!figure.empty())
+      Stmt(db_, "INSERT INTO figures(run_id, name, data_json) VALUES (?1, ?2, ?3)").bind(1, run_id).bind(2, "bev" + at).bind(3, figure).step();
     auto put = [&](const std::string& split, const json& m) {
       auto one = [&](const std::string& name, double v) {
         Stmt(db_, "INSERT INTO metrics(run_id, version, split, name, value) VALUES (?1, ?5, ?2, ?3, ?4)")
@@ -111,10 +117,10 @@ std::string Store::import_run(const std::string& run_id, const fs::path& dir, bo
     };
     put(metrics.value("split", "test"), metrics);
     if (metrics.contains("val")) put("val", metrics["val"]);
-    for (const auto& c : current ? curves : std::vector<json>{}) {
+    for (const auto& c : curves) {
       auto one = [&](const std::string& name, double v) {
         Stmt(db_, "INSERT OR REPLACE INTO curves(run_id, stage, epoch, name, value) VALUES (?1, ?2, ?3, ?4, ?5)")
-            .bind(1, run_id).bind(2, c.value("stage", "")).bind(3, c.value("epoch", 0)).bind(4, name).bind(5, v).step();
+            .bind(1, run_id).bind(2, c.value("stage", "")).bind(3, c.value("epoch", 0)).bind(4, name + at).bind(5, v).step();
       };
       one("loss", c.value("loss", 0.0));
       if (c.contains("terms"))

@@ -140,7 +140,7 @@ void reset_what_retrains(const RunnerOptions& o, store::Store& db, const SweepSp
         db.pin_version(spec.name, j.experiment.run_id, code);
         continue;
       }
-      archive_folder(j, r->version);
+      move_aside(db, j, r->version);
       db.reset(j.experiment.run_id);
       ++stale;
     }
@@ -256,7 +256,7 @@ void work(Workers& ws, int w) {
     bool finished = !ws.o.force && folder_done(j);
     if (finished && ws.o.rerun_on_new_code) {
       const std::string v = folder_version(j);
-      if (v != ws.code) archive_folder(j, v), finished = false;
+      if (v != ws.code) move_aside(local, j, v), finished = false;
     }
     if (finished) {
       local.pin_version(ws.spec.name, *id, local.import_run(*id, run_dir(j)));

@@ -21,8 +21,12 @@ std::filesystem::path run_dir(const Job& j);
 // check_data = false: a finished folder whatever the data hash (collect --archived).
 bool folder_done(const Job& j, bool check_data = true);
 std::string folder_version(const Job& j);  // the code version of a finished run folder ("" when none)
-// --rerun-on-new-code: a run folder of another code version moves aside (<run id>.code-<version>), kept.
-void archive_folder(const Job& j, const std::string& version);
+// --rerun-on-new-code: a run folder of another code version moves aside (<run id>.code-<version>), kept;
+// the folder it moved to ("" when there was none).
+std::filesystem::path archive_folder(const Job& j, const std::string& version);
+// archive_folder, then the moved folder's result imported as that version's (its figure and curves kept
+// for the sweeps that read it).
+void move_aside(store::Store& db, const Job& j, const std::string& version);
 std::string owner_id();                             // host:pid, plus " slurm=<job>" for a SLURM worker
 std::string slurm_job_of(const std::string& owner);  // the SLURM job id in a lease owner, or empty
 // Runs argv, returns (exit code, stdout). RuntimeFailure when it cannot be started.

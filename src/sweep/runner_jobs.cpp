@@ -86,15 +86,22 @@ std::string folder_version(const Job& j) {
 }
 
 // --rerun-on-new-code: a run folder of another code version moves aside (<run id>.code-<version>), kept.
-void archive_folder(const Job& j, const std::string& version) {
+fs::path archive_folder(const Job& j, const std::string& version) {
   const fs::path dir = run_dir(j);
-  if (!fs::exists(dir)) return;
+  if (!fs::exists(dir)) return {};
   std::string tag;
   for (char ch : version) tag += std::isalnum(static_cast<unsigned char>(ch)) || ch == '+' || ch == '-' ? ch : '_';
   fs::path aside = dir.string() + ".code-" + tag;
   if (fs::exists(aside)) aside = aside.string() + "-" + std::to_string(std::time(nullptr));
   fs::rename(dir, aside);
   spdlog::info("run {}: result of code version {} kept in {}", j.experiment.run_id.substr(0, 12), version, aside.string());
+  return aside;
+}
+
+void move_aside(store::Store& db, const Job& j, const std::string& version) {
+  const fs::path aside = archive_folder(j, version);
+  // Its figure and curves stay in the store under its version, for the sweeps that read it.
+  if (!aside.empty() && finished_folder(j, aside, false)) db.import_run(j.experiment.run_id, aside, false);
 }
 
 // host:pid, plus the SLURM job id when the runner is a SLURM worker (`sweep collect` reads it back).

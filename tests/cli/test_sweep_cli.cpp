@@ -386,9 +386,15 @@ seeds: [0, 1]
     for (const auto& row : s.sweep_runs(sweep)) out.push_back(row.run_id);
     return out;
   };
+  // The report of every sweep, its figures' gnuplot scripts included (the BEV field and training curves
+  // of each row's first seed, at the version the sweep reads).
   auto report = [&](const std::string& store, const std::string& out) {
-    const auto rep = run_motionlab({"report", "--db", store, "--out", (d / out).string(), "--no-figures"});
+    const auto rep = run_motionlab({"report", "--db", store, "--out", (d / out).string()});
     EXPECT_EQ(rep.exit_code, 0) << rep.err;
+    EXPECT_TRUE(fs::exists(d / out / "figures/shared_a/bev_row1.gp")) << rep.out;
+  };
+  auto figures_of = [&](const std::string& out) {
+    return read_file(d / out / "figures/shared_a/bev_row1.gp") + read_file(d / out / "figures/shared_a/curves.gp");
   };
   report(db, "rep0");
   r = at("vB", {"sweep", "run", b, "--db", db, "--rerun-on-new-code"});
@@ -409,6 +415,7 @@ seeds: [0, 1]
   report(db, "rep1");
   const std::string md_a = read_file(d / "rep1/shared_a.md"), md_b = read_file(d / "rep1/shared_b.md");
   EXPECT_EQ(md_a, read_file(d / "rep0/shared_a.md")) << "B's rerun changed A's report";
+  EXPECT_EQ(figures_of("rep1"), figures_of("rep0")) << "B's rerun changed A's figures";
   EXPECT_NE(md_a.find("| 3/3 |"), std::string::npos) << md_a;
 
   const auto man = run_motionlab({"results", "manifest", "--db", db, "--out", (d / "manifest.json").string()});
@@ -427,6 +434,7 @@ seeds: [0, 1]
   EXPECT_EQ(versions(fresh, "shared_b"), (std::vector<std::string>{"vB", "vB"}));
   report(fresh, "rep2");
   EXPECT_EQ(read_file(d / "rep2/shared_a.md"), md_a);
+  EXPECT_EQ(figures_of("rep2"), figures_of("rep0"));
   EXPECT_EQ(read_file(d / "rep2/shared_b.md"), md_b);
   const auto man2 = run_motionlab({"results", "manifest", "--db", fresh});
   EXPECT_EQ(man2.out, read_file(d / "manifest.json")) << "the new store's manifest is the first one's";
@@ -451,6 +459,7 @@ seeds: [0, 1]
   EXPECT_NE(rest.out.find("imported 2 sweeps of"), std::string::npos) << rest.out;
   report(restored, "rep3");
   EXPECT_EQ(read_file(d / "rep3/shared_a.md"), md_a);
+  EXPECT_EQ(figures_of("rep3"), figures_of("rep0"));
   EXPECT_EQ(read_file(d / "rep3/shared_b.md"), md_b);
   // A run moved aside to train again (as --rerun-on-new-code does) and not trained yet: the archive holds
   // its result under <id>.code-<version> only, and a restore leaves it pending (it counted done before).
