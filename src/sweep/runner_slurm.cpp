@@ -184,6 +184,12 @@ CollectSummary collect(const RunnerOptions& opt, std::ostream& out, const std::s
     const auto pins = db.pinned_versions(spec.name);
     int at = 0;
     for (const auto& j : jobs) at += pins.count(j.experiment.run_id) && pins.at(j.experiment.run_id) == o.pin_version;
+    if (at == 0) {  // a mistyped version: say which ones there are (the folders' results are imported all the same)
+      std::string known;
+      for (const auto& v : db.versions(spec.name)) known += (known.empty() ? "" : ", ") + v.version;
+      throw InputError("--code-version: no run of sweep " + spec.name + " has a result of version '" + o.pin_version +
+                       "' (recorded: " + (known.empty() ? std::string("none") : known) + ")");
+    }
     out << "  reads code version " << o.pin_version << " for " << at << " of " << jobs.size() << " runs"
         << (at < int(jobs.size()) ? " (the others have no result of it)" : "") << "\n";
   }

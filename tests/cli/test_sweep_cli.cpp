@@ -480,6 +480,10 @@ seeds: [0, 1]
   ASSERT_EQ(r.exit_code, 0) << r.err;
   EXPECT_NE(r.out.find("reads code version vA for 2 of 2 runs"), std::string::npos) << r.out;
   EXPECT_EQ(versions(plain, "shared_a"), (std::vector<std::string>{"vA", "vA"}));
+  r = run_motionlab({"sweep", "collect", a, "--db", plain, "--archived", "--code-version", "vZ"});
+  EXPECT_EQ(r.exit_code, 2) << r.err;
+  EXPECT_NE(r.err.find("--code-version: no run of sweep shared_a has a result of version 'vZ' (recorded: "), std::string::npos) << r.err;
+  EXPECT_EQ(versions(plain, "shared_a"), (std::vector<std::string>{"vA", "vA"})) << "a mistyped version moved the pins";
 
   // A manifest motionlab did not write: one line naming the file and field, exit 2, no store created.
   auto bad = m;
