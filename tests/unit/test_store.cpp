@@ -205,6 +205,61 @@ TEST(Store, ResultsOfTwoCodeVersionsAreBothKeptAndCompared) {
 }
 
 
+// A sweep's pins: each sweep of a shared run reads the version pinned for it, also while the run is pending
+// again; a pin whose result is not stored, or no pin, reads the run's newest where it is done. The table and
+// the wide view agree, and a store without pins has no sweep_versions table at all.
+TEST(Store, EachSweepReadsThePinnedVersionOfASharedRun) {
+  test::TempDir d;
+  const fs::path db = d / "r.sqlite";
+  store::Store s(db);
+  for (const char* sweep : {"a", "b"}) {
+    s.upsert_sweep(sweep, nlohmann::json{{"name", sweep}, {"title", sweep}, {"report", {{"columns", {"static.mean"}}}}});
+    for (int i = 0; i < 2; ++i) s.add_sweep_run(sweep, "run" + std::to_string(i), "g", 0, "row", i, nlohmann::json::object());
+  }
+  auto finish = [&](int i, const std::string& version, double stat, bool current = true) {
+    const fs::path dir = d / (version + std::to_string(i));
+    fs::create_directories(dir);
+    write_file_atomic(dir / "metrics.json", nlohmann::json{{"split", "test"}, {"static", {{"count", 5}, {"mean", stat}, {"median", stat}}}}.dump());
+    write_file_atomic(dir / "status.json", nlohmann::json{{"state", "done"}, {"provenance", {{"code_version", version}}}}.dump());
+    return s.import_run("run" + std::to_string(i), dir, current);
+  };
+  for (int i = 0; i < 2; ++i) EXPECT_EQ(finish(i, "A", 0.10), "A");
+  s.prepare_sweep_results();
+  EXPECT_EQ(report::build_table(db, "a").rows[0].cells[0].mean, 0.10);
+  EXPECT_EQ(s.pinned_versions("a").size(), 0u);
+  {
+    sqlite3* h = s.handle();
+    sqlite3_stmt* q = nullptr;
+    ASSERT_EQ(sqlite3_prepare_v2(h, "SELECT COUNT(*) FROM sqlite_master WHERE name = 'sweep_versions'", -1, &q, nullptr), SQLITE_OK);
+    ASSERT_EQ(sqlite3_step(q), SQLITE_ROW);
+    EXPECT_EQ(sqlite3_column_int(q, 0), 0) << "a store without pins got the table";
+    sqlite3_finalize(q);
+  }
+  for (int i = 0; i < 2; ++i) s.pin_version("a", "run" + std::to_string(i), "A");
+  // b trains run0 and run1 again at B; a result of C moved aside (not current) adds a version, not the newest.
+  for (int i = 0; i < 2; ++i) finish(i, "B", 0.30), s.pin_version("b", "run" + std::to_string(i), "B");
+  EXPECT_EQ(finish(0, "C", 0.50, false), "C");
+  EXPECT_EQ(s.run("run0")->version, "B");
+  EXPECT_NEAR(report::build_table(db, "a").rows[0].cells[0].mean, 0.10, 1e-12);
+  EXPECT_NEAR(report::build_table(db, "b").rows[0].cells[0].mean, 0.30, 1e-12);
+  // Pending again (b's --rerun-on-new-code): a still reads A; b, pinned to B, reads B until a new result.
+  s.reset("run1");
+  EXPECT_EQ(report::build_table(db, "a").rows[0].cells[0].values.size(), 2u);
+  // A pin to C (moved aside) reads C; a pin to a version with no result reads the newest where done.
+  s.pin_version("a", "run0", "C");
+  s.pin_version("a", "run1", "Z");
+  const auto t = report::build_table(db, "a");
+  ASSERT_EQ(t.rows[0].cells[0].values.size(), 1u) << "run1 is pending and its pin has no result";
+  EXPECT_NEAR(t.rows[0].cells[0].values[0], 0.50, 1e-12);
+  std::ostringstream csv;
+  s.export_results(csv, "csv", "a", "test");
+  EXPECT_NE(csv.str().find(",C,test"), std::string::npos) << csv.str();
+  const auto m = s.manifest();
+  ASSERT_EQ(m["sweeps"].size(), 2u);
+  EXPECT_EQ(m["sweeps"][0]["pins"]["run0"], "C");
+  EXPECT_EQ(m["sweeps"][1]["pins"]["run1"], "B");
+}
+
 // The wide view for analysis tools: one row per sweep, run and split, the config keys that differ between
 // runs as columns (a key left at its default is absent from the canonical config: NULL), every metric a
 // column, and the same rows through export_results as CSV and JSON lines. Plain SQL: a connection without
