@@ -196,8 +196,10 @@ CollectSummary collect(const RunnerOptions& opt, std::ostream& out, const std::s
   for (const auto& s : subs)
     out << "  SLURM job " << s.job_id << " (" << s.workers << " workers): "
         << (!queue_known ? "queue unknown (no squeue)" : active.count(s.job_id) ? "in the queue" : "finished") << "\n";
+  // What trains the pending runs: SLURM workers where the sweep was submitted, else a local runner.
   if (sum.pending > 0 && sum.active_jobs == 0)
-    out << "  " << sum.pending << " runs wait for workers: motionlab sweep submit " << o.spec.string() << "\n";
+    out << "  " << sum.pending << " runs wait for " << (slurm_involved ? "workers: motionlab sweep submit " : "a runner: motionlab sweep run ")
+        << o.spec.string() << "\n";
   return sum;
 }
 

@@ -470,12 +470,18 @@ seeds: [0, 1]
   const auto listed = sh({"list"}, restored).out;
   EXPECT_EQ(listed.find(moved + "\n"), std::string::npos) << listed;
   EXPECT_NE(listed.find(moved + ".code-vA\n"), std::string::npos) << listed;
+  // collect: the run is pending (a local runner trains it); the sweep still reads its vA result meanwhile.
+  r = run_motionlab({"sweep", "collect", a, "--db", restored, "--archived"});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.out.find("1 runs wait for a runner: motionlab sweep run " + a), std::string::npos) << r.out;
+  EXPECT_EQ(versions(restored, "shared_a"), (std::vector<std::string>{"vA", "vA", "vA"}));
 
   // Without the manifest: the spec's own seeds at their newest version; --code-version reads vA's results.
   const std::string plain = (d / "plain.sqlite").string();
   r = run_motionlab({"sweep", "collect", a, "--db", plain, "--archived"});
   ASSERT_EQ(r.exit_code, 0) << r.err;
   EXPECT_EQ(versions(plain, "shared_a"), (std::vector<std::string>{"vB", "vB"}));
+  EXPECT_EQ(r.out.find("runs wait for"), std::string::npos) << r.out;
   r = run_motionlab({"sweep", "collect", a, "--db", plain, "--archived", "--code-version", "vA"});
   ASSERT_EQ(r.exit_code, 0) << r.err;
   EXPECT_NE(r.out.find("reads code version vA for 2 of 2 runs"), std::string::npos) << r.out;
