@@ -85,7 +85,10 @@ case "$cmd" in
     mv "$archive.tmp" "$archive"
     echo "archived $n finished runs ($((after - before)) new): $archive holds $after runs ($(du -h "$archive" | cut -f1))"
     if [ -f "$db" ] && "$motionlab" results manifest --help > /dev/null 2>&1; then
-      "$motionlab" results manifest --db "$db" --out "$manifest"
+      # The manifest before stays where this store knows less (a store restored without it).
+      base=()
+      [ -f "$manifest" ] && base=(--base "$manifest")
+      "$motionlab" results manifest --db "$db" "${base[@]}" --out "$manifest"
     else
       echo "warning: no manifest written ($db, or $motionlab has no \`results manifest\`): a restore reads each sweep's newest results" >&2
     fi

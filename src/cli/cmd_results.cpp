@@ -3,6 +3,8 @@
 #include <CLI/CLI.hpp>
 
 #include <iostream>
+#include <map>
+#include <nlohmann/json.hpp>
 #include <sstream>
 
 #include "cli/cli.hpp"
@@ -34,15 +36,50 @@ int run_results_export(const ResultsExportOptions& o) {
 }
 
 struct ResultsManifestOptions {
-  std::string db = "results/motionlab.sqlite", out;
+  std::string db = "results/motionlab.sqlite", out, base;
 };
+
+// A manifest written before (--base) keeps what this store lacks: a sweep it does not hold, the plan of one it
+// holds without a plan, and the pin of a run it has no pin for (a store restored without the manifest, e.g.
+// by an install that predates it; `collect --manifest` applies a pin only where its result is stored). The
+// store's own plans and pins come first.
+nlohmann::json merge_manifest(nlohmann::json m, const std::string& base) {
+  nlohmann::json old;
+  try {
+    old = nlohmann::json::parse(read_file(base));
+  } catch (const nlohmann::json::exception& e) {
+    throw InputError(base + ": not a JSON manifest (" + e.what() + ")");
+  }
+  if (!old.is_object() || old.value("format", "") != "motionlab-sweeps" || !old.contains("sweeps") || !old["sweeps"].is_array())
+    throw InputError(base + ": format: expected a manifest of `motionlab results manifest`");
+  std::map<std::string, nlohmann::json> by_name;
+  for (auto& s : m["sweeps"]) by_name[s["name"].get<std::string>()] = s;
+  for (const auto& o : old["sweeps"]) {
+    if (!o.is_object() || !o.contains("name") || !o["name"].is_string()) throw InputError(base + ": sweeps: an entry without a name");
+    const std::string name = o["name"];
+    auto it = by_name.find(name);
+    if (it == by_name.end()) {
+      by_name[name] = o;
+      continue;
+    }
+    auto& now = it->second;
+    if (!now.contains("sequential") && o.contains("sequential")) now["sequential"] = o["sequential"];
+    if (o.contains("pins") && o["pins"].is_object())
+      for (const auto& [run, v] : o["pins"].items())
+        if (!now["pins"].contains(run) && v.is_string()) now["pins"][run] = v;
+  }
+  m["sweeps"] = nlohmann::json::array();
+  for (auto& [name, s] : by_name) m["sweeps"].push_back(s);  // by name, as the store lists them
+  return m;
+}
 
 // Every sweep's record beside its run folders (store.hpp Store::manifest), for `sweep collect --manifest`.
 int run_results_manifest(const ResultsManifestOptions& o) {
   if (!std::filesystem::exists(o.db)) throw InputError(o.db + ": no results database");  // never creates one
   if (!o.out.empty()) check_output_file(o.out, "--out");
   store::Store db(o.db);
-  const auto m = db.manifest();
+  auto m = db.manifest();
+  if (!o.base.empty()) m = merge_manifest(m, o.base);
   const std::string text = m.dump(1) + "\n";
   if (o.out.empty()) {
     std::cout << text;
@@ -72,6 +109,10 @@ void add_results_command(CLI::App& app, Action& action) {
                               "Every sweep's spec file, --until-decided plan and pinned code versions as JSON "
                               "(scripts/results.sh archive; read back by `sweep collect --manifest`)");
   m->add_option("--out", mo->out, "File to write (default: standard output)");
+  m->add_option("--base", mo->base,
+                "A manifest written before: its sweeps, plans and pins stay where this store has none (scripts/results.sh "
+                "passes the committed one)")
+      ->check(CLI::ExistingFile);
   m->add_option("--db", mo->db, "Results database")->capture_default_str();
   m->callback([&action, mo] { action = [mo] { return run_results_manifest(*mo); }; });
 }

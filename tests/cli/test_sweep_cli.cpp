@@ -490,6 +490,16 @@ seeds: [0, 1]
   EXPECT_EQ(r.exit_code, 2) << r.err;
   EXPECT_NE(r.err.find("--code-version: no run of sweep shared_a has a result of version 'vZ' (recorded: "), std::string::npos) << r.err;
   EXPECT_EQ(versions(plain, "shared_a"), (std::vector<std::string>{"vA", "vA"})) << "a mistyped version moved the pins";
+  // The manifest of a store that knows less (no plan, one sweep), merged over the one before: nothing lost.
+  const auto merged = run_motionlab({"results", "manifest", "--db", plain, "--base", manifest});
+  ASSERT_EQ(merged.exit_code, 0) << merged.err;
+  const auto mm = nlohmann::json::parse(merged.out);
+  ASSERT_EQ(mm["sweeps"].size(), 2u) << merged.out;
+  EXPECT_EQ(mm["sweeps"][0]["sequential"], m["sweeps"][0]["sequential"]);
+  EXPECT_EQ(mm["sweeps"][0], m["sweeps"][0]) << "seed 2's pin and the plan, which this store lacks, are lost";
+  EXPECT_EQ(mm["sweeps"][1], m["sweeps"][1]);
+  EXPECT_EQ(run_motionlab({"results", "manifest", "--db", db, "--base", manifest}).out, read_file(d / "manifest.json"))
+      << "merging a store's manifest over itself changes it";
 
   // A manifest motionlab did not write: one line naming the file and field, exit 2, no store created.
   auto bad = m;
