@@ -52,8 +52,9 @@ struct Registration {
 // finished folder is imported (again with reimport), a done run whose folder is gone or stale is pending again.
 void register_jobs(const RunnerOptions& o, store::Store& db, SweepSpec& spec, std::vector<Job>& jobs,
                    const Registration& how = {});
-// The finished folders a run's --rerun-on-new-code moved aside (<runs dir>/<run id>.code-<version>[-<time>]).
-std::vector<std::filesystem::path> aside_folders(const Job& j);
+// The folders --rerun-on-new-code moved aside (<runs dir>/<run id>.code-<version>[-<time>]) in the jobs' runs
+// folders, by the run folder they came from (run_dir), each runs folder listed once.
+std::map<std::string, std::vector<std::filesystem::path>> aside_folders(const std::vector<Job>& jobs);
 // Runs args (args[0]: the executable) with stdout and stderr appended to `log`; its exit code or -signal.
 int run_process(std::vector<std::string> args, const std::filesystem::path& log);
 int run_child(const RunnerOptions& o, const SweepSpec& spec, const Job& j, int threads);  // `train` of one job

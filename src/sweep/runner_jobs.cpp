@@ -63,15 +63,20 @@ bool finished_folder(const Job& j, const fs::path& dir, bool check_data) {
 
 bool folder_done(const Job& j, bool check_data) { return finished_folder(j, run_dir(j), check_data); }
 
-std::vector<fs::path> aside_folders(const Job& j) {
-  std::vector<fs::path> out;
-  const fs::path dir = run_dir(j);
+std::map<std::string, std::vector<fs::path>> aside_folders(const std::vector<Job>& jobs) {
+  std::set<fs::path> dirs;
+  for (const auto& j : jobs) dirs.insert(run_dir(j).parent_path());
+  std::map<std::string, std::vector<fs::path>> out;
   std::error_code ec;
-  if (!fs::is_directory(dir.parent_path(), ec)) return out;
-  const std::string prefix = dir.filename().string() + ".code-";
-  for (const auto& e : fs::directory_iterator(dir.parent_path(), ec))
-    if (e.path().filename().string().rfind(prefix, 0) == 0 && e.is_directory(ec)) out.push_back(e.path());
-  std::sort(out.begin(), out.end());
+  for (const auto& dir : dirs) {  // each runs folder listed once
+    if (!fs::is_directory(dir, ec)) continue;
+    for (const auto& e : fs::directory_iterator(dir, ec)) {
+      const std::string name = e.path().filename().string();
+      const auto at = name.find(".code-");
+      if (at != std::string::npos && e.is_directory(ec)) out[(dir / name.substr(0, at)).string()].push_back(e.path());
+    }
+  }
+  for (auto& [id, v] : out) std::sort(v.begin(), v.end());
   return out;
 }
 
@@ -228,6 +233,7 @@ void register_jobs(const RunnerOptions& o, store::Store& db, SweepSpec& spec, st
   for (auto& j : expand_extra_seeds(spec)) jobs.push_back(std::move(j));
   db.upsert_sweep(spec.name, spec.to_json(), o.take_over_name);
   const auto pins = how.pin ? db.pinned_versions(spec.name) : std::map<std::string, std::string>{};
+  const auto asides = how.reimport ? aside_folders(jobs) : std::map<std::string, std::vector<fs::path>>{};
   for (const auto& j : jobs) {
     const std::string& id = j.experiment.run_id;
     db.add_sweep_run(spec.name, id, j.experiment.group_id, j.row, j.label, int(j.seed), j.experiment.canonical);
@@ -238,8 +244,9 @@ void register_jobs(const RunnerOptions& o, store::Store& db, SweepSpec& spec, st
     if (!done && r && r->state == "done") db.reset(id);  // stale or deleted folder
     // Results of other code versions kept beside it: each one's result, the run's newest left as it is.
     if (how.reimport)
-      for (const auto& aside : aside_folders(j))
-        if (finished_folder(j, aside, !o.archived)) db.import_run(id, aside, false);
+      if (const auto it = asides.find(run_dir(j).string()); it != asides.end())
+        for (const auto& aside : it->second)
+          if (finished_folder(j, aside, !o.archived)) db.import_run(id, aside, false);
     if (!how.pin) continue;
     // The version this sweep reads: the one asked for, else the manifest's (a run it names no version of
     // stays unpinned, as in the store it came from: it reads its newest), else the pin it has, else the
